@@ -27,10 +27,13 @@ struct MeshIndex {
     single_pair_stiffness: f64,
     contact_ratio: f64,
     stiffness_law: String,
+    /// φ of Cai's law, rad of the mesh cycle: pair p enters at (p + φ/2π)·mesh_period.
+    stiffness_phase: f64,
     mesh_period: f64,
     backlash: f64,
     damping: f64,
     damping_mode: String,
+    /// (A_k, φ_k) of Δ(t) = Σ_k A_k sin(2πk t/mesh_period + φ_k), k = 1, 2, …
     transmission_error: Vec<(f64, f64)>,
 }
 
@@ -143,6 +146,7 @@ pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
             single_pair_stiffness: s.single_pair_stiffness(),
             contact_ratio: mc.mesh.geometry().total_contact_ratio(),
             stiffness_law: format!("{:?}", s.law()).to_lowercase(),
+            stiffness_phase: s.phase(),
             mesh_period: mc.mesh.period(),
             backlash: mc.mesh.law().backlash(),
             damping: mc.mesh.law().damping(),

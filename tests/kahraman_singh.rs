@@ -1,0 +1,612 @@
+//! The nonlinear reference (issue "Dynamics", Must show): a single spur gear pair on torsional
+//! supports is the classic non-dimensional backlash oscillator of Kahraman & Singh (1990),
+//!
+//!   x'' + 2ζx' + f(x) = F_m + F_a sin(Ω̄τ),   f(x) = x − 1 (x > 1), 0 (|x| ≤ 1), x + 1 (x < −1),
+//!
+//! with x = (GD + b)/b (b = half the backlash), τ = ω_n t, ω_n² = k̄/m_e. gearvib's full
+//! pipeline (model file → FE shafts → modal condensation → mesh law → DOP853 with event location)
+//! is swept in mesh frequency up and down, each step continuing from the last state, and compared
+//! with an independent reference: the exact piecewise solution of the oscillator (closed form in
+//! each of the three regions, switches found by bracketing and bisection on that closed form, no
+//! Runge–Kutta anywhere).
+//!
+//! Why the reduction is exact up to ~1e-4: each shaft keeps one mode, its rigid rotation, so the
+//! condensed model is the two-inertia torsional pair; the transmission error Δ = A sin(Ωt) with
+//! damping on dGD/dt gives m_e GD'' + b GD' + k̄ f = F + m_e Ω² A sin(Ωt), so F_a = Ω̄²A/b — the
+//! sweep scales A ∝ 1/Ω̄² to keep F_a fixed, as in the paper. The only terms outside the
+//! oscillator are the motor and brake springs (they make the load); they are tuned 10⁴ times
+//! softer than the mesh (ω_t = ω_n/100), which perturbs the relative coordinate by ~(ω_t/ω_n)².
+
+mod reference {
+    //! The exact piecewise solution of x'' + 2ζx' + f(x) = F_m + F_a sin(Ωτ).
+
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    pub enum Region {
+        /// x > 1: tooth contact on the drive flank.
+        Front,
+        /// |x| ≤ 1: inside the backlash, no force.
+        Gap,
+        /// x < −1: contact on the back flank (inverse mesh).
+        Back,
+    }
+
+    #[derive(Debug, Clone, Copy)]
+    pub struct Oscillator {
+        pub zeta: f64,
+        pub fm: f64,
+        pub fa: f64,
+        pub omega: f64,
+    }
+
+    /// The closed-form solution in one region from (τ₀, x₀, v₀).
+    struct Piece {
+        region: Region,
+        tau0: f64,
+        /// Particular solution x_p = p0 + p1 (τ − τ₀) + X sin Ωτ + Y cos Ωτ.
+        p0: f64,
+        p1: f64,
+        px: f64,
+        py: f64,
+        /// Homogeneous coefficients (see `eval`; for the undamped gap `b` is ½F_m).
+        a: f64,
+        b: f64,
+    }
+
+    impl Oscillator {
+        fn piece(&self, region: Region, tau0: f64, x0: f64, v0: f64) -> Piece {
+            let (z, w, fa) = (self.zeta, self.omega, self.fa);
+            let (s, c) = (w * tau0).sin_cos();
+            let (p0, p1, px, py) = match region {
+                Region::Gap => {
+                    // x'' + 2ζx' = F_m + F_a sin: ramp F_m/(2ζ) plus a harmonic part.
+                    let px = -fa / (w * w + 4.0 * z * z);
+                    let ramp = if z > 0.0 { self.fm / (2.0 * z) } else { 0.0 };
+                    (0.0, ramp, px, 2.0 * z * px / w)
+                }
+                Region::Front | Region::Back => {
+                    let offset = if region == Region::Front { 1.0 } else { -1.0 };
+                    let d = (1.0 - w * w).powi(2) + (2.0 * z * w).powi(2);
+                    (self.fm + offset, 0.0, fa * (1.0 - w * w) / d, -2.0 * z * w * fa / d)
+                }
+            };
+            // Particular value and slope at τ₀ (p0 is fixed later for the gap).
+            let xp = px * s + py * c;
+            let vp = p1 + w * (px * c - py * s);
+            match region {
+                Region::Gap if z == 0.0 => {
+                    // Undamped: x = C1 + C2 u + ½F_m u² + harmonic part.
+                    Piece { region, tau0, p0: x0 - xp, p1: 0.0, px, py, a: v0 - vp, b: 0.5 * self.fm }
+                }
+                Region::Gap => {
+                    // h = C1 + C2 e^{−2ζu}; the ramp's constant is absorbed into p0 = C1.
+                    let c2 = -(v0 - vp) / (2.0 * z);
+                    let c1 = x0 - xp - c2;
+                    Piece { region, tau0, p0: c1, p1, px, py, a: c2, b: 0.0 }
+                }
+                _ => {
+                    let wd = (1.0 - z * z).sqrt();
+                    let a = x0 - p0 - xp;
+                    let b = (v0 - vp + z * a) / wd;
+                    Piece { region, tau0, p0, p1, px, py, a, b }
+                }
+            }
+        }
+
+        fn eval(&self, p: &Piece, tau: f64) -> (f64, f64) {
+            let (z, w) = (self.zeta, self.omega);
+            let u = tau - p.tau0;
+            let (s, c) = (w * tau).sin_cos();
+            let x = p.p0 + p.p1 * u + p.px * s + p.py * c;
+            let v = p.p1 + w * (p.px * c - p.py * s);
+            match p.region {
+                Region::Gap if z == 0.0 => (x + p.a * u + p.b * u * u, v + p.a + 2.0 * p.b * u),
+                Region::Gap => {
+                    let e = (-2.0 * z * u).exp();
+                    (x + p.a * e, v - 2.0 * z * p.a * e)
+                }
+                _ => {
+                    let wd = (1.0 - z * z).sqrt();
+                    let e = (-z * u).exp();
+                    let (sd, cd) = (wd * u).sin_cos();
+                    let h = e * (p.a * cd + p.b * sd);
+                    let hv = e * (-z * (p.a * cd + p.b * sd) + wd * (-p.a * sd + p.b * cd));
+                    (x + h, v + hv)
+                }
+            }
+        }
+
+        /// The switching function of a region: its sign changes where the region is left.
+        fn boundary(region: Region, x: f64) -> f64 {
+            match region {
+                Region::Front => x - 1.0,
+                Region::Back => -1.0 - x,
+                Region::Gap => (1.0 - x).min(x + 1.0),
+            }
+        }
+
+        pub fn region_of(x: f64, v: f64) -> Region {
+            if x > 1.0 || (x == 1.0 && v > 0.0) {
+                Region::Front
+            } else if x < -1.0 || (x == -1.0 && v < 0.0) {
+                Region::Back
+            } else {
+                Region::Gap
+            }
+        }
+
+        /// Integrates from (x₀, v₀) at τ = 0 to `tau_end`, returning x at the (increasing)
+        /// `samples` and the final (x, v). Switches: the boundary function is scanned on a grid
+        /// of 1/64 of the shorter of the forcing and natural periods; a sign change, or an
+        /// extremum inside an interval that crosses the boundary (found by bisection on the
+        /// slope), is refined by bisection to the last bit.
+        pub fn run(&self, x0: f64, v0: f64, tau_end: f64, samples: &[f64]) -> (Vec<f64>, (f64, f64), usize) {
+            let h = (2.0 * std::f64::consts::PI / self.omega.max(1.0)) / 64.0;
+            let mut region = Self::region_of(x0, v0);
+            let mut piece = self.piece(region, 0.0, x0, v0);
+            let mut out = Vec::with_capacity(samples.len());
+            let mut next_sample = 0;
+            let mut tau = 0.0;
+            let mut switches = 0;
+            while tau < tau_end {
+                let t1 = (tau + h).min(tau_end);
+                let g = |t: f64| Self::boundary(region, self.eval(&piece, t).0);
+                let (g0, g1) = (g(tau), g(t1));
+                // Where does this interval leave the region, if at all?
+                let mut exit = None;
+                if g1 < 0.0 {
+                    exit = Some(bisect(tau, t1, |t| g(t) >= 0.0));
+                } else {
+                    let v0 = self.eval(&piece, tau).1;
+                    let v1 = self.eval(&piece, t1).1;
+                    if v0 * v1 < 0.0 {
+                        let tm = bisect(tau, t1, |t| self.eval(&piece, t).1 * v0 > 0.0);
+                        if g(tm) < 0.0 && g0 >= 0.0 {
+                            exit = Some(bisect(tau, tm, |t| g(t) >= 0.0));
+                        }
+                    }
+                }
+                let t_stop = exit.unwrap_or(t1);
+                while next_sample < samples.len() && samples[next_sample] <= t_stop {
+                    out.push(self.eval(&piece, samples[next_sample]).0);
+                    next_sample += 1;
+                }
+                tau = t_stop;
+                if exit.is_some() {
+                    let (x, v) = self.eval(&piece, tau);
+                    // Leaving contact always enters the gap; leaving the gap enters the flank
+                    // that was reached.
+                    region = match region {
+                        Region::Front | Region::Back => Region::Gap,
+                        Region::Gap if x > 0.0 => Region::Front,
+                        Region::Gap => Region::Back,
+                    };
+                    piece = self.piece(region, tau, x, v);
+                    switches += 1;
+                }
+            }
+            (out, self.eval(&piece, tau), switches)
+        }
+    }
+
+    /// The last τ in [a, b] for which `inside` holds (inside(a) is assumed), to the last bit.
+    fn bisect(mut a: f64, mut b: f64, inside: impl Fn(f64) -> bool) -> f64 {
+        for _ in 0..200 {
+            let m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break;
+            }
+            if inside(m) {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        b
+    }
+}
+
+use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
+use gearvib::model::Model;
+use gearvib::simulate::{simulate, SimulationOptions};
+use gearvib_output::{Color, Figure, Legend, MarkerShape, Series};
+use reference::Oscillator;
+use std::f64::consts::PI;
+
+/// Damping ratio and mean load of Kahraman & Singh's frequency-response study; the forcing
+/// amplitude F_a is chosen per sweep.
+const ZETA: f64 = 0.05;
+const FM: f64 = 0.1;
+
+/// Gear data (spur, 20/40 teeth, m = 3 mm, 20°): base radii r_b = ½ z m cos 20°.
+const Z1: f64 = 20.0;
+const MODULE: f64 = 0.003;
+const J1: f64 = 2e-3;
+const J2: f64 = 16e-3;
+const K_MESH: f64 = 2e8;
+const HALF_BACKLASH: f64 = 10e-6;
+/// ω_t/ω_n of the motor and brake springs.
+const SUPPORT_RATIO: f64 = 0.01;
+
+/// The shafts' own torsional inertia ρ I_p L (steel, d = 20 mm, L = 20 mm), kg m²: the
+/// consistent mass matrix gives exactly this for a rigid rotation.
+fn shaft_inertia() -> f64 {
+    7850.0 * PI * 0.02f64.powi(4) / 32.0 * 0.02
+}
+
+fn base_radius(teeth: f64) -> f64 {
+    0.5 * teeth * MODULE * (20f64.to_radians()).cos()
+}
+
+/// m_e = 1 / (r₁²/J₁ + r₂²/J₂) of the two-inertia pair, kg.
+fn equivalent_mass() -> f64 {
+    let (j1, j2) = (J1 + shaft_inertia(), J2 + shaft_inertia());
+    1.0 / (base_radius(Z1).powi(2) / j1 + base_radius(2.0 * Z1).powi(2) / j2)
+}
+
+fn natural_frequency() -> f64 {
+    (K_MESH / equivalent_mass()).sqrt()
+}
+
+/// The gear pair at mesh frequency Ω̄ ω_n with TE amplitude A = F_a b / Ω̄².
+fn model(omega_bar: f64, fa: f64) -> Model {
+    let me = equivalent_mass();
+    let wn = natural_frequency();
+    let damping = 2.0 * ZETA * (K_MESH * me).sqrt();
+    let te = fa * HALF_BACKLASH / (omega_bar * omega_bar);
+    // Static mesh force F_m k̄ b from the motor torque k_t Δφ = F r_b1; the brake is stiffer by
+    // the ratio so that the same Δφ balances.
+    let kt1 = (J1 + shaft_inertia()) * (SUPPORT_RATIO * wn).powi(2);
+    let twist = FM * K_MESH * HALF_BACKLASH * base_radius(Z1) / kt1;
+    let rpm = omega_bar * wn / (2.0 * PI) / Z1 * 60.0;
+    let shaft = |name: &str, x: f64, gear: &str, teeth: f64, j: f64| {
+        format!(
+            r#"
+[[shaft]]
+name = "{name}"
+axis = [{x}, 0.0]
+nodes = [0.0, 0.02]
+material = "steel"
+[[shaft.section]]
+from = 0
+to = 1
+outer_diameter = 0.02
+[[shaft.gear]]
+name = "{gear}"
+node = 0
+teeth = {teeth}
+normal_module = {MODULE}
+face_width = 0.02
+mass = 1.0
+polar_inertia = {j}
+diametral_inertia = {half}
+[[bearing]]
+name = "{name}-0"
+inner = "{name}:0"
+kind = "linear"
+kxx = 1e9
+kyy = 1e9
+kzz = 1e9
+[[bearing]]
+name = "{name}-1"
+inner = "{name}:1"
+kind = "linear"
+kxx = 1e9
+kyy = 1e9
+"#,
+            half = j / 2.0
+        )
+    };
+    let centre = 0.5 * 3.0 * Z1 * MODULE;
+    let text = format!(
+        r#"
+name = "kahraman-singh-pair"
+[[material]]
+name = "steel"
+density = 7850.0
+youngs_modulus = 2.1e11
+poisson_ratio = 0.3
+{}
+{}
+[[mesh]]
+name = "G"
+driving = "pinion"
+driven = "wheel"
+backlash = {backlash}
+mean_stiffness = {K_MESH}
+damping = {damping}
+transmission_error = {{ amplitudes = [{te}] }}
+[[coupling]]
+name = "motor"
+node = "pinion-shaft:0"
+side = "drive"
+torsional_stiffness = {kt1}
+[[coupling]]
+name = "brake"
+node = "wheel-shaft:0"
+side = "brake"
+torsional_stiffness = {kt2}
+[operating]
+driving_shaft = "pinion-shaft"
+speed_rpm = {rpm}
+load_twist = {twist}
+[analysis]
+modes = 1
+"#,
+        shaft("pinion-shaft", 0.0, "pinion", Z1, J1),
+        shaft("wheel-shaft", centre, "wheel", 2.0 * Z1, J2),
+        backlash = 2.0 * HALF_BACKLASH,
+        kt2 = kt1 * 2.0,
+    );
+    Model::from_toml_str(&text, "kahraman-singh.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Steady-state extremes of x over the recorded periods, and the period of the motion.
+#[derive(Debug, Clone, Copy)]
+struct Response {
+    min: f64,
+    max: f64,
+    /// The least k ≤ 4 with x(t + kT) = x(t) to 1e-6 over the record (T the forcing period),
+    /// `None` for irregular motion.
+    period: Option<usize>,
+}
+
+impl Response {
+    /// From x sampled `POINTS` times per forcing period.
+    fn of(x: &[f64]) -> Self {
+        let (min, max) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let period = (1..=4).find(|k| {
+            let lag = k * POINTS;
+            (lag..x.len()).all(|i| (x[i] - x[i - lag]).abs() < 1e-6)
+        });
+        Response { min, max, period }
+    }
+    fn amplitude(&self) -> f64 {
+        0.5 * (self.max - self.min)
+    }
+    /// 0: no impact (always in contact), 1: single-sided impacts (contact lost, the back flank
+    /// never reached), 2: double-sided impacts (back-flank contact).
+    fn impacts(&self) -> u8 {
+        if self.min < -1.0 {
+            2
+        } else if self.min < 1.0 {
+            1
+        } else {
+            0
+        }
+    }
+}
+
+/// Forcing periods to settle at each frequency (ζ = 0.05: the free response decays by e^{−2πζ}
+/// = 0.73 per period near resonance, to 1e-20 in 150) and to record.
+const SETTLE: usize = 150;
+const RECORD: usize = 20;
+const POINTS: usize = 40;
+
+/// The reference sweep: each frequency continues from the last state.
+fn reference_sweep(grid: &[f64], fa: f64) -> Vec<Response> {
+    let (mut x, mut v) = (1.0 + FM, 0.0);
+    grid.iter()
+        .map(|&w| {
+            let osc = Oscillator { zeta: ZETA, fm: FM, fa, omega: w };
+            let period = 2.0 * PI / w;
+            let n = (SETTLE + RECORD) * POINTS;
+            let samples: Vec<f64> = (SETTLE * POINTS..=n).map(|i| i as f64 * period / POINTS as f64).collect();
+            let (xs, end, _) = osc.run(x, v, (SETTLE + RECORD) as f64 * period, &samples);
+            (x, v) = end;
+            Response::of(&xs)
+        })
+        .collect()
+}
+
+/// The same sweep through gearvib: the model is rebuilt at each frequency (new speed and TE
+/// amplitude) and continues from the previous final state; x is sampled at the same instants.
+fn gearvib_sweep(grid: &[f64], fa: f64) -> Vec<Response> {
+    let mut state: Option<Vec<f64>> = None;
+    let opts = GearboxOptions { shaft_modes: None, housing_modes: None, cache: None };
+    grid.iter()
+        .map(|&w| {
+            let (gearbox, st) = Gearbox::from_model(&model(w, fa), &opts).unwrap();
+            let m = gearbox.size();
+            assert_eq!(m, 2, "one rigid rotation per shaft");
+            let y0 = state.take().unwrap_or_else(|| {
+                let mut y = vec![0.0; 2 * m];
+                y[..m].copy_from_slice(&st.x);
+                y
+            });
+            let period = gearbox.meshes[0].mesh.period();
+            let options = SimulationOptions {
+                t_end: (SETTLE + RECORD) as f64 * period,
+                rtol: 1e-10,
+                atol: 1e-16,
+                points_per_mesh_period: POINTS,
+            };
+            let sim = simulate(&gearbox, &y0, &options);
+            assert!(sim.error.is_none(), "Ω̄ = {w}: {:?}", sim.error);
+            state = Some(sim.final_state.clone());
+            let xs: Vec<f64> = sim.gearing_deformation[0][SETTLE * POINTS..]
+                .iter()
+                .map(|gd| (gd + HALF_BACKLASH) / HALF_BACKLASH)
+                .collect();
+            Response::of(&xs)
+        })
+        .collect()
+}
+
+/// Indices i where the amplitude jumps between grid points i and i + 1. Away from jumps it
+/// changes by < 0.06 per step of 0.02 in Ω̄ in these sweeps; the jumps are ≥ 0.2.
+/// Only pairs of periodic responses (of the reference) count.
+fn jumps(r: &[Response], reference: &[Response]) -> Vec<usize> {
+    (0..r.len() - 1)
+        .filter(|&i| reference[i].period.is_some() && reference[i + 1].period.is_some())
+        .filter(|&i| (r[i + 1].amplitude() - r[i].amplitude()).abs() > 0.12)
+        .collect()
+}
+
+struct Sweep {
+    grid: Vec<f64>,
+    reference: Vec<Response>,
+    gearvib: Vec<Response>,
+}
+
+/// Up and down sweeps through both solvers, compared point by point.
+fn sweep_both_ways(fa: f64, from: f64, to: f64) -> [Sweep; 2] {
+    let n = ((to - from) / 0.02).round() as usize;
+    let up: Vec<f64> = (0..=n).map(|i| from + 0.02 * i as f64).collect();
+    let down: Vec<f64> = up.iter().rev().copied().collect();
+    [up, down].map(|grid| {
+        let reference = reference_sweep(&grid, fa);
+        let gearvib = gearvib_sweep(&grid, fa);
+        for ((w, a), b) in grid.iter().zip(&reference).zip(&gearvib) {
+            eprintln!(
+                "F_a = {fa} Ω̄ = {w:.2}: reference [{:.5}, {:.5}] {} period {:?}  gearvib [{:.5}, {:.5}] {}",
+                a.min,
+                a.max,
+                a.impacts(),
+                a.period,
+                b.min,
+                b.max,
+                b.impacts()
+            );
+            // The motor and brake springs are (ω_t/ω_n)² J₁/(m_e r₁²) = 1.5e-4 of the mesh
+            // stiffness on the pinion, amplified at most 1/(2ζ) = 10 near resonance: 1.5e-3 of
+            // amplitudes up to 2.5 half-backlashes. 5e-3 is that bound with margin; the
+            // integrator (rtol 1e-10) and event location add < 1e-8.
+            assert_eq!(a.impacts(), b.impacts(), "F_a = {fa}, Ω̄ = {w}: impact regime");
+            if a.period.is_none() {
+                // Irregular motion: sensitive to the last bit, only its regime is comparable.
+                continue;
+            }
+            assert!(
+                (a.min - b.min).abs() < 5e-3 && (a.max - b.max).abs() < 5e-3,
+                "F_a = {fa}, Ω̄ = {w}: reference [{}, {}], gearvib [{}, {}]",
+                a.min,
+                a.max,
+                b.min,
+                b.max
+            );
+        }
+        assert_eq!(jumps(&reference, &reference), jumps(&gearvib, &reference), "F_a = {fa}: jump frequencies");
+        Sweep { grid, reference, gearvib }
+    })
+}
+
+/// Writes the amplitude–frequency diagram of both sweeps (the form of Kahraman & Singh's
+/// frequency-response figures) for a person to look at.
+fn plot(fa: f64, sweeps: &[Sweep; 2]) {
+    let mut fig = Figure::new(
+        format!("Backlash oscillator ζ = {ZETA}, F_m = {FM}, F_a = {fa}"),
+        "Ω / ω_n",
+        "max and min of x [half backlash]",
+    )
+    .with_legend(Legend::Outside);
+    for (s, (name, color)) in sweeps.iter().zip([("up", Color::Blue), ("down", Color::Red)]) {
+        // Maxima and minima share a legend entry.
+        for pick in [true, false] {
+            let value = |r: &Response| if pick { r.max } else { r.min };
+            let label = |who: &str| if pick { format!("{who}, sweep {name}") } else { String::new() };
+            fig.add_series(Series::line(
+                label("exact piecewise"),
+                s.grid.clone(),
+                s.reference.iter().map(value).collect(),
+                color,
+            ));
+            fig.add_series(Series::markers(
+                label("gearvib"),
+                s.grid.clone(),
+                s.gearvib.iter().map(value).collect(),
+                if name == "up" { MarkerShape::TriangleUp } else { MarkerShape::TriangleDown },
+                4.0,
+                color,
+            ));
+        }
+    }
+    let (lo, hi) = (sweeps[0].grid[0], *sweeps[0].grid.last().unwrap());
+    fig.add_series(Series::dashed("x = ±1 (flank contact)", vec![lo, hi], vec![1.0, 1.0], Color::Black));
+    fig.add_series(Series::dashed("", vec![lo, hi], vec![-1.0, -1.0], Color::Black));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("kahraman-singh");
+    fig.write_all(&dir, &format!("sweep-fa-{fa}")).unwrap();
+}
+
+#[test]
+fn reference_solution_matches_the_linear_steady_state_in_permanent_contact() {
+    // With F_a = 0.02 < F_m and far from resonance the reference never loses contact: its
+    // steady state must be the linear oscillator's F_a / √((1 − Ω²)² + (2ζΩ)²) about 1 + F_m.
+    let fa = 0.02;
+    for w in [0.3, 2.5] {
+        let osc = Oscillator { zeta: ZETA, fm: FM, fa, omega: w };
+        let period = 2.0 * PI / w;
+        let samples: Vec<f64> = (0..=2000).map(|i| 200.0 * period + i as f64 * period / 2000.0).collect();
+        let (xs, _, switches) = osc.run(1.0 + FM, 0.0, 201.0 * period, &samples);
+        let r = Response::of(&xs);
+        let exact = fa / ((1.0 - w * w).powi(2) + (2.0 * ZETA * w).powi(2)).sqrt();
+        assert_eq!(switches, 0);
+        // 2000 samples per period resolve the peak to (π/2000)²/2 ≈ 1.2e-6.
+        assert!((r.amplitude() - exact).abs() < 2e-6 * exact, "Ω = {w}: {} vs {exact}", r.amplitude());
+        assert!((0.5 * (r.max + r.min) - 1.0 - FM).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn reference_solution_conserves_energy_in_free_flight_and_impacts() {
+    // Undamped and unforced the piecewise solution conserves ½v² + V(x), V = ½(|x| − 1)² outside
+    // the gap, through many impacts on both flanks.
+    let osc = Oscillator { zeta: 0.0, fm: 0.0, fa: 0.0, omega: 0.7 };
+    let energy = |x: f64, v: f64| 0.5 * v * v + 0.5 * (x.abs() - 1.0).max(0.0).powi(2);
+    let (x0, v0) = (0.0, 1.0);
+    let (_, (x, v), switches) = osc.run(x0, v0, 1000.0, &[]);
+    assert!(switches > 100, "{switches}");
+    assert!((energy(x, v) - energy(x0, v0)).abs() < 1e-12, "{} vs {}", energy(x, v), energy(x0, v0));
+}
+
+#[test]
+fn sweep_without_back_flank_contact_has_the_softening_jumps() {
+    // F_a = 0.05: no impact far from resonance, single-sided impacts on the resonant branch;
+    // sweeping up the response jumps onto the upper branch late, sweeping down it leaves it
+    // late: a hysteresis loop between the two jump frequencies (softening: the loop lies
+    // below ω_n).
+    let fa = 0.05;
+    let sweeps = sweep_both_ways(fa, 0.40, 1.30);
+    plot(fa, &sweeps);
+    let [up, down] = &sweeps;
+    let (ju, jd) = (jumps(&up.reference, &up.reference), jumps(&down.reference, &down.reference));
+    assert_eq!((ju.len(), jd.len()), (1, 1), "one jump each way: {ju:?} {jd:?}");
+    let w_up = up.grid[ju[0]];
+    let w_down = down.grid[jd[0]];
+    eprintln!(
+        "jump up between Ω̄ = {w_up:.2} and {:.2}, down between {w_down:.2} and {:.2}",
+        w_up + 0.02,
+        w_down - 0.02
+    );
+    assert!(w_up > w_down + 0.1 && w_up < 1.0, "hysteresis below resonance: {w_up} {w_down}");
+    for s in &sweeps {
+        let kinds: Vec<u8> = s.gearvib.iter().map(Response::impacts).collect();
+        assert!(kinds.contains(&0) && kinds.contains(&1) && !kinds.contains(&2));
+    }
+}
+
+#[test]
+fn sweep_with_back_flank_contact_has_double_sided_impacts() {
+    // F_a = 0.15: double-sided impacts (inverse mesh) on the large low-frequency branch,
+    // single-sided above. Sweeping up, the large branch ends in a jump down; sweeping down, the
+    // response grazes the back flank (single- to double-sided) and passes an irregular window
+    // (Ω̄ ≈ 0.58–0.60, compared by regime only) before it lands on the large branch again.
+    let fa = 0.15;
+    let sweeps = sweep_both_ways(fa, 0.46, 1.10);
+    plot(fa, &sweeps);
+    let [up, down] = &sweeps;
+    let ju = jumps(&up.reference, &up.reference);
+    assert_eq!(ju.len(), 1, "one jump sweeping up: {ju:?}");
+    let w_up = up.grid[ju[0]];
+    eprintln!("jump up between Ω̄ = {w_up:.2} and {:.2}", w_up + 0.02);
+    let n = up.grid.len();
+    let on_same_branch = |i: usize| (up.reference[i].min - down.reference[n - 1 - i].min).abs() < 1e-3;
+    // Hysteresis: just below the up-jump the two sweeps are on different branches; at the low
+    // end and above the jump on the same one.
+    assert!(!on_same_branch(ju[0]), "two coexisting responses at Ω̄ = {w_up}");
+    assert!(on_same_branch(0) && on_same_branch(n - 1));
+    for s in &sweeps {
+        let kinds: Vec<u8> = s.gearvib.iter().map(Response::impacts).collect();
+        assert!(kinds.contains(&1) && kinds.contains(&2));
+        assert!(s.reference.iter().filter(|r| r.period.is_some()).count() >= s.grid.len() - 2);
+    }
+}
