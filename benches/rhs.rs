@@ -1,7 +1,8 @@
 //! Benchmark (not a test): the right-hand side of the condensed reference gearbox (m = 160:
 //! 30 + 30 shaft modes and 100 housing modes, 2 meshes, 4 bearings × 20 rollers) in µs per
 //! evaluation, beside two bare dense m×m matrix-vector products (the floor of a dense linear
-//! part). Run with `cargo bench --bench rhs`.
+//! part), and the same right-hand side through the dense operator. Run with
+//! `cargo bench --bench rhs`.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -39,6 +40,13 @@ fn main() {
         black_box(&dy);
     }
     let rhs_us = t0.elapsed().as_secs_f64() / n as f64 * 1e6;
+    // The same function through the assembled dense operator (the textbook form of eq. 14).
+    let t0 = Instant::now();
+    for k in 0..n {
+        gearbox.rhs_dense(black_box(1e-6 * k as f64), black_box(&y), &mut dy);
+        black_box(&dy);
+    }
+    let dense_us = t0.elapsed().as_secs_f64() / n as f64 * 1e6;
 
     let a = Mat::<f64>::from_fn(m, m, |i, j| ((i * 7 + j * 3) % 11) as f64);
     let b = Mat::<f64>::from_fn(m, m, |i, j| ((i * 5 + j) % 13) as f64);
@@ -66,6 +74,7 @@ fn main() {
         gearbox.meshes.len(),
         gearbox.bearings.len()
     );
-    println!("right-hand side: {rhs_us:.2} µs per evaluation");
+    println!("right-hand side (structured): {rhs_us:.2} µs per evaluation");
+    println!("right-hand side through the dense K and D: {dense_us:.2} µs per evaluation");
     println!("two dense {m}×{m} matrix-vector products: {floor_us:.2} µs  (ratio {:.2})", rhs_us / floor_us);
 }

@@ -75,3 +75,33 @@ fn static_state_balances_the_coupling_torque_through_g1() {
         eprintln!("bearing {}: Δ = {:?} µm, force {:?} N", b.name, delta.map(|d| d * 1e6), f);
     }
 }
+
+#[test]
+fn structured_right_hand_side_equals_the_dense_form() {
+    // The structured evaluation (blocks, springs, full coupling laws) and the textbook form
+    // (dense K, D plus the corrections of eq. 6) are the same function; they may differ only by
+    // rounding of the cancelling linear parts, ~1e-13 of the largest term (k̄·GD, K_B·Δ).
+    let model =
+        Model::from_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap();
+    let cache = ModeCache::new(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
+    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
+    let (gearbox, state) = Gearbox::from_model(&model, &options).unwrap();
+    let m = gearbox.size();
+    let (mut fast, mut dense) = (vec![0.0; 2 * m], vec![0.0; 2 * m]);
+    // Static state plus perturbations that open and close contacts: GD from −2c to 3× static.
+    for k in 0..50 {
+        let mut y = vec![0.0; 2 * m];
+        for i in 0..m {
+            let s = ((i * 31 + k * 17) as f64 * 0.61).sin();
+            y[i] = state.x[i] * (1.0 + 0.5 * s) + 2e-6 * s;
+            y[m + i] = 1e-3 * ((i * 13 + k * 7) as f64 * 0.43).cos();
+        }
+        let t = 1e-4 * k as f64;
+        gearbox.rhs(t, &y, &mut fast);
+        gearbox.rhs_dense(t, &y, &mut dense);
+        let scale = dense[m..].iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let diff = fast[m..].iter().zip(&dense[m..]).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+        assert!(diff <= 1e-10 * scale, "state {k}: difference {diff:e} of {scale:e}");
+        assert_eq!(fast[..m], dense[..m]);
+    }
+}

@@ -7,7 +7,7 @@
 //! B_B = β_B K_B; the right-hand side adds, per coupling, exactly the difference between its
 //! full force law and that linear part, so the total is the law (SPEC §5–6).
 
-use super::{CondensedBuilder, CondensedLinear, CouplingRow, Endpoint};
+use super::{CondensedBuilder, CondensedLinear, CouplingRow, Endpoint, StructuredLinear};
 use crate::couplings::{build_meshes, MeshSetupError};
 use crate::housing::from_model::build_housing;
 use crate::housing::HousingError;
@@ -100,6 +100,8 @@ pub struct BearingCoupling {
     pub outer: Option<Endpoint>,
     /// K_B in the linear operator (tangent at the static state), N/m.
     pub linear_stiffness: [[f64; 3]; 3],
+    /// B_B = β_B K_B, N s/m: the bearing's damping (eq. 4), part of its force law.
+    pub linear_damping: [[f64; 3]; 3],
 }
 
 impl BearingCoupling {
@@ -136,6 +138,9 @@ pub struct Gearbox {
     /// K of the linear operator (incl. couplings) and D + ω₀G, m × m.
     pub stiffness: Mat<f64>,
     pub damping: Mat<f64>,
+    /// The same operator without the meshes and rolling bearings, by structure: what the
+    /// right-hand side applies, the couplings then adding their full laws.
+    pub structured: StructuredLinear,
 }
 
 /// The static equilibrium (16) under the full coupling laws.
@@ -287,6 +292,7 @@ impl Gearbox {
                         inner,
                         outer,
                         linear_stiffness: [[0.0; 3]; 3],
+                        linear_damping: [[0.0; 3]; 3],
                     });
                 }
             }
@@ -321,7 +327,9 @@ impl Gearbox {
 
         // Static state with a provisional bearing stiffness, then the tangent K_B there.
         let omega0 = model.operating.driving_speed();
+        let structured = builder.structured(omega0);
         let mut gearbox = Gearbox {
+            structured,
             stiffness: gearbox_partial.stiffness.clone(),
             damping: Mat::zeros(0, 0),
             linear: gearbox_partial.clone(),
@@ -344,6 +352,7 @@ impl Gearbox {
             let k3 = b.bearing.tangent_stiffness(0.0, &delta);
             let c3 = b.bearing.damping_matrix(&k3);
             b.linear_stiffness = k3;
+            b.linear_damping = c3;
             let (mut k, mut c) = ([[0.0; 6]; 6], [[0.0; 6]; 6]);
             for i in 0..3 {
                 for j in 0..3 {
@@ -367,9 +376,58 @@ impl Gearbox {
     }
 
     /// The right-hand side of eq. (14) in first-order form, `y = [x; ẋ]`, `dy = [ẋ; ẍ]`:
-    /// `ẍ = Vᵀf_E − K x − (D + ω₀G) ẋ + f_couplings(t, x, ẋ)`. Allocation-free: the dense
-    /// products go straight into `dy` and the couplings only read their endpoint rows.
+    /// `ẍ = Vᵀf_E − K x − (D + ω₀G) ẋ + f_couplings(t, x, ẋ)`.
+    ///
+    /// Evaluated by structure, not with the dense K and D: the subsystem blocks and linear
+    /// springs through [`StructuredLinear`], then every mesh and rolling bearing adds its full
+    /// force law at its endpoints (the linearised part k̄, b, K_B, B_B and the correction of
+    /// eq. (6) cancel exactly, so neither is formed). Allocation-free.
     pub fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let m = self.size();
+        let (x, v) = y.split_at(m);
+        let (dx, acc) = dy.split_at_mut(m);
+        dx.copy_from_slice(v);
+        acc.copy_from_slice(&self.static_load);
+        self.structured.subtract(x, v, acc);
+        for mc in &self.meshes {
+            let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
+            mc.add_force(-e.force, acc);
+        }
+        self.add_bearing_laws(t, x, v, acc);
+    }
+
+    /// [`Gearbox::rhs`] with each mesh held on a fixed branch (regime and Cai pair set), as the
+    /// integrator requires between located switches (SPEC §8).
+    pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(MeshRegime, PairSet)]) {
+        let m = self.size();
+        let (x, v) = y.split_at(m);
+        let (dx, acc) = dy.split_at_mut(m);
+        dx.copy_from_slice(v);
+        acc.copy_from_slice(&self.static_load);
+        self.structured.subtract(x, v, acc);
+        for (mc, &(regime, pairs)) in self.meshes.iter().zip(branch) {
+            let e = mc.mesh.evaluate_branch(regime, pairs, t, mc.row.value(x), mc.row.value(v));
+            mc.add_force(-e.force, acc);
+        }
+        self.add_bearing_laws(t, x, v, acc);
+    }
+
+    /// Every rolling bearing's full law, Hertz contact plus its damping B_B Δ̇.
+    fn add_bearing_laws(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
+        for b in &self.bearings {
+            let (delta, rate) = (b.relative_displacement(x), b.relative_displacement(v));
+            let mut f = b.bearing.force(t, &delta);
+            for (fi, row) in f.iter_mut().zip(&b.linear_damping) {
+                *fi -= row[0] * rate[0] + row[1] * rate[1] + row[2] * rate[2];
+            }
+            b.add_force(f, out);
+        }
+    }
+
+    /// The right-hand side through the assembled dense K and D plus the coupling corrections
+    /// of eq. (6) — the textbook form of (14), kept as the reference that [`Gearbox::rhs`] is
+    /// tested against and as the benchmark's floor.
+    pub fn rhs_dense(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let m = self.size();
         self.linear_part(y, dy);
         self.add_coupling_forces(t, &y[..m], &y[m..], &mut dy[m..]);
@@ -402,21 +460,6 @@ impl Gearbox {
             -1.0,
             Par::Seq,
         );
-    }
-
-    /// [`Gearbox::rhs`] with each mesh held on a fixed branch (regime and Cai pair set), as the
-    /// integrator requires between located switches (SPEC §8).
-    pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(MeshRegime, PairSet)]) {
-        let m = self.size();
-        self.linear_part(y, dy);
-        let (x, v) = y.split_at(m);
-        let acc = &mut dy[m..];
-        for (mc, &(regime, pairs)) in self.meshes.iter().zip(branch) {
-            let (d, dd) = (mc.row.value(x), mc.row.value(v));
-            let e = mc.mesh.evaluate_branch(regime, pairs, t, d, dd);
-            mc.add_force(mc.mesh.mean_stiffness() * d + mc.mesh.law().damping() * dd - e.force, acc);
-        }
-        self.add_bearing_forces(t, x, acc);
     }
 
     /// The bearings' remainders `F_Hertz(Δ) + K_B Δ` as generalised forces.
@@ -471,9 +514,6 @@ impl Gearbox {
             let sol = faer::linalg::solvers::Solve::solve(&lu, &rhs);
             (0..m).map(|i| sol[(i, 0)]).collect()
         };
-        // A free-rotating gear is held by nothing but its mesh: place it in the middle of its
-        // backlash (GD = −c/2), where the mesh carries no force — its static position is
-        // otherwise undetermined and would sit on the contact kink.
         let mut r = vec![0.0; m];
         self.static_residual(&x, &mut r);
         let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();

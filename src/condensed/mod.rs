@@ -70,16 +70,30 @@ impl Endpoint {
     /// The point's displacement for condensed coordinates `x`.
     pub fn displacement(&self, x: &[f64]) -> [f64; 6] {
         let xs = &x[self.offset..self.offset + self.rows.ncols()];
-        std::array::from_fn(|c| self.row(c).iter().zip(xs).map(|(a, b)| a * b).sum())
+        std::array::from_fn(|c| dot(self.row(c), xs))
     }
 
     /// The point's translations only (what a bearing needs).
     pub fn translation(&self, x: &[f64]) -> [f64; 3] {
         let xs = &x[self.offset..self.offset + self.rows.ncols()];
-        std::array::from_fn(|c| self.row(c).iter().zip(xs).map(|(a, b)| a * b).sum())
+        std::array::from_fn(|c| dot(self.row(c), xs))
     }
 
     /// `out += scale · R_tᵀ f`: a force `f` on the point's translations as generalised forces.
+    /// Adds `scale·Rᵀf` for a 6-component generalised force (forces and moments).
+    pub fn add_force6(&self, f: &[f64; 6], scale: f64, out: &mut [f64]) {
+        let m = self.rows.ncols();
+        for (c, &fc) in f.iter().enumerate() {
+            if fc == 0.0 {
+                continue;
+            }
+            let (row, a) = (self.row(c), scale * fc);
+            for (o, r) in out[self.offset..self.offset + m].iter_mut().zip(row) {
+                *o += a * r;
+            }
+        }
+    }
+
     pub fn add_translation_force(&self, f: [f64; 3], scale: f64, out: &mut [f64]) {
         let m = self.rows.ncols();
         let (r0, r1, r2) = (self.row(0), self.row(1), self.row(2));
@@ -114,7 +128,7 @@ impl CouplingRow {
     }
 
     pub fn value(&self, x: &[f64]) -> f64 {
-        self.pieces.iter().map(|(o, c)| c.iter().enumerate().map(|(j, v)| v * x[o + j]).sum::<f64>()).sum()
+        self.pieces.iter().map(|(o, c)| dot(c, &x[*o..*o + c.len()])).sum()
     }
 }
 
@@ -251,6 +265,29 @@ impl CondensedBuilder {
         self.scalars.push((row, stiffness, damping));
     }
 
+    /// The linear operator without the scalar couplings (meshes), kept in its structure for
+    /// the right-hand side: see [`StructuredLinear`].
+    pub fn structured(&self, omega0: f64) -> StructuredLinear {
+        let blocks = self
+            .blocks
+            .iter()
+            .zip(&self.block_damping)
+            .zip(&self.block_gyroscopic)
+            .map(|((b, d), g)| {
+                let n = b.count();
+                let dense = Mat::from_fn(n, n, |i, j| d[(i, j)] + omega0 * g[(i, j)]);
+                let off_diagonal = (0..n).any(|i| (0..n).any(|j| i != j && dense[(i, j)] != 0.0));
+                let damping = if off_diagonal {
+                    BlockDamping::Dense(dense)
+                } else {
+                    BlockDamping::Diagonal((0..n).map(|i| dense[(i, i)]).collect())
+                };
+                BlockOperator { offset: b.offset, stiffness: b.eigenvalues.clone(), damping }
+            })
+            .collect();
+        StructuredLinear { blocks, springs: self.springs.clone() }
+    }
+
     pub fn build(self) -> CondensedLinear {
         let m = self.next_offset();
         let mut stiffness = Mat::<f64>::zeros(m, m);
@@ -299,4 +336,97 @@ impl CondensedBuilder {
         }
         CondensedLinear { blocks: self.blocks, stiffness, damping, gyroscopic }
     }
+}
+
+/// The damping of one modal block: diagonal (modal or Rayleigh damping, no gyroscopic
+/// coupling) or dense (gyroscopic term, damping from a file).
+#[derive(Debug, Clone)]
+enum BlockDamping {
+    Diagonal(Vec<f64>),
+    Dense(Mat<f64>),
+}
+
+#[derive(Debug, Clone)]
+struct BlockOperator {
+    offset: usize,
+    /// Λ of the block (its modal stiffness is diagonal).
+    stiffness: Vec<f64>,
+    damping: BlockDamping,
+}
+
+/// The linear condensed operator by its structure: each subsystem's modal block (diagonal
+/// stiffness Λ, damping and ω₀G per block) and the linear springs between subsystems through
+/// their endpoint rows. Applying it costs O(m + Σ m_b² over gyroscopic blocks + 6·rows per
+/// spring) instead of the O(m²) of the assembled matrices — the dense K and D are coupled
+/// everywhere only through low-rank coupling terms, which the right-hand side evaluates at
+/// their endpoints anyway.
+#[derive(Debug, Clone)]
+pub struct StructuredLinear {
+    blocks: Vec<BlockOperator>,
+    springs: Vec<Spring6>,
+}
+
+impl StructuredLinear {
+    /// `out −= K_s x + D_s v` (allocation-free).
+    pub fn subtract(&self, x: &[f64], v: &[f64], out: &mut [f64]) {
+        for b in &self.blocks {
+            let n = b.stiffness.len();
+            let (xs, vs) = (&x[b.offset..b.offset + n], &v[b.offset..b.offset + n]);
+            let o = &mut out[b.offset..b.offset + n];
+            for ((oi, l), xi) in o.iter_mut().zip(&b.stiffness).zip(xs) {
+                *oi -= l * xi;
+            }
+            match &b.damping {
+                BlockDamping::Diagonal(d) => {
+                    for ((oi, di), vi) in o.iter_mut().zip(d).zip(vs) {
+                        *oi -= di * vi;
+                    }
+                }
+                BlockDamping::Dense(d) => {
+                    // Column-major: out −= Σ_j d[:, j] v_j.
+                    for (j, &vj) in vs.iter().enumerate() {
+                        if vj != 0.0 {
+                            for (oi, dij) in o.iter_mut().zip(d.col_as_slice(j)) {
+                                *oi -= dij * vj;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for (a, b, k, c) in &self.springs {
+            let (mut u, mut w) = (a.displacement(x), a.displacement(v));
+            if let Some(b) = b {
+                let (ub, wb) = (b.displacement(x), b.displacement(v));
+                for i in 0..6 {
+                    u[i] -= ub[i];
+                    w[i] -= wb[i];
+                }
+            }
+            let f: [f64; 6] = std::array::from_fn(|i| (0..6).map(|j| k[i][j] * u[j] + c[i][j] * w[j]).sum());
+            a.add_force6(&f, -1.0, out);
+            if let Some(b) = b {
+                b.add_force6(&f, 1.0, out);
+            }
+        }
+    }
+}
+
+/// `a·b` with eight independent partial sums: a plain `zip().sum()` is one dependent chain of
+/// additions (the compiler may not reorder floating-point sums), latency-bound at ~4 cycles per
+/// term; eight lanes let it vectorise. The coupling rows (30–100 long) are the right-hand
+/// side's hot loop.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    debug_assert_eq!(a.len(), b.len());
+    let mut lanes = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..8 {
+            lanes[l] += x[l] * y[l];
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| x * y).sum();
+    (lanes[0] + lanes[4]) + (lanes[1] + lanes[5]) + (lanes[2] + lanes[6]) + (lanes[3] + lanes[7]) + tail
 }

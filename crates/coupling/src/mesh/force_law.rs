@@ -66,20 +66,15 @@ impl BacklashLaw {
         self.damping
     }
 
-    /// Changes the damping b (a damping sweep), N s/m.
     /// When the damping acts (SPEC §5: `always`, the paper's, or only in `contact`).
     pub fn damping_mode(&self) -> DampingMode {
         self.mode
     }
 
+    /// Changes the damping b (a damping sweep), N s/m.
     pub fn set_damping(&mut self, damping: f64) -> Result<(), CouplingError> {
         self.damping = non_negative("damping", damping)?;
         Ok(())
-    }
-
-    /// Damping mode.
-    pub fn mode(&self) -> DampingMode {
-        self.mode
     }
 
     /// The regime of a gearing deformation GD (m).
