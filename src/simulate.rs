@@ -6,6 +6,7 @@
 //! Architecture invariant: the integrator knows nothing of gears; this module is the adapter.
 
 use crate::condensed::gearbox::Gearbox;
+use crate::condensed::CouplingRow;
 use gearvib_coupling::mesh::{MeshRegime, PairSet};
 use gearvib_ode::{Options, Output, SolveError, Solver, SwitchAction, SwitchEvent, System};
 
@@ -110,11 +111,32 @@ impl System for GearboxSystem<'_> {
 /// Settings of a simulation.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct SimulationOptions {
+    /// Start time, s: a run continued from an earlier `final_state` starts where that one
+    /// ended, so the transmission error, Cai's stiffness and the cage keep their phase.
+    pub t_start: f64,
     pub t_end: f64,
     pub rtol: f64,
     pub atol: f64,
     /// Output points per mesh period of the first mesh.
     pub points_per_mesh_period: usize,
+    /// Linear functionals of the displacement recorded on the output grid (e.g. one DOF of a
+    /// node, in physical units: a row of the modal matrix).
+    #[serde(skip)]
+    pub probes: Vec<CouplingRow>,
+}
+
+impl Default for SimulationOptions {
+    /// From t = 0, tolerances 1e-8 / 1e-12, 20 points per mesh period; `t_end` must be set.
+    fn default() -> Self {
+        SimulationOptions {
+            t_start: 0.0,
+            t_end: 0.0,
+            rtol: 1e-8,
+            atol: 1e-12,
+            points_per_mesh_period: 20,
+            probes: Vec::new(),
+        }
+    }
 }
 
 /// Time courses on the output grid.
@@ -125,6 +147,10 @@ pub struct Simulation {
     pub gearing_deformation: Vec<Vec<f64>>,
     /// Normal force of every mesh, N.
     pub mesh_force: Vec<Vec<f64>>,
+    /// Force of every rolling bearing on its inner race (x, y, z), N: `bearing_force[b][c][i]`.
+    pub bearing_force: Vec<[Vec<f64>; 3]>,
+    /// The probes of the options at every output time.
+    pub probe_values: Vec<Vec<f64>>,
     pub regime_entries: Vec<[u64; 3]>,
     pub mesh_switches: u64,
     /// Located mesh switches: (time s, mesh, function) with function 0 for GD = 0 and 1 for
@@ -139,7 +165,7 @@ pub struct Simulation {
     pub final_state: Vec<f64>,
 }
 
-/// Integrate the gearbox from `y0` at t = 0 to `options.t_end`.
+/// Integrate the gearbox from `y0` at `options.t_start` to `options.t_end`.
 pub fn simulate(gearbox: &Gearbox, y0: &[f64], options: &SimulationOptions) -> Simulation {
     simulate_with_progress(gearbox, y0, options, &mut |_| {})
 }
@@ -153,9 +179,10 @@ pub fn simulate_with_progress(
 ) -> Simulation {
     let period = gearbox.meshes.first().map_or(1e-3, |m| m.mesh.period());
     let dt = period / options.points_per_mesh_period.max(1) as f64;
-    let n = (options.t_end / dt).floor() as usize + 1;
-    let grid: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
-    let mut system = GearboxSystem::new(gearbox, 0.0, y0);
+    let t0 = options.t_start;
+    let n = ((options.t_end - t0) / dt).floor().max(0.0) as usize + 1;
+    let grid: Vec<f64> = (0..n).map(|i| t0 + i as f64 * dt).collect();
+    let mut system = GearboxSystem::new(gearbox, t0, y0);
     let opts = Options {
         rtol: gearvib_ode::Tolerance::Scalar(options.rtol),
         atol: gearvib_ode::Tolerance::Scalar(options.atol),
@@ -166,7 +193,7 @@ pub fn simulate_with_progress(
     let (result, stats, final_state) = match Solver::new(&system, opts) {
         Ok(mut solver) => {
             let result = solver
-                .init(0.0, y0)
+                .init(t0, y0)
                 .and_then(|_| solver.integrate_observed(&mut system, options.t_end, &mut output, &mut observer));
             (result, solver.stats(), solver.y().to_vec())
         }
@@ -178,13 +205,26 @@ pub fn simulate_with_progress(
     let meshes = gearbox.meshes.len();
     let mut gd = vec![Vec::with_capacity(count); meshes];
     let mut force = vec![Vec::with_capacity(count); meshes];
+    let mut bearing_force: Vec<[Vec<f64>; 3]> =
+        gearbox.bearings.iter().map(|_| std::array::from_fn(|_| Vec::with_capacity(count))).collect();
+    let mut probe_values = vec![Vec::with_capacity(count); options.probes.len()];
     let m = gearbox.size();
     for (i, &t) in traj.t.iter().enumerate() {
         let y = &traj.y[i * dim..(i + 1) * dim];
+        let (x, v) = y.split_at(m);
         for (k, mc) in gearbox.meshes.iter().enumerate() {
-            let e = mc.mesh.evaluate(t, mc.row.value(&y[..m]), mc.row.value(&y[m..]));
+            let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
             gd[k].push(e.gearing_deformation);
             force[k].push(e.force);
+        }
+        for (b, out) in gearbox.bearings.iter().zip(&mut bearing_force) {
+            let f = b.force(t, x, v);
+            for c in 0..3 {
+                out[c].push(f[c]);
+            }
+        }
+        for (p, out) in options.probes.iter().zip(&mut probe_values) {
+            out.push(p.value(x));
         }
     }
     let mesh_events: Vec<(f64, usize, usize)> =
@@ -194,6 +234,8 @@ pub fn simulate_with_progress(
         t: traj.t.clone(),
         gearing_deformation: gd,
         mesh_force: force,
+        bearing_force,
+        probe_values,
         regime_entries: system.regime_entries.clone(),
         mesh_switches,
         mesh_events,

@@ -139,6 +139,18 @@ fn demo_runs_without_files() {
     let s = json(&dir.join("summary.json"));
     assert_eq!(s["command"], "simulate");
     assert_eq!(s["results"]["completed"], true);
+    // The three operating points show the three regimes of G1 (over the second half of the
+    // run, after the start from the static state).
+    for (sub, regime) in [
+        ("", "constant mesh"),
+        ("interruption", "mesh interruption (single-sided impacts)"),
+        ("inverse-mesh", "inverse mesh (double-sided impacts)"),
+    ] {
+        let s = json(&dir.join(sub).join("summary.json"));
+        assert_eq!(s["results"]["meshes"][0]["mesh"], "G1");
+        assert_eq!(s["results"]["meshes"][0]["regime"], regime, "{sub}");
+        assert!(dir.join(sub).join("bearing_forces.png").exists());
+    }
 }
 
 /// `gearvib simulate` writes time courses, plots and a summary with regimes and counters.
@@ -172,6 +184,49 @@ fn simulate_writes_time_courses_and_summary() {
     assert_eq!(r["meshes"].as_array().unwrap().len(), 2);
     let csv = std::fs::read_to_string(dir.join("time_courses.csv")).unwrap();
     assert!(csv.starts_with("t_s,gd_G1_m,force_G1_n,gd_G2_m,force_G2_n"));
+    // Bearing forces of all four bearings follow, then nothing (no --dof).
+    let header = csv.lines().next().unwrap();
+    assert!(header.ends_with("bearing_B4_fx_n,bearing_B4_fy_n,bearing_B4_fz_n"), "{header}");
+    assert!(dir.join("bearing_forces.png").exists());
+}
+
+/// `--dof` records a node DOF in physical units; bad specifications are refused by name.
+#[test]
+fn simulate_records_requested_dofs() {
+    let dir = scratch("simulate-dof");
+    let cache = dir.join("cache");
+    let run = |dofs: &[&str]| {
+        let model = example("reference-gearbox.toml");
+        let mut args = vec!["simulate", model.as_str(), "--t-end", "0.002"];
+        for d in dofs {
+            args.extend(["--dof", d]);
+        }
+        args.extend(["--cache", cache.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        let refs: Vec<&str> = args.iter().map(|a| a.as_str()).collect();
+        gearvib(&refs)
+    };
+    let out = run(&["driving:7:uy", "driven:14:rz"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("time_courses.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(header[header.len() - 2..], ["dof_driving_7_uy_m", "dof_driven_14_rz_rad"]);
+    assert!(dir.join("dofs.png").exists());
+    // A static twist of a few mrad at the brake end, a lateral deflection of microns.
+    let last: Vec<f64> = csv.lines().nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let (uy, rz) = (last[last.len() - 2], last[last.len() - 1]);
+    assert!(uy.abs() < 1e-4 && rz.abs() > 1e-5 && rz.abs() < 0.05, "uy {uy}, rz {rz}");
+    for (bad, says) in [
+        ("driving:7", "is not one of"),
+        ("nowhere:1:ux", "no shaft or body `nowhere`"),
+        ("driving:99:ux", "has no DOF ux at node 99"),
+        ("housing:B1:ux", "housing"),
+    ] {
+        let out = run(&[bad]);
+        assert_eq!(out.status.code(), Some(1), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says) && !err.contains("panicked"), "{bad}: {err}");
+    }
 }
 
 #[test]

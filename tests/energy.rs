@@ -221,7 +221,8 @@ fn run(case: &Case, rtol: f64, atol: f64) -> Run {
     let t_end = PERIODS * 2.0 * PI / case.torsional_omega();
     // `simulate` starts every call at t = 0; harmless here, the system is autonomous (constant
     // stiffness, no transmission error).
-    let options = SimulationOptions { t_end: t_end / CHUNKS as f64, rtol, atol, points_per_mesh_period: 4 };
+    let options =
+        SimulationOptions { t_end: t_end / CHUNKS as f64, rtol, atol, points_per_mesh_period: 4, ..Default::default() };
     let start = std::time::Instant::now();
     let mut r = Run { drift: 0.0, switches: [0; 2], gd: (f64::INFINITY, f64::NEG_INFINITY), steps: 0, seconds: 0.0 };
     for _ in 0..CHUNKS {

@@ -419,6 +419,7 @@ fn gearvib_sweep(grid: &[f64], fa: f64) -> Vec<Response> {
                 rtol: 1e-10,
                 atol: 1e-16,
                 points_per_mesh_period: POINTS,
+                ..Default::default()
             };
             let sim = simulate(&gearbox, &y0, &options);
             assert!(sim.error.is_none(), "Ω̄ = {w}: {:?}", sim.error);

@@ -142,7 +142,13 @@ fn linear_limit_matches_the_frequency_response() {
     let mut y0 = vec![0.0; 2 * m];
     y0[..m].copy_from_slice(&state.x);
     let periods = 500.0;
-    let options = SimulationOptions { t_end: periods * period, rtol: 1e-10, atol: 1e-16, points_per_mesh_period: 32 };
+    let options = SimulationOptions {
+        t_end: periods * period,
+        rtol: 1e-10,
+        atol: 1e-16,
+        points_per_mesh_period: 32,
+        ..Default::default()
+    };
     let sim = simulate(&gearbox, &y0, &options);
     assert!(sim.error.is_none(), "{:?}", sim.error);
     // Least-squares fit GD ≈ g₀ + s sin Ωt + q cos Ωt over the last 20 of 500 mesh periods

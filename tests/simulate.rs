@@ -18,7 +18,8 @@ fn reference_gearbox_runs_from_its_static_state_and_stays_bounded() {
     let mut y0 = vec![0.0; 2 * m];
     y0[..m].copy_from_slice(&state.x);
     let t_end = 20.0 * gearbox.meshes[0].mesh.period();
-    let options = SimulationOptions { t_end, rtol: 1e-8, atol: 1e-12, points_per_mesh_period: 20 };
+    let options =
+        SimulationOptions { t_end, rtol: 1e-8, atol: 1e-12, points_per_mesh_period: 20, ..Default::default() };
     let start = std::time::Instant::now();
     let sim = simulate(&gearbox, &y0, &options);
     let wall = start.elapsed().as_secs_f64();
@@ -179,7 +180,13 @@ fn free_flight_across_the_backlash_is_located_at_the_analytic_time() {
     let sim = simulate(
         &gearbox,
         &y0,
-        &SimulationOptions { t_end: 1.5 * t_star, rtol: 1e-10, atol: 1e-16, points_per_mesh_period: 4 },
+        &SimulationOptions {
+            t_end: 1.5 * t_star,
+            rtol: 1e-10,
+            atol: 1e-16,
+            points_per_mesh_period: 4,
+            ..Default::default()
+        },
     );
     assert!(sim.error.is_none(), "{:?}", sim.error);
     let first = sim.mesh_events.iter().find(|e| e.1 == *k).expect("a G2 switch");
@@ -215,8 +222,11 @@ fn gearing_deformation_converges_as_the_tolerance_tightens() {
     y0[..m].copy_from_slice(&state.x);
     let t_end = 20.0 * gearbox.meshes[0].mesh.period();
     let run = |rtol: f64| {
-        let sim =
-            simulate(&gearbox, &y0, &SimulationOptions { t_end, rtol, atol: rtol * 1e-6, points_per_mesh_period: 8 });
+        let sim = simulate(
+            &gearbox,
+            &y0,
+            &SimulationOptions { t_end, rtol, atol: rtol * 1e-6, points_per_mesh_period: 8, ..Default::default() },
+        );
         assert!(sim.error.is_none(), "{:?}", sim.error);
         (sim.gearing_deformation.iter().map(|g| *g.last().unwrap()).collect::<Vec<f64>>(), sim.mesh_switches)
     };
@@ -236,4 +246,51 @@ fn gearing_deformation_converges_as_the_tolerance_tightens() {
         assert!(*e < 1e3 * tol * scale, "tol {tol}: error {e:e}");
     }
     assert!(errors[1] < errors[0] / 10.0 && errors[2] < errors[1] / 10.0, "{errors:?}");
+}
+
+/// Bearing forces in the simulation output: at the static state (t = 0, at rest) the rolling
+/// bearings of the driving shaft carry exactly the G1 mesh force on the pinion (G2's free gear
+/// sits inside its backlash and carries none). The shafts are free-free subsystems, so a rigid
+/// translation lies in their modal basis and the balance holds to the static residual
+/// (≤ 1e-6 of the load), checked at 1e-5 of the mesh force.
+#[test]
+fn bearing_forces_balance_the_static_mesh_force_on_the_driving_shaft() {
+    let model =
+        Model::from_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap();
+    let cache = ModeCache::new(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
+    let (gearbox, state) =
+        Gearbox::from_model(&model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) })
+            .unwrap();
+    let m = gearbox.size();
+    let mut y0 = vec![0.0; 2 * m];
+    y0[..m].copy_from_slice(&state.x);
+    let t_end = gearbox.meshes[0].mesh.period();
+    let sim = simulate(&gearbox, &y0, &SimulationOptions { t_end, ..Default::default() });
+    assert!(sim.error.is_none());
+    assert_eq!(sim.mesh_force[1][0], 0.0, "G2 carries no static load");
+    // The static mesh force k̄·GD: the simulated force at t = 0 also holds −bΔ̇(0), the mesh
+    // damping acting on the transmission error's rate (3.5 % here), which the bearings do not
+    // feel yet.
+    let g1 = &gearbox.meshes[0].mesh;
+    let f_mesh = g1.mean_stiffness() * sim.gearing_deformation[0][0];
+    let rate = g1.transmission_error().rate(0.0);
+    assert!((sim.mesh_force[0][0] - (f_mesh - g1.law().damping() * rate)).abs() < 1e-9 * f_mesh);
+    let delta = gearbox.meshes[0].mesh.geometry().delta_driving();
+    let driving = gearbox.bearings[0].inner.block;
+    let mut sum = [0.0; 3];
+    let mut count = 0;
+    for (b, f) in gearbox.bearings.iter().zip(&sim.bearing_force) {
+        if b.inner.block == driving {
+            count += 1;
+            for c in 0..3 {
+                sum[c] += f[c][0];
+            }
+        }
+    }
+    assert_eq!(count, 2, "B1 and B2 carry the driving shaft");
+    for c in 0..3 {
+        // The mesh pushes the pinion with −F·δ (translations); the bearings hold it.
+        let balance = sum[c] - f_mesh * delta[c];
+        assert!(balance.abs() < 1e-5 * f_mesh, "component {c}: bearings {sum:?}, mesh {f_mesh} N × {delta:?}");
+    }
 }

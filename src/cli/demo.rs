@@ -25,24 +25,35 @@ pub struct DemoArgs {
 pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     let gearbox = Model::from_toml_str(GEARBOX_MODEL, "<built-in demo: examples/reference-gearbox.toml>")
         .map_err(CliError::Model)?;
-    say!("gearvib demo 1/2: {} at 2300 rpm, Δφ = 0.03 rad", gearbox.description.as_deref().unwrap_or(&gearbox.name));
-    super::simulate::run_model(
-        &gearbox,
-        None,
-        super::simulate::Overrides {
-            rpm: Some(2300.0),
-            load: Some(0.03),
-            t_end: Some(args.t_end),
-            ..Default::default()
-        },
-        40,
-        &args.out,
-        args.cache.cache(),
-    )?;
+    // Three operating points of the reference gearbox, one per mesh regime of G1 (what each
+    // shows is checked in tests/cli.rs and named in docs/reference-gearbox.md). G2's free gear
+    // rattles at all of them: interruption and inverse mesh.
+    let points = [
+        ("", 2300.0, 0.03, "the paper's load: G1 in constant mesh"),
+        ("interruption", 2300.0, 0.002, "light load: G1 loses contact (mesh interruption)"),
+        ("inverse-mesh", 3500.0, 0.001, "very light load: G1 strikes the back flanks (inverse mesh)"),
+    ];
+    for (k, (dir, rpm, load, what)) in points.iter().enumerate() {
+        say!("gearvib demo {}/4: reference gearbox at {rpm} rpm, Δφ = {load} rad — {what}", k + 1);
+        super::simulate::run_model(
+            &gearbox,
+            None,
+            super::simulate::Overrides {
+                rpm: Some(*rpm),
+                load: Some(*load),
+                t_end: Some(args.t_end),
+                ..Default::default()
+            },
+            40,
+            &[],
+            &args.out.join(dir),
+            args.cache.cache(),
+        )?;
+    }
 
     let rotor =
         Model::from_toml_str(ROTOR_MODEL, "<built-in demo: examples/friswell-5.9.1.toml>").map_err(CliError::Model)?;
-    say!("gearvib demo 2/2: {}", rotor.description.as_deref().unwrap_or(&rotor.name));
+    say!("gearvib demo 4/4: {}", rotor.description.as_deref().unwrap_or(&rotor.name));
     let count = rotor.analysis.modes;
     let modes = super::modes::compute(&rotor, count)?;
     super::modes::print(&modes);
@@ -50,7 +61,8 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     super::modes::write(&rotor_dir.join("modes"), &rotor, None, count, &modes, None)?;
     analyse(&rotor, None, None, &Sweep { start: 0.0, stop: 10_000.0, count: 101 }, 8, &rotor_dir)?;
     say!(
-        "demo results are in {}/ (gearing_deformation.png, time_courses.csv, summary.json; rotor/campbell.png)",
+        "demo results are in {}/ (constant mesh: gearing_deformation.png, bearing_forces.png, time_courses.csv, \
+         summary.json; the same in interruption/ and inverse-mesh/; rotor/campbell.png)",
         args.out.display()
     );
     Ok(())

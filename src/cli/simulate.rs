@@ -2,6 +2,7 @@
 
 use super::{load_model, CliError};
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
+use gearvib::condensed::CouplingRow;
 use gearvib::model::Model;
 use gearvib::simulate::{simulate_with_progress, Simulation, SimulationOptions};
 use gearvib_output::{write_summary, Color, Figure, Legend, Panel, Series, Table};
@@ -30,7 +31,13 @@ pub struct SimulateArgs {
     /// Output points per mesh period of the first mesh.
     #[arg(long, default_value_t = 40)]
     pub points_per_period: usize,
-    /// Folder for time_courses.csv/.npy, gearing_deformation.png/.svg and summary.json.
+    /// Also record one DOF of a shaft or body node, `<subsystem>:<node>:<component>` with the
+    /// component one of ux, uy, uz (m) or rx, ry, rz (rad), e.g. `driving:7:uy`; repeatable.
+    #[arg(long = "dof", value_name = "NODE:COMPONENT")]
+    pub dofs: Vec<String>,
+    /// Folder for time_courses.csv/.npy (GD and force of every mesh, force of every rolling
+    /// bearing, requested DOFs), gearing_deformation.png/.svg, bearing_forces.png/.svg,
+    /// dofs.png/.svg (with --dof) and summary.json.
     #[arg(long, default_value = "gearvib-out/simulate")]
     pub out: PathBuf,
     #[command(flatten)]
@@ -54,10 +61,14 @@ struct MeshResult {
     backlash: f64,
     gd_min: f64,
     gd_max: f64,
+    /// GD range over the second half of the run (after the start from the static state).
+    gd_min_second_half: f64,
+    gd_max_second_half: f64,
     /// Switches into normal mesh, interruption and inverse mesh.
     entries_normal: u64,
     entries_interruption: u64,
     entries_inverse: u64,
+    /// The regime over the second half of the run.
     regime: &'static str,
 }
 
@@ -77,9 +88,9 @@ struct Results {
 }
 
 fn regime_name(r: &MeshResult) -> &'static str {
-    if r.entries_inverse > 0 || r.gd_min <= -r.backlash {
+    if r.gd_min_second_half <= -r.backlash {
         "inverse mesh (double-sided impacts)"
-    } else if r.entries_interruption > 0 || r.gd_min <= 0.0 {
+    } else if r.gd_min_second_half <= 0.0 {
         "mesh interruption (single-sided impacts)"
     } else {
         "constant mesh"
@@ -96,12 +107,42 @@ pub struct Overrides {
     pub atol: Option<f64>,
 }
 
+const COMPONENTS: [&str; 6] = ["ux", "uy", "uz", "rx", "ry", "rz"];
+
+/// A requested DOF: its column name and the row of the modal matrix that gives it.
+fn dof_probe(model: &Model, gearbox: &Gearbox, spec: &str) -> Result<(String, CouplingRow), CliError> {
+    let bad = |why: String| CliError::Usage(format!("--dof {spec}: {why}"));
+    let (node, component) =
+        spec.rsplit_once(':').ok_or_else(|| bad("expected <subsystem>:<node>:<component>".into()))?;
+    let c = COMPONENTS
+        .iter()
+        .position(|&n| n == component)
+        .ok_or_else(|| bad(format!("component `{component}` is not one of {}", COMPONENTS.join(", "))))?;
+    let (name, k) = node.rsplit_once(':').ok_or_else(|| bad("expected <subsystem>:<node>:<component>".into()))?;
+    let k: usize = k.parse().map_err(|_| bad(format!("node `{k}` is not a node index")))?;
+    let index = model.subsystem_index(name).ok_or_else(|| {
+        bad(format!("no shaft or body `{name}` (the model has {})", model.subsystem_names().join(", ")))
+    })?;
+    let subsystems = gearvib::subsystem::from_model::build_subsystems(model);
+    let sub = subsystems.get(index).ok_or_else(|| {
+        bad(format!("`{name}` is the housing; DOFs are recorded on shaft and body nodes only (for now)"))
+    })?;
+    let dof = sub.dof_index(k, c).ok_or_else(|| {
+        bad(format!("`{name}` has no DOF {component} at node {k} (it has {} nodes)", sub.node_count()))
+    })?;
+    let block = &gearbox.linear.blocks[index];
+    let row: Vec<f64> = (0..block.count()).map(|j| block.vectors[(dof, j)]).collect();
+    let unit = if c < 3 { "m" } else { "rad" };
+    Ok((format!("dof_{name}_{k}_{component}_{unit}"), CouplingRow { pieces: vec![(block.offset, row)] }))
+}
+
 /// Simulate and write every output; used by `simulate` and `demo`.
 pub fn run_model(
     model: &Model,
     model_file: Option<String>,
     overrides: Overrides,
     points: usize,
+    dofs: &[String],
     out: &Path,
     cache: Option<gearvib::modal::cache::ModeCache>,
 ) -> Result<(), CliError> {
@@ -134,7 +175,14 @@ pub fn run_model(
     let m = gearbox.size();
     let mut y0 = vec![0.0; 2 * m];
     y0[..m].copy_from_slice(&state.x);
-    let options = SimulationOptions { t_end, rtol, atol, points_per_mesh_period: points };
+    let mut names = Vec::new();
+    let mut probes = Vec::new();
+    for spec in dofs {
+        let (name, row) = dof_probe(&model, &gearbox, spec)?;
+        names.push(name);
+        probes.push(row);
+    }
+    let options = SimulationOptions { t_end, rtol, atol, points_per_mesh_period: points, probes, ..Default::default() };
     let sim_start = std::time::Instant::now();
     // Progress on the terminal (not when stderr is redirected): percent of t_end, at most
     // every 2 %.
@@ -155,19 +203,24 @@ pub fn run_model(
     let wall = sim_start.elapsed().as_secs_f64();
     let reached = sim.t.last().copied().unwrap_or(0.0);
 
-    write_outputs(out, &gearbox, &sim)?;
+    write_outputs(out, &gearbox, &sim, &names)?;
     let meshes: Vec<MeshResult> = gearbox
         .meshes
         .iter()
         .zip(&sim.gearing_deformation)
         .zip(&sim.regime_entries)
         .map(|((mc, gd), entries)| {
-            let (lo, hi) = gd.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let range =
+                |g: &[f64]| g.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let (lo, hi) = range(gd);
+            let (lo2, hi2) = range(&gd[gd.len() / 2..]);
             let mut r = MeshResult {
                 mesh: mc.name.clone(),
                 backlash: mc.mesh.law().backlash(),
                 gd_min: lo,
                 gd_max: hi,
+                gd_min_second_half: lo2,
+                gd_max_second_half: hi2,
                 entries_normal: entries[0],
                 entries_interruption: entries[1],
                 entries_inverse: entries[2],
@@ -178,7 +231,15 @@ pub fn run_model(
         })
         .collect();
     for r in &meshes {
-        say!("mesh {}: GD in [{:.3}, {:.3}] µm — {}", r.mesh, r.gd_min * 1e6, r.gd_max * 1e6, r.regime);
+        say!(
+            "mesh {}: GD in [{:.3}, {:.3}] µm, second half [{:.3}, {:.3}] µm — {}",
+            r.mesh,
+            r.gd_min * 1e6,
+            r.gd_max * 1e6,
+            r.gd_min_second_half * 1e6,
+            r.gd_max_second_half * 1e6,
+            r.regime
+        );
     }
     let results = Results {
         condensed_size: m,
@@ -221,11 +282,19 @@ pub fn run_model(
     Ok(())
 }
 
-fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation) -> Result<(), CliError> {
+fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[String]) -> Result<(), CliError> {
     let mut table = Table::new().with_column("t_s", sim.t.clone());
     for (mc, (gd, f)) in gearbox.meshes.iter().zip(sim.gearing_deformation.iter().zip(&sim.mesh_force)) {
         table.push_column(format!("gd_{}_m", mc.name), gd.clone());
         table.push_column(format!("force_{}_n", mc.name), f.clone());
+    }
+    for (b, f) in gearbox.bearings.iter().zip(&sim.bearing_force) {
+        for (axis, values) in ["x", "y", "z"].iter().zip(f) {
+            table.push_column(format!("bearing_{}_f{axis}_n", b.name), values.clone());
+        }
+    }
+    for (name, values) in dof_names.iter().zip(&sim.probe_values) {
+        table.push_column(name.clone(), values.clone());
     }
     table.write_csv(out.join("time_courses.csv"))?;
     table.write_npy(out.join("time_courses.npy"))?;
@@ -251,6 +320,43 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation) -> Result<(), 
         .collect();
     Figure::panels("Time course of the gearing deformation (cf. the paper's Figs. 9 and 10)", "time [ms]", panels)
         .write_all(out, "gearing_deformation")?;
+    if !gearbox.bearings.is_empty() {
+        let panels = gearbox
+            .bearings
+            .iter()
+            .zip(&sim.bearing_force)
+            .map(|(b, f)| {
+                let mut panel = Panel::new(format!("{} [kN]", b.name)).with_legend(Legend::Outside);
+                for (c, (axis, values)) in ["x", "y", "z"].iter().zip(f).enumerate() {
+                    // The axial force of a radial bearing is zero: no empty line.
+                    if values.iter().any(|v| *v != 0.0) {
+                        let kn = values.iter().map(|v| v * 1e-3).collect();
+                        panel = panel.with_series(Series::line(format!("F{axis}"), t_ms.clone(), kn, Color::cycle(c)));
+                    }
+                }
+                panel
+            })
+            .collect();
+        Figure::panels("Forces of the rolling bearings on their shafts", "time [ms]", panels)
+            .write_all(out, "bearing_forces")?;
+    }
+    if !dof_names.is_empty() {
+        let panels = dof_names
+            .iter()
+            .zip(&sim.probe_values)
+            .map(|(name, values)| {
+                let (scale, unit) = if name.ends_with("_m") { (1e6, "µm") } else { (1e3, "mrad") };
+                let label = name.trim_start_matches("dof_").rsplit_once('_').map_or(name.as_str(), |(a, _)| a);
+                Panel::new(format!("{label} [{unit}]")).with_series(Series::line(
+                    label.to_string(),
+                    t_ms.clone(),
+                    values.iter().map(|v| v * scale).collect(),
+                    Color::Blue,
+                ))
+            })
+            .collect();
+        Figure::panels("Requested degrees of freedom", "time [ms]", panels).write_all(out, "dofs")?;
+    }
     Ok(())
 }
 
@@ -261,6 +367,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         Some(args.model.display().to_string()),
         Overrides { rpm: args.rpm, load: args.load, t_end: args.t_end, rtol: args.rtol, atol: args.atol },
         args.points_per_period,
+        &args.dofs,
         &args.out,
         args.cache.cache(),
     )

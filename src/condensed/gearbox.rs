@@ -112,6 +112,17 @@ impl BearingCoupling {
         [ui[0] - uo[0], ui[1] - uo[1], ui[2] - uo[2]]
     }
 
+    /// The full law on the inner race: Hertz contact of every element plus the damping
+    /// B_B Δ̇ (eq. 4), N.
+    pub fn force(&self, t: f64, x: &[f64], v: &[f64]) -> [f64; 3] {
+        let (delta, rate) = (self.relative_displacement(x), self.relative_displacement(v));
+        let mut f = self.bearing.force(t, &delta);
+        for (fi, row) in f.iter_mut().zip(&self.linear_damping) {
+            *fi -= row[0] * rate[0] + row[1] * rate[1] + row[2] * rate[2];
+        }
+        f
+    }
+
     /// Adds the force `f` on the inner race (and −f on the outer race) as generalised forces.
     fn add_force(&self, f: [f64; 3], out: &mut [f64]) {
         self.inner.add_translation_force(f, 1.0, out);
@@ -415,12 +426,7 @@ impl Gearbox {
     /// Every rolling bearing's full law, Hertz contact plus its damping B_B Δ̇.
     fn add_bearing_laws(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
         for b in &self.bearings {
-            let (delta, rate) = (b.relative_displacement(x), b.relative_displacement(v));
-            let mut f = b.bearing.force(t, &delta);
-            for (fi, row) in f.iter_mut().zip(&b.linear_damping) {
-                *fi -= row[0] * rate[0] + row[1] * rate[1] + row[2] * rate[2];
-            }
-            b.add_force(f, out);
+            b.add_force(b.force(t, x, v), out);
         }
     }
 
