@@ -1,7 +1,8 @@
 //! Benchmark (not a test): the right-hand side of the condensed reference gearbox (m = 160:
 //! 30 + 30 shaft modes and 100 housing modes, 2 meshes, 4 bearings × 20 rollers) in µs per
 //! evaluation, beside two bare dense m×m matrix-vector products (the floor of a dense linear
-//! part), and the same right-hand side through the dense operator. Run with
+//! part), the same right-hand side through the dense operator, and simulated seconds per
+//! wall-clock second of a 0.03 s run. Run with
 //! `cargo bench --bench rhs`.
 
 use faer::linalg::matmul::matmul;
@@ -9,6 +10,7 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::modal::cache::ModeCache;
 use gearvib::model::Model;
+use gearvib::simulate::{simulate, SimulationOptions};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
@@ -34,27 +36,35 @@ fn main() {
     for k in 0..1000 {
         gearbox.rhs(1e-6 * k as f64, &y, &mut dy);
     }
-    let t0 = Instant::now();
-    for k in 0..n {
+    // Each figure is the best of 7 rounds: this is a shared 2-core machine, and the minimum is
+    // the figure least disturbed by other work.
+    let best = |f: &mut dyn FnMut(usize)| {
+        (0..7)
+            .map(|_| {
+                let t0 = Instant::now();
+                for k in 0..n / 4 {
+                    f(k);
+                }
+                t0.elapsed().as_secs_f64() / (n / 4) as f64 * 1e6
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let rhs_us = best(&mut |k| {
         gearbox.rhs(black_box(1e-6 * k as f64), black_box(&y), &mut dy);
         black_box(&dy);
-    }
-    let rhs_us = t0.elapsed().as_secs_f64() / n as f64 * 1e6;
+    });
     // The same function through the assembled dense operator (the textbook form of eq. 14).
-    let t0 = Instant::now();
-    for k in 0..n {
+    let dense_us = best(&mut |k| {
         gearbox.rhs_dense(black_box(1e-6 * k as f64), black_box(&y), &mut dy);
         black_box(&dy);
-    }
-    let dense_us = t0.elapsed().as_secs_f64() / n as f64 * 1e6;
+    });
 
     let a = Mat::<f64>::from_fn(m, m, |i, j| ((i * 7 + j * 3) % 11) as f64);
     let b = Mat::<f64>::from_fn(m, m, |i, j| ((i * 5 + j) % 13) as f64);
     let x = y[..m].to_vec();
     let v = y[m..].to_vec();
     let mut out = vec![0.0; m];
-    let t1 = Instant::now();
-    for _ in 0..n {
+    let floor_us = best(&mut |_| {
         let mut o = MatMut::from_column_major_slice_mut(&mut out, m, 1);
         matmul(
             o.as_mut(),
@@ -66,8 +76,7 @@ fn main() {
         );
         matmul(o.as_mut(), Accum::Add, b.as_ref(), MatRef::from_column_major_slice(black_box(&v), m, 1), 1.0, Par::Seq);
         black_box(&out);
-    }
-    let floor_us = t1.elapsed().as_secs_f64() / n as f64 * 1e6;
+    });
     let rollers: usize = gearbox.bearings.iter().map(|b| b.bearing.element_count()).sum();
     println!(
         "reference gearbox: m = {m}, {} meshes, {} bearings ({rollers} rolling elements)",
@@ -77,4 +86,27 @@ fn main() {
     println!("right-hand side (structured): {rhs_us:.2} µs per evaluation");
     println!("right-hand side through the dense K and D: {dense_us:.2} µs per evaluation");
     println!("two dense {m}×{m} matrix-vector products: {floor_us:.2} µs  (ratio {:.2})", rhs_us / floor_us);
+
+    // Simulated seconds per wall-clock second: 0.03 s from the static state at the model's
+    // operating point and tolerances, every switch located.
+    let mut y0 = vec![0.0; 2 * m];
+    y0[..m].copy_from_slice(&state.x);
+    let options = SimulationOptions {
+        t_end: 0.03,
+        rtol: model.analysis.rtol,
+        atol: model.analysis.atol,
+        ..Default::default()
+    };
+    let t2 = Instant::now();
+    let sim = simulate(&gearbox, &y0, &options);
+    let wall = t2.elapsed().as_secs_f64();
+    assert!(sim.error.is_none(), "{:?}", sim.error);
+    println!(
+        "simulation: {:.3} simulated s per wall s (0.03 s in {wall:.2} s: {} steps, {} RHS, {} mesh and {} bearing switches)",
+        0.03 / wall,
+        sim.steps,
+        sim.rhs_evaluations,
+        sim.mesh_switches,
+        sim.bearing_switches
+    );
 }

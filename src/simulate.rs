@@ -159,6 +159,8 @@ pub struct Simulation {
     pub bearing_switches: u64,
     pub steps: u64,
     pub rhs_evaluations: u64,
+    /// The integrator's full counters (rejected steps, dense outputs, switching evaluations).
+    pub solver_stats: gearvib_ode::Stats,
     /// The error that ended the run early, if any (what was computed is kept).
     pub error: Option<SolveError>,
     /// Final state (to continue from).
@@ -188,6 +190,7 @@ pub fn simulate_with_progress(
         atol: gearvib_ode::Tolerance::Scalar(options.atol),
         ..Options::default()
     };
+
     let mut output = Output::grid(grid);
     let mut observer = |t: f64, _: &[f64]| progress(t);
     let (result, stats, final_state) = match Solver::new(&system, opts) {
@@ -242,6 +245,7 @@ pub fn simulate_with_progress(
         bearing_switches: system.bearing_switches,
         steps: stats.accepted,
         rhs_evaluations: stats.rhs_evals,
+        solver_stats: stats,
         error: result.err(),
         final_state,
     }

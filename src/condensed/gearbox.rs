@@ -115,7 +115,14 @@ impl BearingCoupling {
     /// The full law on the inner race: Hertz contact of every element plus the damping
     /// B_B Δ̇ (eq. 4), N.
     pub fn force(&self, t: f64, x: &[f64], v: &[f64]) -> [f64; 3] {
-        let (delta, rate) = (self.relative_displacement(x), self.relative_displacement(v));
+        let (mut delta, mut rate) = self.inner.translation_pair(x, v);
+        if let Some(o) = &self.outer {
+            let (d, r) = o.translation_pair(x, v);
+            for c in 0..3 {
+                delta[c] -= d[c];
+                rate[c] -= r[c];
+            }
+        }
         let mut f = self.bearing.force(t, &delta);
         for (fi, row) in f.iter_mut().zip(&self.linear_damping) {
             *fi -= row[0] * rate[0] + row[1] * rate[1] + row[2] * rate[2];

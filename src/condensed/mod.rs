@@ -94,6 +94,41 @@ impl Endpoint {
         }
     }
 
+    /// The translations of x and of v in one pass over the rows (the bearings need both).
+    #[inline]
+    pub fn translation_pair(&self, x: &[f64], v: &[f64]) -> ([f64; 3], [f64; 3]) {
+        let m = self.rows.ncols();
+        let (xs, vs) = (&x[self.offset..self.offset + m], &v[self.offset..self.offset + m]);
+        let (r0, r1, r2) = (self.row(0), self.row(1), self.row(2));
+        // Two lanes per sum (one SSE2 register each; six independent sums hide the addition
+        // latency, and 12 accumulators fit the 16 registers without spilling).
+        let mut acc = [[0.0f64; 2]; 6];
+        let chunks = m / 2;
+        for k in 0..chunks {
+            for l in 0..2 {
+                let j = 2 * k + l;
+                let (xj, vj) = (xs[j], vs[j]);
+                acc[0][l] += r0[j] * xj;
+                acc[1][l] += r1[j] * xj;
+                acc[2][l] += r2[j] * xj;
+                acc[3][l] += r0[j] * vj;
+                acc[4][l] += r1[j] * vj;
+                acc[5][l] += r2[j] * vj;
+            }
+        }
+        let mut sums: [f64; 6] = std::array::from_fn(|c| acc[c][0] + acc[c][1]);
+        for j in 2 * chunks..m {
+            let (xj, vj) = (xs[j], vs[j]);
+            sums[0] += r0[j] * xj;
+            sums[1] += r1[j] * xj;
+            sums[2] += r2[j] * xj;
+            sums[3] += r0[j] * vj;
+            sums[4] += r1[j] * vj;
+            sums[5] += r2[j] * vj;
+        }
+        ([sums[0], sums[1], sums[2]], [sums[3], sums[4], sums[5]])
+    }
+
     pub fn add_translation_force(&self, f: [f64; 3], scale: f64, out: &mut [f64]) {
         let m = self.rows.ncols();
         let (r0, r1, r2) = (self.row(0), self.row(1), self.row(2));
@@ -278,7 +313,7 @@ impl CondensedBuilder {
                 let dense = Mat::from_fn(n, n, |i, j| d[(i, j)] + omega0 * g[(i, j)]);
                 let off_diagonal = (0..n).any(|i| (0..n).any(|j| i != j && dense[(i, j)] != 0.0));
                 let damping = if off_diagonal {
-                    BlockDamping::Dense(dense)
+                    BlockDamping::Dense((0..n).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| dense[(i, j)]).collect())
                 } else {
                     BlockDamping::Diagonal((0..n).map(|i| dense[(i, i)]).collect())
                 };
@@ -343,7 +378,8 @@ impl CondensedBuilder {
 #[derive(Debug, Clone)]
 enum BlockDamping {
     Diagonal(Vec<f64>),
-    Dense(Mat<f64>),
+    /// Column-major n × n.
+    Dense(Vec<f64>),
 }
 
 #[derive(Debug, Clone)]
@@ -383,12 +419,10 @@ impl StructuredLinear {
                     }
                 }
                 BlockDamping::Dense(d) => {
-                    // Column-major: out −= Σ_j d[:, j] v_j.
-                    for (j, &vj) in vs.iter().enumerate() {
-                        if vj != 0.0 {
-                            for (oi, dij) in o.iter_mut().zip(d.col_as_slice(j)) {
-                                *oi -= dij * vj;
-                            }
+                    // Column-major: out −= Σ_j d[:, j] v_j (independent lanes: vectorises).
+                    for (col, &vj) in d.chunks_exact(n).zip(vs) {
+                        for (oi, dij) in o.iter_mut().zip(col) {
+                            *oi -= dij * vj;
                         }
                     }
                 }
@@ -416,7 +450,7 @@ impl StructuredLinear {
 /// additions (the compiler may not reorder floating-point sums), latency-bound at ~4 cycles per
 /// term; eight lanes let it vectorise. The coupling rows (30–100 long) are the right-hand
 /// side's hot loop.
-#[inline]
+#[inline(always)]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     debug_assert_eq!(a.len(), b.len());
     let mut lanes = [0.0f64; 8];
