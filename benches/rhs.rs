@@ -91,12 +91,8 @@ fn main() {
     // operating point and tolerances, every switch located.
     let mut y0 = vec![0.0; 2 * m];
     y0[..m].copy_from_slice(&state.x);
-    let options = SimulationOptions {
-        t_end: 0.03,
-        rtol: model.analysis.rtol,
-        atol: model.analysis.atol,
-        ..Default::default()
-    };
+    let options =
+        SimulationOptions { t_end: 0.03, rtol: model.analysis.rtol, atol: model.analysis.atol, ..Default::default() };
     let t2 = Instant::now();
     let sim = simulate(&gearbox, &y0, &options);
     let wall = t2.elapsed().as_secs_f64();

@@ -163,8 +163,9 @@ pub struct Simulation {
     pub solver_stats: gearvib_ode::Stats,
     /// The error that ended the run early, if any (what was computed is kept).
     pub error: Option<SolveError>,
-    /// Final state (to continue from).
+    /// Final state (to continue from) and its time, s (t_end unless the run stopped early).
     pub final_state: Vec<f64>,
+    pub final_time: f64,
 }
 
 /// Integrate the gearbox from `y0` at `options.t_start` to `options.t_end`.
@@ -181,9 +182,11 @@ pub fn simulate_with_progress(
 ) -> Simulation {
     let period = gearbox.meshes.first().map_or(1e-3, |m| m.mesh.period());
     let dt = period / options.points_per_mesh_period.max(1) as f64;
+    // The grid is k·dt in absolute time, so a continued run samples at the same instants as an
+    // uninterrupted one would (the 1e-9 keeps a start at an exact multiple of dt on it).
     let t0 = options.t_start;
-    let n = ((options.t_end - t0) / dt).floor().max(0.0) as usize + 1;
-    let grid: Vec<f64> = (0..n).map(|i| t0 + i as f64 * dt).collect();
+    let (first, last) = ((t0 / dt - 1e-9).ceil().max(0.0) as usize, (options.t_end / dt + 1e-9).floor() as usize);
+    let grid: Vec<f64> = (first..=last).map(|k| k as f64 * dt).filter(|&t| t >= t0 && t <= options.t_end).collect();
     let mut system = GearboxSystem::new(gearbox, t0, y0);
     let opts = Options {
         rtol: gearvib_ode::Tolerance::Scalar(options.rtol),
@@ -193,14 +196,14 @@ pub fn simulate_with_progress(
 
     let mut output = Output::grid(grid);
     let mut observer = |t: f64, _: &[f64]| progress(t);
-    let (result, stats, final_state) = match Solver::new(&system, opts) {
+    let (result, stats, final_state, final_time) = match Solver::new(&system, opts) {
         Ok(mut solver) => {
             let result = solver
                 .init(t0, y0)
                 .and_then(|_| solver.integrate_observed(&mut system, options.t_end, &mut output, &mut observer));
-            (result, solver.stats(), solver.y().to_vec())
+            (result, solver.stats(), solver.y().to_vec(), solver.t())
         }
-        Err(e) => (Err(e), Default::default(), y0.to_vec()),
+        Err(e) => (Err(e), Default::default(), y0.to_vec(), t0),
     };
     let traj = &output.grid_values;
     let dim = 2 * gearbox.size();
@@ -248,5 +251,6 @@ pub fn simulate_with_progress(
         solver_stats: stats,
         error: result.err(),
         final_state,
+        final_time,
     }
 }

@@ -305,3 +305,56 @@ fn condense_exports_matrices_rows_and_index() {
     let npy = std::fs::read(dir.join("stiffness.npy")).unwrap();
     assert!(String::from_utf8_lossy(&npy[..128]).contains("(160, 160,"));
 }
+
+/// `--continue DIR` starts where an earlier run ended (time, state, excitation phase): two runs
+/// of 4 ms end where one run of 8 ms ends, to the integrators' tolerance; a state of another
+/// size is refused by name.
+#[test]
+fn simulate_continues_from_an_earlier_run() {
+    let dir = scratch("simulate-continue");
+    let cache = dir.join("cache");
+    let run = |t_end: &str, out: &str, from: Option<&str>| {
+        let model = example("reference-gearbox.toml");
+        let (out, cache) = (dir.join(out), cache.to_str().unwrap().to_string());
+        let mut args = vec!["simulate", model.as_str(), "--t-end", t_end, "--rtol", "1e-10", "--atol", "1e-15"];
+        let from = from.map(|f| dir.join(f).to_str().unwrap().to_string());
+        if let Some(f) = &from {
+            args.extend(["--continue", f.as_str()]);
+        }
+        let out_s = out.to_str().unwrap().to_string();
+        args.extend(["--cache", cache.as_str(), "--out", out_s.as_str()]);
+        let o = gearvib(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let whole = run("0.008", "whole", None);
+    run("0.004", "first", None);
+    let second = run("0.004", "second", Some("first"));
+    let s = json(&second.join("summary.json"));
+    assert_eq!(s["settings"]["t_start"], 0.004);
+    assert!((s["results"]["t_reached"].as_f64().unwrap() - 0.008).abs() < 1e-15);
+    let last = |d: &Path| -> Vec<f64> {
+        let csv = std::fs::read_to_string(d.join("time_courses.csv")).unwrap();
+        csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect()
+    };
+    let (a, b) = (last(&whole), last(&second));
+    assert!((a[0] - b[0]).abs() < 1e-12, "same final time {} {}", a[0], b[0]);
+    // GD of G1 and G2 (columns 1 and 3), µm-sized: agreement to 1e-12 m is ~1e-6 relative, far
+    // above rtol 1e-10 but below anything a wrong phase or state would give (µm).
+    for col in [1, 3] {
+        assert!((a[col] - b[col]).abs() < 1e-12, "column {col}: {} vs {}", a[col], b[col]);
+    }
+    // A state of the wrong size.
+    let bad = dir.join("bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    std::fs::copy(dir.join("first/summary.json"), bad.join("summary.json")).unwrap();
+    gearvib_output::write_npy_vector(bad.join("final_state.npy"), &[1.0, 2.0, 3.0]).unwrap();
+    let model = example("reference-gearbox.toml");
+    let o = gearvib(&["simulate", &model, "--continue", bad.to_str().unwrap(), "--cache", cache.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("holds 3 values") && !err.contains("panicked"), "{err}");
+    let o = gearvib(&["simulate", &model, "--continue", "/nonexistent/run", "--no-cache"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/run/summary.json"));
+}

@@ -38,15 +38,18 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         super::simulate::run_model(
             &gearbox,
             None,
-            super::simulate::Overrides {
-                rpm: Some(*rpm),
-                load: Some(*load),
-                t_end: Some(args.t_end),
-                ..Default::default()
+            &super::simulate::Request {
+                overrides: super::simulate::Overrides {
+                    rpm: Some(*rpm),
+                    load: Some(*load),
+                    t_end: Some(args.t_end),
+                    ..Default::default()
+                },
+                points: 40,
+                dofs: &[],
+                continue_from: None,
+                out: &args.out.join(dir),
             },
-            40,
-            &[],
-            &args.out.join(dir),
             args.cache.cache(),
         )?;
     }

@@ -19,7 +19,8 @@ pub struct SimulateArgs {
     /// Static twist Δφ of the torsional couplings, rad [default: operating.load_twist].
     #[arg(long)]
     pub load: Option<f64>,
-    /// End time, s [default: the model's analysis.t_end].
+    /// Simulated time of this run, s [default: the model's analysis.t_end]; a continued run
+    /// (--continue) goes on for this long from where the earlier one ended.
     #[arg(long)]
     pub t_end: Option<f64>,
     /// Relative tolerance of the integrator [default: analysis.rtol].
@@ -37,22 +38,58 @@ pub struct SimulateArgs {
     pub dofs: Vec<String>,
     /// Folder for time_courses.csv/.npy (GD and force of every mesh, force of every rolling
     /// bearing, requested DOFs), gearing_deformation.png/.svg, bearing_forces.png/.svg,
-    /// dofs.png/.svg (with --dof) and summary.json.
+    /// dofs.png/.svg (with --dof), final_state.npy (for --continue) and summary.json.
     #[arg(long, default_value = "gearvib-out/simulate")]
     pub out: PathBuf,
+    /// Continue from the final state of an earlier run (its output folder, which holds
+    /// final_state.npy and summary.json): start at its end time and state instead of the static
+    /// state. The model may differ in speed, load or damping (a sweep step) but must condense
+    /// to the same size.
+    #[arg(long = "continue", value_name = "DIR")]
+    pub continue_from: Option<PathBuf>,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+}
+
+/// The end time and final state of an earlier run in `dir`.
+fn earlier_run(dir: &Path, dim: usize) -> Result<(f64, Vec<f64>), CliError> {
+    let summary_path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&summary_path)
+        .map_err(|e| CliError::Usage(format!("--continue: cannot read {}: {e}", summary_path.display())))?;
+    let summary: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| CliError::Usage(format!("--continue: {} is not JSON: {e}", summary_path.display())))?;
+    let t = summary["results"]["t_reached"].as_f64().filter(|t| t.is_finite()).ok_or_else(|| {
+        CliError::Usage(format!(
+            "--continue: {} has no results.t_reached (not a simulate run?)",
+            summary_path.display()
+        ))
+    })?;
+    let state_path = dir.join("final_state.npy");
+    let y = gearvib_output::read_npy_vector(&state_path).map_err(|e| CliError::Usage(format!("--continue: {e}")))?;
+    if y.len() != dim {
+        return Err(CliError::Usage(format!(
+            "--continue: {} holds {} values, this model's state has {dim} (2 × the condensed size): not the same model",
+            state_path.display(),
+            y.len()
+        )));
+    }
+    if y.iter().any(|v| !v.is_finite()) {
+        return Err(CliError::Usage(format!("--continue: {} holds non-finite values", state_path.display())));
+    }
+    Ok((t, y))
 }
 
 #[derive(Debug, Serialize)]
 struct Settings {
     speed_rpm: f64,
     load_twist: f64,
+    t_start: f64,
     t_end: f64,
     rtol: f64,
     atol: f64,
     points_per_mesh_period: usize,
     method: &'static str,
+    continued_from: Option<String>,
 }
 
 #[derive(Debug, Serialize)]
@@ -80,6 +117,9 @@ struct Results {
     rejected_steps: u64,
     rhs_evaluations: u64,
     switching_evaluations: u64,
+    /// The time the run reached (t_end unless it stopped early), s; its state is in
+    /// final_state.npy ([x; ẋ] in condensed coordinates), ready for --continue.
+    t_reached: f64,
     mesh_switches: u64,
     bearing_switches: u64,
     wall_seconds: f64,
@@ -138,16 +178,26 @@ fn dof_probe(model: &Model, gearbox: &Gearbox, spec: &str) -> Result<(String, Co
     Ok((format!("dof_{name}_{k}_{component}_{unit}"), CouplingRow { pieces: vec![(block.offset, row)] }))
 }
 
+/// What to run and where to write it (the command-line options of `simulate`).
+pub struct Request<'a> {
+    pub overrides: Overrides,
+    /// Output points per mesh period of the first mesh.
+    pub points: usize,
+    /// `--dof` specifications.
+    pub dofs: &'a [String],
+    /// Folder of an earlier run to continue from.
+    pub continue_from: Option<&'a Path>,
+    pub out: &'a Path,
+}
+
 /// Simulate and write every output; used by `simulate` and `demo`.
 pub fn run_model(
     model: &Model,
     model_file: Option<String>,
-    overrides: Overrides,
-    points: usize,
-    dofs: &[String],
-    out: &Path,
+    request: &Request,
     cache: Option<gearvib::modal::cache::ModeCache>,
 ) -> Result<(), CliError> {
+    let Request { overrides, points, dofs, continue_from, out } = *request;
     let Overrides { rpm, load, t_end, rtol, atol } = overrides;
     let mut model = model.clone();
     if let Some(r) = rpm {
@@ -175,8 +225,20 @@ pub fn run_model(
             .map_err(|e| CliError::Usage(e.to_string()))?;
     say!("condensed model: m = {}, static state residual {:.2e} N", gearbox.size(), state.residual);
     let m = gearbox.size();
-    let mut y0 = vec![0.0; 2 * m];
-    y0[..m].copy_from_slice(&state.x);
+    let (t_start, y0) = match continue_from {
+        Some(dir) => {
+            let (t, y) = earlier_run(dir, 2 * m)?;
+            say!("continuing from t = {t:.6} s ({})", dir.display());
+            (t, y)
+        }
+        None => {
+            let mut y0 = vec![0.0; 2 * m];
+            y0[..m].copy_from_slice(&state.x);
+            (0.0, y0)
+        }
+    };
+    let duration = t_end;
+    let t_end = t_start + duration;
     let mut names = Vec::new();
     let mut probes = Vec::new();
     for spec in dofs {
@@ -184,7 +246,7 @@ pub fn run_model(
         names.push(name);
         probes.push(row);
     }
-    let options = SimulationOptions { t_end, rtol, atol, points_per_mesh_period: points, probes, ..Default::default() };
+    let options = SimulationOptions { t_start, t_end, rtol, atol, points_per_mesh_period: points, probes };
     let sim_start = std::time::Instant::now();
     // Progress on the terminal (not when stderr is redirected): percent of t_end, at most
     // every 2 %.
@@ -192,7 +254,7 @@ pub fn run_model(
     let show = std::io::stderr().is_terminal();
     let mut shown = -1i64;
     let mut progress = |t: f64| {
-        let pct = (100.0 * t / t_end).floor() as i64;
+        let pct = (100.0 * (t - t_start) / duration).floor() as i64;
         if show && pct >= shown + 2 {
             shown = pct;
             let _ = write!(std::io::stderr(), "\r  simulating: {pct:3}% (t = {t:.4} s)");
@@ -203,7 +265,7 @@ pub fn run_model(
         let _ = writeln!(std::io::stderr());
     }
     let wall = sim_start.elapsed().as_secs_f64();
-    let reached = sim.t.last().copied().unwrap_or(0.0);
+    let reached = sim.t.last().copied().unwrap_or(t_start);
 
     write_outputs(out, &gearbox, &sim, &names)?;
     let meshes: Vec<MeshResult> = gearbox
@@ -253,7 +315,8 @@ pub fn run_model(
         mesh_switches: sim.mesh_switches,
         bearing_switches: sim.bearing_switches,
         wall_seconds: wall,
-        simulated_seconds_per_wall_second: reached / wall.max(1e-12),
+        simulated_seconds_per_wall_second: (reached - t_start) / wall.max(1e-12),
+        t_reached: sim.final_time,
         completed: sim.error.is_none(),
         error: sim.error.as_ref().map(|e| e.to_string()),
         meshes,
@@ -261,15 +324,18 @@ pub fn run_model(
     let settings = Settings {
         speed_rpm: model.operating.speed_rpm,
         load_twist: model.operating.load_twist,
+        t_start,
         t_end,
         rtol,
         atol,
         points_per_mesh_period: points,
         method: "DOP853 with event location",
+        continued_from: continue_from.map(|d| d.display().to_string()),
     };
     write_summary(out, &super::summary::Summary::new("simulate", &model, model_file, settings, &results))?;
     say!(
-        "simulated {reached:.4} s in {wall:.2} s ({:.3} simulated s per s; {} steps, {} mesh and {} bearing switches); total {:.1} s",
+        "simulated {:.4} s in {wall:.2} s ({:.3} simulated s per s; {} steps, {} mesh and {} bearing switches); total {:.1} s",
+        reached - t_start,
         results.simulated_seconds_per_wall_second,
         sim.steps,
         sim.mesh_switches,
@@ -302,6 +368,7 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
     }
     table.write_csv(out.join("time_courses.csv"))?;
     table.write_npy(out.join("time_courses.npy"))?;
+    gearvib_output::write_npy_vector(out.join("final_state.npy"), &sim.final_state)?;
     let t_ms: Vec<f64> = sim.t.iter().map(|t| 1e3 * t).collect();
     let (t0, t1) = (t_ms.first().copied().unwrap_or(0.0), t_ms.last().copied().unwrap_or(1.0));
     let panels = gearbox
@@ -369,10 +436,19 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     run_model(
         &model,
         Some(args.model.display().to_string()),
-        Overrides { rpm: args.rpm, load: args.load, t_end: args.t_end, rtol: args.rtol, atol: args.atol },
-        args.points_per_period,
-        &args.dofs,
-        &args.out,
+        &Request {
+            overrides: Overrides {
+                rpm: args.rpm,
+                load: args.load,
+                t_end: args.t_end,
+                rtol: args.rtol,
+                atol: args.atol,
+            },
+            points: args.points_per_period,
+            dofs: &args.dofs,
+            continue_from: args.continue_from.as_deref(),
+            out: &args.out,
+        },
         args.cache.cache(),
     )
 }

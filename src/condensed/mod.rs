@@ -313,7 +313,9 @@ impl CondensedBuilder {
                 let dense = Mat::from_fn(n, n, |i, j| d[(i, j)] + omega0 * g[(i, j)]);
                 let off_diagonal = (0..n).any(|i| (0..n).any(|j| i != j && dense[(i, j)] != 0.0));
                 let damping = if off_diagonal {
-                    BlockDamping::Dense((0..n).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| dense[(i, j)]).collect())
+                    BlockDamping::Dense(
+                        (0..n).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| dense[(i, j)]).collect(),
+                    )
                 } else {
                     BlockDamping::Diagonal((0..n).map(|i| dense[(i, i)]).collect())
                 };

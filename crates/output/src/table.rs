@@ -206,6 +206,18 @@ pub fn write_npy_vector(path: impl AsRef<Path>, data: &[f64]) -> Result<(), Outp
     write_npy_shaped(path, &[data.len() as u64], data)
 }
 
+/// Reads a 1-D float64 NPY array (as [`write_npy_vector`] writes it; any byte order): the
+/// way a run's final state comes back for a continuation.
+pub fn read_npy_vector(path: impl AsRef<Path>) -> Result<Vec<f64>, OutputError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|e| OutputError::io(path, e))?;
+    let npy = npyz::NpyFile::new(&bytes[..]).map_err(|e| OutputError::data(path, format!("not an NPY file: {e}")))?;
+    if npy.shape().len() != 1 {
+        return Err(OutputError::data(path, format!("expected a 1-D array, the shape is {:?}", npy.shape())));
+    }
+    npy.into_vec::<f64>().map_err(|e| OutputError::data(path, format!("expected float64 values: {e}")))
+}
+
 fn write_npy_shaped(path: &Path, shape: &[u64], data: &[f64]) -> Result<(), OutputError> {
     use npyz::WriterBuilder;
     let mut bytes = Vec::with_capacity(128 + 8 * data.len());
@@ -278,5 +290,28 @@ mod tests {
         let err = t.write_csv("/nonexistent-dir-gearvib/x.csv").unwrap_err();
         assert!(err.to_string().contains("x.csv"), "{err}");
         assert!(matches!(err, OutputError::Data { .. }));
+    }
+}
+
+#[cfg(test)]
+mod npy_read_tests {
+    use super::*;
+
+    #[test]
+    fn a_written_vector_reads_back_and_bad_files_are_refused() {
+        let dir = std::env::temp_dir().join(format!("gearvib-npy-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("v.npy");
+        let v = vec![1.5, -2.25e-300, f64::MAX, 0.0];
+        write_npy_vector(&p, &v).unwrap();
+        assert_eq!(read_npy_vector(&p).unwrap(), v);
+        let m = dir.join("m.npy");
+        write_npy_matrix(&m, 2, 2, &v).unwrap();
+        assert!(read_npy_vector(&m).unwrap_err().to_string().contains("1-D"));
+        let bad = dir.join("bad.npy");
+        std::fs::write(&bad, b"not numpy").unwrap();
+        assert!(read_npy_vector(&bad).unwrap_err().to_string().contains("not an NPY file"));
+        assert!(read_npy_vector(dir.join("missing.npy")).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
