@@ -61,6 +61,23 @@ impl<'a> GearboxSystem<'a> {
     }
 }
 
+impl GearboxSystem<'_> {
+    /// What switching function `index` is, in the gearbox's terms.
+    pub fn switching_name(&self, index: usize) -> String {
+        let meshes = self.gearbox.meshes.len();
+        if index < 2 * meshes {
+            let what = if index % 2 == 0 { "GD = 0" } else { "GD = −c" };
+            return format!("mesh {} {what}", self.gearbox.meshes[index / 2].name);
+        }
+        for (b, &offset) in self.gearbox.bearings.iter().zip(&self.bearing_offsets) {
+            if index >= offset && index < offset + b.bearing.element_count() {
+                return format!("bearing {} element {} contact", b.name, index - offset);
+            }
+        }
+        format!("switching function {index}")
+    }
+}
+
 impl System for GearboxSystem<'_> {
     fn dim(&self) -> usize {
         2 * self.gearbox.size()
@@ -123,6 +140,9 @@ pub struct SimulationOptions {
     /// node, in physical units: a row of the modal matrix).
     #[serde(skip)]
     pub probes: Vec<CouplingRow>,
+    /// Step attempts before the run gives up with "too many steps" (what was computed is
+    /// kept); `None`: 10⁷.
+    pub max_steps: Option<u64>,
 }
 
 impl Default for SimulationOptions {
@@ -135,6 +155,7 @@ impl Default for SimulationOptions {
             atol: 1e-12,
             points_per_mesh_period: 20,
             probes: Vec::new(),
+            max_steps: None,
         }
     }
 }
@@ -166,6 +187,9 @@ pub struct Simulation {
     /// Final state (to continue from) and its time, s (t_end unless the run stopped early).
     pub final_state: Vec<f64>,
     pub final_time: f64,
+    /// The last (up to 5) located switches, oldest first: (time s, which coupling and
+    /// function) — where a run that fails was chattering.
+    pub last_switches: Vec<(f64, String)>,
 }
 
 /// Integrate the gearbox from `y0` at `options.t_start` to `options.t_end`.
@@ -191,6 +215,7 @@ pub fn simulate_with_progress(
     let opts = Options {
         rtol: gearvib_ode::Tolerance::Scalar(options.rtol),
         atol: gearvib_ode::Tolerance::Scalar(options.atol),
+        max_steps: options.max_steps.unwrap_or(Options::default().max_steps),
         ..Options::default()
     };
 
@@ -236,6 +261,16 @@ pub fn simulate_with_progress(
     let mesh_events: Vec<(f64, usize, usize)> =
         output.events.iter().filter(|e| e.index < 2 * meshes).map(|e| (e.t, e.index / 2, e.index % 2)).collect();
     let mesh_switches = mesh_events.len() as u64;
+    let last_switches = output
+        .events
+        .iter()
+        .rev()
+        .take(5)
+        .map(|e| (e.t, system.switching_name(e.index)))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .collect();
     Simulation {
         t: traj.t.clone(),
         gearing_deformation: gd,
@@ -252,5 +287,54 @@ pub fn simulate_with_progress(
         error: result.err(),
         final_state,
         final_time,
+        last_switches,
+    }
+}
+
+impl Simulation {
+    /// Where a failed run stood, in the gearbox's terms: the time, what the integrator reported
+    /// (a non-finite state component is named by its block and mode), every mesh's GD and
+    /// force and every bearing's force at the last state, and the coupling carrying the largest
+    /// force — the usual suspect when a contact law drives the step size down. `None` for a
+    /// run that completed.
+    pub fn failure_report(&self, gearbox: &Gearbox) -> Option<String> {
+        let error = self.error.as_ref()?;
+        let m = gearbox.size();
+        let (x, v) = self.final_state.split_at(m);
+        let t = self.final_time;
+        let mut text = format!("{error}");
+        if let SolveError::NonFinite { component, .. } = error {
+            let (k, what) = if *component < m { (*component, "displacement") } else { (component - m, "velocity") };
+            if let Some(b) = gearbox.linear.blocks.iter().find(|b| k >= b.offset && k < b.offset + b.count()) {
+                text += &format!(" — the {what} of mode {} of `{}`", k - b.offset + 1, b.name);
+            }
+        }
+        let mut parts = Vec::new();
+        let mut largest: Option<(f64, String)> = None;
+        let mut note = |force: f64, name: String| {
+            if !force.is_finite() || largest.as_ref().is_none_or(|(f, _)| force.abs() > *f) {
+                largest = Some((if force.is_finite() { force.abs() } else { f64::INFINITY }, name));
+            }
+        };
+        for mc in &gearbox.meshes {
+            let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
+            parts.push(format!("mesh {} GD = {:.4e} m, F = {:.4e} N", mc.name, e.gearing_deformation, e.force));
+            note(e.force, format!("mesh {}", mc.name));
+        }
+        for b in &gearbox.bearings {
+            let f = b.force(t, x, v);
+            let size = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            parts.push(format!("bearing {} |F| = {size:.4e} N", b.name));
+            note(size, format!("bearing {}", b.name));
+        }
+        text += &format!("; state at t = {t:e} s: {}", parts.join(", "));
+        if let Some((_, name)) = largest {
+            text += &format!("; the largest coupling force is in {name}");
+        }
+        if !self.last_switches.is_empty() {
+            let list: Vec<String> = self.last_switches.iter().map(|(t, n)| format!("{n} at {t:e} s")).collect();
+            text += &format!("; last located switches: {}", list.join(", "));
+        }
+        Some(text)
     }
 }

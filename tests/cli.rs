@@ -358,3 +358,34 @@ fn simulate_continues_from_an_earlier_run() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/run/summary.json"));
 }
+
+/// A run that fails (here: a step limit) names the time, the couplings' state and the last
+/// switches, exits 1 and keeps what it computed.
+#[test]
+fn failed_simulation_reports_the_couplings_and_keeps_its_results() {
+    let dir = scratch("simulate-fail");
+    let cache = dir.join("cache");
+    let model = example("reference-gearbox.toml");
+    let o = gearvib(&[
+        "simulate",
+        &model,
+        "--max-steps",
+        "300",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    for says in ["too many steps", "state at t =", "mesh G1 GD =", "bearing B4 |F| =", "last located switches"] {
+        assert!(err.contains(says), "{says}: {err}");
+    }
+    assert!(!err.contains("panicked"));
+    let s = json(&dir.join("summary.json"));
+    assert_eq!(s["results"]["completed"], false);
+    let reached = s["results"]["t_reached"].as_f64().unwrap();
+    assert!(reached > 0.0 && reached < 0.01);
+    let rows = std::fs::read_to_string(dir.join("time_courses.csv")).unwrap().lines().count();
+    assert!(rows > 10, "the computed part is kept: {rows} rows");
+}

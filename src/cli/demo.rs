@@ -48,6 +48,7 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
                 points: 40,
                 dofs: &[],
                 continue_from: None,
+                max_steps: None,
                 out: &args.out.join(dir),
             },
             args.cache.cache(),

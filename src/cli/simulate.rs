@@ -47,6 +47,9 @@ pub struct SimulateArgs {
     /// to the same size.
     #[arg(long = "continue", value_name = "DIR")]
     pub continue_from: Option<PathBuf>,
+    /// Give up after this many step attempts (what was computed is written) [default: 10⁷].
+    #[arg(long)]
+    pub max_steps: Option<u64>,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
 }
@@ -187,6 +190,7 @@ pub struct Request<'a> {
     pub dofs: &'a [String],
     /// Folder of an earlier run to continue from.
     pub continue_from: Option<&'a Path>,
+    pub max_steps: Option<u64>,
     pub out: &'a Path,
 }
 
@@ -197,7 +201,7 @@ pub fn run_model(
     request: &Request,
     cache: Option<gearvib::modal::cache::ModeCache>,
 ) -> Result<(), CliError> {
-    let Request { overrides, points, dofs, continue_from, out } = *request;
+    let Request { overrides, points, dofs, continue_from, max_steps, out } = *request;
     let Overrides { rpm, load, t_end, rtol, atol } = overrides;
     let mut model = model.clone();
     if let Some(r) = rpm {
@@ -246,7 +250,7 @@ pub fn run_model(
         names.push(name);
         probes.push(row);
     }
-    let options = SimulationOptions { t_start, t_end, rtol, atol, points_per_mesh_period: points, probes };
+    let options = SimulationOptions { t_start, t_end, rtol, atol, points_per_mesh_period: points, probes, max_steps };
     let sim_start = std::time::Instant::now();
     // Progress on the terminal (not when stderr is redirected): percent of t_end, at most
     // every 2 %.
@@ -318,7 +322,7 @@ pub fn run_model(
         simulated_seconds_per_wall_second: (reached - t_start) / wall.max(1e-12),
         t_reached: sim.final_time,
         completed: sim.error.is_none(),
-        error: sim.error.as_ref().map(|e| e.to_string()),
+        error: sim.failure_report(&gearbox),
         meshes,
     };
     let settings = Settings {
@@ -343,9 +347,9 @@ pub fn run_model(
         start.elapsed().as_secs_f64()
     );
     say!("wrote {}", out.display());
-    if let Some(e) = &sim.error {
+    if let Some(report) = sim.failure_report(&gearbox) {
         return Err(CliError::Usage(format!(
-            "the integration stopped early: {e}; what was computed up to t = {reached:.6} s is in {}",
+            "the integration stopped early: {report}; what was computed up to t = {reached:.6} s is in {}",
             out.display()
         )));
     }
@@ -447,6 +451,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             points: args.points_per_period,
             dofs: &args.dofs,
             continue_from: args.continue_from.as_deref(),
+            max_steps: args.max_steps,
             out: &args.out,
         },
         args.cache.cache(),
