@@ -200,7 +200,7 @@ fn free_flight_across_the_backlash_is_located_at_the_analytic_time() {
     assert!((first.0 - t_star).abs() < 1e-12, "{} vs {t_star}", first.0);
 }
 
-/// Results converge as the tolerance tightens (SPEC §8): the free-gear pair with transmission
+/// Results converge at the method's order as the tolerance tightens (SPEC §8): the free-gear pair with transmission
 /// error, its free gear rattling with impacts at both flanks, integrated for 20 mesh periods at
 /// rtol = 1e-4, 1e-6, 1e-8 (atol = rtol·1e-6) against a 1e-11 reference. The GD error at the
 /// end must fall with the tolerance — by at least a factor 10 per two decades (DOP853's
@@ -228,24 +228,37 @@ fn gearing_deformation_converges_as_the_tolerance_tightens() {
             &SimulationOptions { t_end, rtol, atol: rtol * 1e-6, points_per_mesh_period: 8, ..Default::default() },
         );
         assert!(sim.error.is_none(), "{:?}", sim.error);
-        (sim.gearing_deformation.iter().map(|g| *g.last().unwrap()).collect::<Vec<f64>>(), sim.mesh_switches)
+        (
+            sim.gearing_deformation.iter().map(|g| *g.last().unwrap()).collect::<Vec<f64>>(),
+            sim.mesh_switches,
+            sim.rhs_evaluations,
+        )
     };
-    let (reference, switches) = run(1e-11);
+    let (reference, switches, _) = run(1e-11);
     assert!(switches > 10, "the free gear must switch between regimes ({switches} switches)");
     let scale = 12e-6;
     let tolerances = [1e-4, 1e-6, 1e-8];
-    let errors: Vec<f64> = tolerances
+    let (errors, work): (Vec<f64>, Vec<f64>) = tolerances
         .iter()
         .map(|&tol| {
-            let (gd, _) = run(tol);
-            gd.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+            let (gd, _, nfev) = run(tol);
+            (gd.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max), nfev as f64)
         })
-        .collect();
-    eprintln!("GD error at t_end vs tolerance {tolerances:?}: {errors:?} m ({switches} mesh switches)");
+        .unzip();
+    // Work–precision: error ∝ N^(−p) for p the method's effective order.
+    let order = -(errors[2] / errors[0]).ln() / (work[2] / work[0]).ln();
+    eprintln!(
+        "GD error at t_end vs tolerance {tolerances:?}: {errors:?} m with {work:?} RHS evaluations \
+         ({switches} mesh switches): effective order {order:.2}"
+    );
     for (e, tol) in errors.iter().zip(tolerances) {
         assert!(*e < 1e3 * tol * scale, "tol {tol}: error {e:e}");
     }
     assert!(errors[1] < errors[0] / 10.0 && errors[2] < errors[1] / 10.0, "{errors:?}");
+    // The method's order through every located switch: DOP853 is of order 8 (measured 9.1 here:
+    // the error at the loosest tolerance sits a little above the asymptote); a 5th-order
+    // method would show ~5, so 6 separates them.
+    assert!(order > 6.0, "effective order {order}");
 }
 
 /// Bearing forces in the simulation output: at the static state (t = 0, at rest) the rolling
