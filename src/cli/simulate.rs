@@ -32,8 +32,9 @@ pub struct SimulateArgs {
     /// Output points per mesh period of the first mesh.
     #[arg(long, default_value_t = 40)]
     pub points_per_period: usize,
-    /// Also record one DOF of a shaft or body node, `<subsystem>:<node>:<component>` with the
-    /// component one of ux, uy, uz (m) or rx, ry, rz (rad), e.g. `driving:7:uy`; repeatable.
+    /// Also record one DOF of a shaft or body node or of a housing seat,
+    /// `<subsystem>:<node or seat>:<component>` with the component one of ux, uy, uz (m) or
+    /// rx, ry, rz (rad), e.g. `driving:7:uy` or `housing:B1:ux`; repeatable.
     #[arg(long = "dof", value_name = "NODE:COMPONENT")]
     pub dofs: Vec<String>,
     /// Folder for time_courses.csv/.npy (GD and force of every mesh, force of every rolling
@@ -163,22 +164,31 @@ fn dof_probe(model: &Model, gearbox: &Gearbox, spec: &str) -> Result<(String, Co
         .iter()
         .position(|&n| n == component)
         .ok_or_else(|| bad(format!("component `{component}` is not one of {}", COMPONENTS.join(", "))))?;
-    let (name, k) = node.rsplit_once(':').ok_or_else(|| bad("expected <subsystem>:<node>:<component>".into()))?;
-    let k: usize = k.parse().map_err(|_| bad(format!("node `{k}` is not a node index")))?;
-    let index = model.subsystem_index(name).ok_or_else(|| {
-        bad(format!("no shaft or body `{name}` (the model has {})", model.subsystem_names().join(", ")))
-    })?;
+    let (name, node) = node.rsplit_once(':').ok_or_else(|| bad("expected <subsystem>:<node>:<component>".into()))?;
+    let index = model
+        .subsystem_index(name)
+        .ok_or_else(|| bad(format!("no subsystem `{name}` (the model has {})", model.subsystem_names().join(", "))))?;
     let subsystems = gearvib::subsystem::from_model::build_subsystems(model);
-    let sub = subsystems.get(index).ok_or_else(|| {
-        bad(format!("`{name}` is the housing; DOFs are recorded on shaft and body nodes only (for now)"))
-    })?;
-    let dof = sub.dof_index(k, c).ok_or_else(|| {
-        bad(format!("`{name}` has no DOF {component} at node {k} (it has {} nodes)", sub.node_count()))
-    })?;
-    let block = &gearbox.linear.blocks[index];
-    let row: Vec<f64> = (0..block.count()).map(|j| block.vectors[(dof, j)]).collect();
+    let (offset, row) = match subsystems.get(index) {
+        Some(sub) => {
+            let k: usize = node.parse().map_err(|_| bad(format!("node `{node}` is not a node index of `{name}`")))?;
+            let dof = sub.dof_index(k, c).ok_or_else(|| {
+                bad(format!("`{name}` has no DOF {component} at node {k} (it has {} nodes)", sub.node_count()))
+            })?;
+            let block = &gearbox.linear.blocks[index];
+            (block.offset, (0..block.count()).map(|j| block.vectors[(dof, j)]).collect::<Vec<f64>>())
+        }
+        None => {
+            // The housing: a seat by name (its RBE3 motion).
+            let (_, seat) = gearbox.seats.iter().find(|(n, _)| n == node).ok_or_else(|| {
+                let names: Vec<&str> = gearbox.seats.iter().map(|(n, _)| n.as_str()).collect();
+                bad(format!("`{name}` has no seat `{node}` (its seats: {})", names.join(", ")))
+            })?;
+            (seat.offset, seat.rows.row(c).iter().copied().collect())
+        }
+    };
     let unit = if c < 3 { "m" } else { "rad" };
-    Ok((format!("dof_{name}_{k}_{component}_{unit}"), CouplingRow { pieces: vec![(block.offset, row)] }))
+    Ok((format!("dof_{name}_{node}_{component}_{unit}"), CouplingRow { pieces: vec![(offset, row)] }))
 }
 
 /// What to run and where to write it (the command-line options of `simulate`).

@@ -150,6 +150,9 @@ pub struct Gearbox {
     pub couplings: Vec<TorsionalCoupling>,
     /// Vᵀ f_E: the static torques of the couplings in condensed coordinates.
     pub static_load: Vec<f64>,
+    /// Every housing seat as an endpoint (its RBE3 motion in condensed coordinates), by name:
+    /// for recording a seat's motion.
+    pub seats: Vec<(String, Endpoint)>,
     /// For each mesh with a free-rotating gear: the condensed coordinates of a unit rotation of
     /// that gear alone (its statically undetermined motion inside the backlash).
     pub free_gear_directions: Vec<(usize, Vec<f64>)>,
@@ -346,7 +349,14 @@ impl Gearbox {
         // Static state with a provisional bearing stiffness, then the tangent K_B there.
         let omega0 = model.operating.driving_speed();
         let structured = builder.structured(omega0);
+        let seats = match (&housing, housing_block) {
+            (Some(h), Some(block)) => {
+                h.seats.iter().map(|seat| (seat.name.clone(), builder.seat_endpoint(block, &seat.link))).collect()
+            }
+            _ => Vec::new(),
+        };
         let mut gearbox = Gearbox {
+            seats,
             structured,
             stiffness: gearbox_partial.stiffness.clone(),
             damping: Mat::zeros(0, 0),
