@@ -22,6 +22,8 @@
 //! (ẋ₀ = v c/|c|², which also sets the gears moving laterally): they rattle — free flight,
 //! impact on one flank, rebound, free flight, impact on the other — thousands of times.
 
+mod common;
+
 use faer::Mat;
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::model::Model;
@@ -46,55 +48,8 @@ const PERIODS: f64 = 1e4;
 const CHUNKS: usize = 10;
 
 fn model() -> Model {
-    let shaft = |name: &str, x: f64, gear: &str, teeth: f64, j: f64| {
-        format!(
-            r#"
-[[shaft]]
-name = "{name}"
-axis = [{x}, 0.0]
-nodes = [0.0, 0.02]
-material = "steel"
-[[shaft.section]]
-from = 0
-to = 1
-outer_diameter = 0.02
-[[shaft.gear]]
-name = "{gear}"
-node = 0
-teeth = {teeth}
-normal_module = {MODULE}
-face_width = 0.02
-mass = 1.0
-polar_inertia = {j}
-diametral_inertia = {half}
-[[bearing]]
-name = "{name}-0"
-inner = "{name}:0"
-kind = "linear"
-kxx = {K_BEARING}
-kyy = {K_BEARING}
-kzz = {K_BEARING}
-[[bearing]]
-name = "{name}-1"
-inner = "{name}:1"
-kind = "linear"
-kxx = {K_BEARING}
-kyy = {K_BEARING}
-"#,
-            half = j / 2.0
-        )
-    };
-    let centre = 0.5 * 3.0 * Z1 * MODULE;
     let text = format!(
-        r#"
-name = "undamped-rattling-pair"
-[[material]]
-name = "steel"
-density = 7850.0
-youngs_modulus = 2.1e11
-poisson_ratio = 0.3
-{}
-{}
+        r#"{}
 [[mesh]]
 name = "G"
 driving = "pinion"
@@ -108,8 +63,7 @@ speed_rpm = 3000.0
 [analysis]
 modes = 4
 "#,
-        shaft("pinion-shaft", 0.0, "pinion", Z1, J1),
-        shaft("wheel-shaft", centre, "wheel", 2.0 * Z1, J2),
+        common::gear_pair("undamped-rattling-pair", Z1, MODULE, J1, J2, K_BEARING),
     );
     Model::from_toml_str(&text, "undamped-rattling-pair.toml").unwrap_or_else(|e| panic!("{e}"))
 }

@@ -1,13 +1,6 @@
 //! The condensed reference gearbox: its static state under the couplings' torque (16).
 
-use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
-use gearvib::modal::cache::ModeCache;
-use gearvib::model::Model;
-use std::path::Path;
-
-fn reference() -> Model {
-    Model::from_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap()
-}
+mod common;
 
 /// Torque balance of the driving shaft at the static state: the motor coupling's torque
 /// k_t(Δφ − rz₀) leaves through G1 as F·r_b (spur; G2 carries no static load: its gear turns
@@ -18,10 +11,8 @@ fn reference() -> Model {
 /// not twice differentiable where rollers enter the load zone, which caps the last digits).
 #[test]
 fn static_state_balances_the_coupling_torque_through_g1() {
-    let model = reference();
-    let cache = ModeCache::new(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    let (gearbox, state) = Gearbox::from_model(&model, &options).unwrap();
+    let model = common::reference_model();
+    let (gearbox, state) = common::reference_gearbox();
     assert_eq!(gearbox.size(), 30 + 30 + 100);
     let scale = gearbox.static_load.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
     eprintln!(
@@ -81,11 +72,7 @@ fn structured_right_hand_side_equals_the_dense_form() {
     // The structured evaluation (blocks, springs, full coupling laws) and the textbook form
     // (dense K, D plus the corrections of eq. 6) are the same function; they may differ only by
     // rounding of the cancelling linear parts, ~1e-13 of the largest term (k̄·GD, K_B·Δ).
-    let model =
-        Model::from_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap();
-    let cache = ModeCache::new(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    let (gearbox, state) = Gearbox::from_model(&model, &options).unwrap();
+    let (gearbox, state) = common::reference_gearbox();
     let m = gearbox.size();
     let (mut fast, mut dense) = (vec![0.0; 2 * m], vec![0.0; 2 * m]);
     // Static state plus perturbations that open and close contacts: GD from −2c to 3× static.

@@ -205,6 +205,8 @@ mod reference {
     }
 }
 
+mod common;
+
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::model::Model;
 use gearvib::simulate::{simulate, SimulationOptions};
@@ -258,55 +260,8 @@ fn model(omega_bar: f64, fa: f64) -> Model {
     let kt1 = (J1 + shaft_inertia()) * (SUPPORT_RATIO * wn).powi(2);
     let twist = FM * K_MESH * HALF_BACKLASH * base_radius(Z1) / kt1;
     let rpm = omega_bar * wn / (2.0 * PI) / Z1 * 60.0;
-    let shaft = |name: &str, x: f64, gear: &str, teeth: f64, j: f64| {
-        format!(
-            r#"
-[[shaft]]
-name = "{name}"
-axis = [{x}, 0.0]
-nodes = [0.0, 0.02]
-material = "steel"
-[[shaft.section]]
-from = 0
-to = 1
-outer_diameter = 0.02
-[[shaft.gear]]
-name = "{gear}"
-node = 0
-teeth = {teeth}
-normal_module = {MODULE}
-face_width = 0.02
-mass = 1.0
-polar_inertia = {j}
-diametral_inertia = {half}
-[[bearing]]
-name = "{name}-0"
-inner = "{name}:0"
-kind = "linear"
-kxx = 1e9
-kyy = 1e9
-kzz = 1e9
-[[bearing]]
-name = "{name}-1"
-inner = "{name}:1"
-kind = "linear"
-kxx = 1e9
-kyy = 1e9
-"#,
-            half = j / 2.0
-        )
-    };
-    let centre = 0.5 * 3.0 * Z1 * MODULE;
     let text = format!(
-        r#"
-name = "kahraman-singh-pair"
-[[material]]
-name = "steel"
-density = 7850.0
-youngs_modulus = 2.1e11
-poisson_ratio = 0.3
-{}
-{}
+        r#"{}
 [[mesh]]
 name = "G"
 driving = "pinion"
@@ -332,8 +287,7 @@ load_twist = {twist}
 [analysis]
 modes = 1
 "#,
-        shaft("pinion-shaft", 0.0, "pinion", Z1, J1),
-        shaft("wheel-shaft", centre, "wheel", 2.0 * Z1, J2),
+        common::gear_pair("kahraman-singh-pair", Z1, MODULE, J1, J2, 1e9),
         backlash = 2.0 * HALF_BACKLASH,
         kt2 = kt1 * 2.0,
     );

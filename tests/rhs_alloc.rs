@@ -1,11 +1,9 @@
 //! The right-hand side of the condensed gearbox must not allocate (SPEC §8): counted with a
 //! global allocator wrapper in this test binary.
 
-use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
-use gearvib::modal::cache::ModeCache;
-use gearvib::model::Model;
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
@@ -26,11 +24,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn right_hand_side_does_not_allocate() {
-    let model =
-        Model::from_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap();
-    let cache = ModeCache::new(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    let (gearbox, state) = Gearbox::from_model(&model, &options).unwrap();
+    let (gearbox, state) = common::reference_gearbox();
     let m = gearbox.size();
     let mut y = vec![0.0; 2 * m];
     y[..m].copy_from_slice(&state.x);

@@ -1,19 +1,14 @@
 //! A short simulation of the condensed reference gearbox from its static state.
 
+mod common;
+
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
-use gearvib::modal::cache::ModeCache;
 use gearvib::model::Model;
 use gearvib::simulate::{simulate, SimulationOptions};
-use std::path::Path;
 
 #[test]
 fn reference_gearbox_runs_from_its_static_state_and_stays_bounded() {
-    let model =
-        Model::from_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap();
-    let cache = ModeCache::new(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let (gearbox, state) =
-        Gearbox::from_model(&model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) })
-            .unwrap();
+    let (gearbox, state) = common::reference_gearbox();
     let m = gearbox.size();
     let mut y0 = vec![0.0; 2 * m];
     y0[..m].copy_from_slice(&state.x);
@@ -268,12 +263,7 @@ fn gearing_deformation_converges_as_the_tolerance_tightens() {
 /// (≤ 1e-6 of the load), checked at 1e-5 of the mesh force.
 #[test]
 fn bearing_forces_balance_the_static_mesh_force_on_the_driving_shaft() {
-    let model =
-        Model::from_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap();
-    let cache = ModeCache::new(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let (gearbox, state) =
-        Gearbox::from_model(&model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) })
-            .unwrap();
+    let (gearbox, state) = common::reference_gearbox();
     let m = gearbox.size();
     let mut y0 = vec![0.0; 2 * m];
     y0[..m].copy_from_slice(&state.x);

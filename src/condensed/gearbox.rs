@@ -411,12 +411,7 @@ impl Gearbox {
     /// force law at its endpoints (the linearised part k̄, b, K_B, B_B and the correction of
     /// eq. (6) cancel exactly, so neither is formed). Allocation-free.
     pub fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let m = self.size();
-        let (x, v) = y.split_at(m);
-        let (dx, acc) = dy.split_at_mut(m);
-        dx.copy_from_slice(v);
-        acc.copy_from_slice(&self.static_load);
-        self.structured.subtract(x, v, acc);
+        let (x, v, acc) = self.structured_part(y, dy);
         for mc in &self.meshes {
             let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
             mc.add_force(-e.force, acc);
@@ -427,17 +422,24 @@ impl Gearbox {
     /// [`Gearbox::rhs`] with each mesh held on a fixed branch (regime and Cai pair set), as the
     /// integrator requires between located switches (SPEC §8).
     pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(MeshRegime, PairSet)]) {
+        let (x, v, acc) = self.structured_part(y, dy);
+        for (mc, &(regime, pairs)) in self.meshes.iter().zip(branch) {
+            let e = mc.mesh.evaluate_branch(regime, pairs, t, mc.row.value(x), mc.row.value(v));
+            mc.add_force(-e.force, acc);
+        }
+        self.add_bearing_laws(t, x, v, acc);
+    }
+
+    /// `dy = [ẋ; Vᵀf_E − K_s x − D_s ẋ]` by structure; returns x, ẋ and the acceleration part
+    /// of `dy` for the couplings to add to.
+    fn structured_part<'a>(&self, y: &'a [f64], dy: &'a mut [f64]) -> (&'a [f64], &'a [f64], &'a mut [f64]) {
         let m = self.size();
         let (x, v) = y.split_at(m);
         let (dx, acc) = dy.split_at_mut(m);
         dx.copy_from_slice(v);
         acc.copy_from_slice(&self.static_load);
         self.structured.subtract(x, v, acc);
-        for (mc, &(regime, pairs)) in self.meshes.iter().zip(branch) {
-            let e = mc.mesh.evaluate_branch(regime, pairs, t, mc.row.value(x), mc.row.value(v));
-            mc.add_force(-e.force, acc);
-        }
-        self.add_bearing_laws(t, x, v, acc);
+        (x, v, acc)
     }
 
     /// Every rolling bearing's full law, Hertz contact plus its damping B_B Δ̇.
