@@ -92,3 +92,41 @@ fn structured_right_hand_side_equals_the_dense_form() {
         assert_eq!(fast[..m], dense[..m]);
     }
 }
+
+/// A speed sweep moves the condensed drive to another speed without condensing again
+/// (`set_driving_speed`): the result must be the gearbox condensed at that speed — the same
+/// right-hand side (gyroscopic term, mesh periods of Cai's law and the transmission error, cage
+/// speeds) at any state and time, to rounding.
+#[test]
+fn changing_the_speed_equals_condensing_at_that_speed() {
+    let (mut moved, state) = common::reference_gearbox();
+    let mut model = common::reference_model();
+    model.operating.speed_rpm = 1700.0;
+    let cache =
+        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
+    let options =
+        gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
+    let (direct, _) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    moved.set_driving_speed(model.operating.driving_speed()).unwrap();
+    assert!(moved.set_driving_speed(-model.operating.driving_speed()).is_err(), "the sense must stay");
+    assert_eq!(moved.meshes[0].mesh.period(), direct.meshes[0].mesh.period());
+    let m = moved.size();
+    let (mut a, mut b) = (vec![0.0; 2 * m], vec![0.0; 2 * m]);
+    for k in 0..20 {
+        let mut y = common::at_rest(&state.x);
+        for i in 0..m {
+            y[i] *= 1.0 + 0.3 * ((i * 7 + k) as f64).sin();
+            y[m + i] = 1e-3 * ((i * 3 + k * 11) as f64).cos();
+        }
+        let t = 3.7e-4 * k as f64;
+        moved.rhs(t, &y, &mut a);
+        direct.rhs(t, &y, &mut b);
+        let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        let diff = a.iter().zip(&b).fold(0.0f64, |s, (p, q)| s.max((p - q).abs()));
+        assert!(diff <= 1e-12 * scale, "state {k}: {diff:e} of {scale:e}");
+    }
+    let dd = (0..m)
+        .flat_map(|i| (0..m).map(move |j| (i, j)))
+        .fold(0.0f64, |s, (i, j)| s.max((moved.damping[(i, j)] - direct.damping[(i, j)]).abs()));
+    assert!(dd < 1e-9, "damping matrices differ by {dd:e}");
+}

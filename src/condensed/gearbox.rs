@@ -35,6 +35,8 @@ pub enum GearboxError {
     Mesh(#[from] MeshSetupError),
     #[error("bearing `{bearing}`: {message}")]
     Bearing { bearing: String, message: String },
+    #[error("the speed can move from {from} rad/s to a finite one of the same sense, not to {to} rad/s")]
+    Speed { from: f64, to: f64 },
     #[error("the static state did not converge: residual {residual:e} N after {iterations} iterations")]
     StaticState { residual: f64, iterations: usize },
 }
@@ -55,6 +57,8 @@ pub struct MeshCoupling {
     pub name: String,
     pub mesh: GearMesh,
     pub row: CouplingRow,
+    /// Speed of the driving gear per unit driving-shaft speed ω₀ (tooth-count ratios).
+    pub speed_ratio: f64,
 }
 
 /// A torsional coupling to the outside (motor, brake): a spring to the frame on the node's rz
@@ -102,6 +106,8 @@ pub struct BearingCoupling {
     pub linear_stiffness: [[f64; 3]; 3],
     /// B_B = β_B K_B, N s/m: the bearing's damping (eq. 4), part of its force law.
     pub linear_damping: [[f64; 3]; 3],
+    /// Speed of the inner race's shaft per unit driving-shaft speed ω₀ (sets the cage speed).
+    pub speed_ratio: f64,
 }
 
 impl BearingCoupling {
@@ -232,6 +238,7 @@ impl Gearbox {
 
         // Meshes: the gear's endpoint uses its own rotation DOF if it turns freely.
         let built = build_meshes(model)?;
+        let gear_ratios = model.gear_speed_ratios();
         let mut meshes = Vec::new();
         let mut free_gear_directions = Vec::new();
         for (m, bm) in model.meshes.iter().zip(built) {
@@ -275,7 +282,8 @@ impl Gearbox {
                 }
                 free_gear_directions.push((meshes.len(), full));
             }
-            meshes.push(MeshCoupling { name: m.name.clone(), mesh: bm.mesh, row });
+            let speed_ratio = gear_ratios[m.driving.shaft][m.driving.gear];
+            meshes.push(MeshCoupling { name: m.name.clone(), mesh: bm.mesh, row, speed_ratio });
         }
 
         // Rolling bearings (linear bearings to the ground are inside the shafts already; linear
@@ -304,8 +312,9 @@ impl Gearbox {
                     }
                 }
                 BearingModel::Rolling(r) => {
-                    let speed =
-                        if b.inner.subsystem < model.shafts.len() { shaft_speeds[b.inner.subsystem] } else { 0.0 };
+                    let on_shaft = b.inner.subsystem < model.shafts.len();
+                    let speed = if on_shaft { shaft_speeds[b.inner.subsystem] } else { 0.0 };
+                    let speed_ratio = if on_shaft { model.shaft_speed_ratios()[b.inner.subsystem] } else { 0.0 };
                     let bearing = RollingBearing::new(&bearing_data(r), speed).map_err(|e| err(e.to_string()))?;
                     bearings.push(BearingCoupling {
                         name: b.name.clone(),
@@ -314,6 +323,7 @@ impl Gearbox {
                         outer,
                         linear_stiffness: [[0.0; 3]; 3],
                         linear_damping: [[0.0; 3]; 3],
+                        speed_ratio,
                     });
                 }
             }
@@ -401,6 +411,30 @@ impl Gearbox {
 
     pub fn size(&self) -> usize {
         self.stiffness.nrows()
+    }
+
+    /// Moves the drive to another speed ω₀ (rad/s, signed like the model's) without condensing
+    /// again: the speed enters only through the gyroscopic term ω₀G, the mesh periods (Cai's
+    /// stiffness, transmission error) and the cage speeds; modes, couplings and the static
+    /// state (16) do not depend on it. What a speed sweep changes per step. The sense of
+    /// rotation must stay (it decides which flanks carry the load).
+    pub fn set_driving_speed(&mut self, omega0: f64) -> Result<(), GearboxError> {
+        if !(omega0.is_finite() && omega0 != 0.0 && omega0.signum() == self.omega0.signum()) {
+            return Err(GearboxError::Speed { from: self.omega0, to: omega0 });
+        }
+        for mc in &mut self.meshes {
+            mc.mesh
+                .set_driving_speed(mc.speed_ratio * omega0)
+                .map_err(|source| MeshSetupError { mesh: mc.name.clone(), source })?;
+        }
+        for b in &mut self.bearings {
+            b.bearing.set_shaft_speed(b.speed_ratio * omega0);
+        }
+        let m = self.size();
+        self.damping = Mat::from_fn(m, m, |i, j| self.linear.damping[(i, j)] + omega0 * self.linear.gyroscopic[(i, j)]);
+        self.structured.set_speed(omega0);
+        self.omega0 = omega0;
+        Ok(())
     }
 
     /// The right-hand side of eq. (14) in first-order form, `y = [x; ẋ]`, `dy = [ẋ; ẍ]`:

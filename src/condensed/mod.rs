@@ -310,16 +310,21 @@ impl CondensedBuilder {
             .zip(&self.block_gyroscopic)
             .map(|((b, d), g)| {
                 let n = b.count();
-                let dense = Mat::from_fn(n, n, |i, j| d[(i, j)] + omega0 * g[(i, j)]);
-                let off_diagonal = (0..n).any(|i| (0..n).any(|j| i != j && dense[(i, j)] != 0.0));
-                let damping = if off_diagonal {
-                    BlockDamping::Dense(
-                        (0..n).flat_map(|j| (0..n).map(move |i| (i, j))).map(|(i, j)| dense[(i, j)]).collect(),
-                    )
-                } else {
-                    BlockDamping::Diagonal((0..n).map(|i| dense[(i, i)]).collect())
+                let off_diagonal = |a: &Mat<f64>| (0..n).any(|i| (0..n).any(|j| i != j && a[(i, j)] != 0.0));
+                let dense = off_diagonal(d) || off_diagonal(g);
+                let mut op = BlockOperator {
+                    offset: b.offset,
+                    stiffness: b.eigenvalues.clone(),
+                    own_damping: d.clone(),
+                    gyroscopic: g.clone(),
+                    damping: if dense {
+                        BlockDamping::Dense(vec![0.0; n * n])
+                    } else {
+                        BlockDamping::Diagonal(vec![0.0; n])
+                    },
                 };
-                BlockOperator { offset: b.offset, stiffness: b.eigenvalues.clone(), damping }
+                op.set_speed(omega0);
+                op
             })
             .collect();
         StructuredLinear { blocks, springs: self.springs.clone() }
@@ -389,7 +394,32 @@ struct BlockOperator {
     offset: usize,
     /// Λ of the block (its modal stiffness is diagonal).
     stiffness: Vec<f64>,
+    /// The block's own damping and speed-weighted gyroscopic matrix, kept for speed changes.
+    own_damping: Mat<f64>,
+    gyroscopic: Mat<f64>,
+    /// D + ω₀G as applied.
     damping: BlockDamping,
+}
+
+impl BlockOperator {
+    fn set_speed(&mut self, omega0: f64) {
+        let (d, g) = (&self.own_damping, &self.gyroscopic);
+        match &mut self.damping {
+            BlockDamping::Diagonal(v) => {
+                for (i, vi) in v.iter_mut().enumerate() {
+                    *vi = d[(i, i)] + omega0 * g[(i, i)];
+                }
+            }
+            BlockDamping::Dense(v) => {
+                let n = d.nrows();
+                for j in 0..n {
+                    for i in 0..n {
+                        v[j * n + i] = d[(i, j)] + omega0 * g[(i, j)];
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// The linear condensed operator by its structure: each subsystem's modal block (diagonal
@@ -405,6 +435,13 @@ pub struct StructuredLinear {
 }
 
 impl StructuredLinear {
+    /// The blocks' damping at another driving speed ω₀ (the gyroscopic part scales with it).
+    pub fn set_speed(&mut self, omega0: f64) {
+        for b in &mut self.blocks {
+            b.set_speed(omega0);
+        }
+    }
+
     /// `out −= K_s x + D_s v` (allocation-free).
     pub fn subtract(&self, x: &[f64], v: &[f64], out: &mut [f64]) {
         for b in &self.blocks {
