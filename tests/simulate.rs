@@ -297,3 +297,60 @@ fn bearing_forces_balance_the_static_mesh_force_on_the_driving_shaft() {
         assert!(balance.abs() < 1e-5 * f_mesh, "component {c}: bearings {sum:?}, mesh {f_mesh} N × {delta:?}");
     }
 }
+
+/// Cai's time-varying stiffness jumps where a tooth pair enters or leaves (eq. 9): the jumps
+/// are scheduled step boundaries, so no step straddles a discontinuity of the force law and
+/// the integration keeps its order. Both meshes get Cai's law (G1 with its transmission error
+/// and load, G2 with the rattling free gear); every jump of G1 and G2 in the run is passed as a
+/// time event, and the work–precision order stays that of DOP853 (a straddled jump would drop
+/// it to ~1: the error would stop falling with the tolerance).
+#[test]
+fn cai_stiffness_jumps_are_step_boundaries() {
+    let text = FREE_GEAR_PAIR
+        .replace(
+            "backlash = 12e-6\nmean_stiffness = 5e8\ndamping = 1e3",
+            "backlash = 12e-6\nstiffness_model = \"cai\"\nsingle_pair_stiffness = 4e8\ndamping = 1e3\ntransmission_error = { amplitudes = [5e-6] }",
+        )
+        .replace(
+            "backlash = 12e-6\nmean_stiffness = 3e8",
+            "backlash = 12e-6\nstiffness_model = \"cai\"\nsingle_pair_stiffness = 2.5e8",
+        );
+    assert_eq!(text.matches("\"cai\"").count(), 2);
+    let model = Model::from_toml_str(&text, "cai-pair.toml").unwrap_or_else(|e| panic!("{e}"));
+    let (gearbox, state) =
+        Gearbox::from_model(&model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache: None }).unwrap();
+    let y0 = common::at_rest(&state.x);
+    let t_end = 20.0 * gearbox.meshes[0].mesh.period();
+    // Every jump in (0, t_end], of both meshes (t_end is a whole number of G1 periods, and a
+    // jump falls on it).
+    let mut jumps = 0;
+    for mc in &gearbox.meshes {
+        let mut t = mc.mesh.next_jump_after(0.0);
+        while t <= t_end {
+            jumps += 1;
+            t = mc.mesh.next_jump_after(t);
+        }
+    }
+    let run = |rtol: f64| {
+        let options =
+            SimulationOptions { t_end, rtol, atol: rtol * 1e-6, points_per_mesh_period: 8, ..Default::default() };
+        let sim = simulate(&gearbox, &y0, &options);
+        assert!(sim.error.is_none(), "{:?}", sim.error);
+        (sim.gearing_deformation.iter().map(|g| *g.last().unwrap()).collect::<Vec<f64>>(), sim)
+    };
+    let (reference, sim) = run(1e-11);
+    assert!(jumps >= 60, "{jumps} jumps");
+    assert_eq!(sim.solver_stats.time_events, jumps, "every Cai jump is a step boundary");
+    let tolerances = [1e-5, 1e-7, 1e-9];
+    let (errors, work): (Vec<f64>, Vec<f64>) = tolerances
+        .iter()
+        .map(|&tol| {
+            let (gd, sim) = run(tol);
+            (gd.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max), sim.rhs_evaluations as f64)
+        })
+        .unzip();
+    let order = -(errors[2] / errors[0]).ln() / (work[2] / work[0]).ln();
+    eprintln!("Cai: {jumps} jumps; GD errors {errors:?} m with {work:?} RHS: effective order {order:.2}");
+    assert!(errors[2] < errors[0] / 100.0, "{errors:?}");
+    assert!(order > 6.0, "effective order {order}");
+}
