@@ -354,3 +354,25 @@ fn cai_stiffness_jumps_are_step_boundaries() {
     assert!(errors[2] < errors[0] / 100.0, "{errors:?}");
     assert!(order > 6.0, "effective order {order}");
 }
+
+/// One condensed gearbox serves several threads at once (what a parallel sweep does): it is
+/// `Sync`, and concurrent runs give the results of a lone run, bit for bit.
+#[test]
+fn one_gearbox_simulates_on_several_threads() {
+    fn shareable<T: Send + Sync>() {}
+    shareable::<Gearbox>();
+    let model = Model::from_toml_str(FREE_GEAR_PAIR, "free-gear-pair.toml").unwrap_or_else(|e| panic!("{e}"));
+    let (gearbox, state) =
+        Gearbox::from_model(&model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache: None }).unwrap();
+    let y0 = common::at_rest(&state.x);
+    let options = SimulationOptions { t_end: 10.0 * gearbox.meshes[0].mesh.period(), ..Default::default() };
+    let alone = simulate(&gearbox, &y0, &options);
+    let together: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..4).map(|_| s.spawn(|| simulate(&gearbox, &y0, &options))).collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for sim in together {
+        assert_eq!(sim.gearing_deformation, alone.gearing_deformation);
+        assert_eq!(sim.final_state, alone.final_state);
+    }
+}
