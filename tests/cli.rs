@@ -131,11 +131,24 @@ fn missing_model_file_is_reported_without_panic() {
 fn demo_runs_without_files() {
     let dir = scratch("demo");
     let cache = dir.join("cache");
-    let out = gearvib(&["demo", "--t-end", "0.01", "--cache", cache.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    let out = gearvib(&[
+        "demo",
+        "--t-end",
+        "0.01",
+        "--damping-t-end",
+        "0.005",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains(dir.to_str().unwrap()));
     assert!(dir.join("summary.json").exists() && dir.join("gearing_deformation.png").exists());
     assert!(dir.join("rotor/campbell.png").exists() && dir.join("rotor/modes/summary.json").exists());
+    for f in ["fig9-gd-g1.png", "fig10-gd-g2.svg", "damping_time_courses.csv"] {
+        assert!(dir.join("damping").join(f).exists(), "{f}");
+    }
     let s = json(&dir.join("summary.json"));
     assert_eq!(s["command"], "simulate");
     assert_eq!(s["results"]["completed"], true);
