@@ -130,3 +130,79 @@ fn changing_the_speed_equals_condensing_at_that_speed() {
         .fold(0.0f64, |s, (i, j)| s.max((moved.damping[(i, j)] - direct.damping[(i, j)]).abs()));
     assert!(dd < 1e-9, "damping matrices differ by {dd:e}");
 }
+
+/// A load sweep moves the condensed drive to another twist Δφ without condensing again
+/// (`set_load`): static state, bearing tangent stiffness and damping, linear operator and
+/// right-hand side must be those of the gearbox condensed at that load. Both static states are
+/// Newton solutions to ~1e-6 of the load on the kinked Hertz laws, so states may differ by ~1e-9
+/// of their size and the right-hand sides by ~1e-8 of their largest term (measured: identical,
+/// both take the same Newton path).
+#[test]
+fn changing_the_load_equals_condensing_at_that_load() {
+    let (mut moved, _) = common::reference_gearbox();
+    let mut model = common::reference_model();
+    model.operating.load_twist = 0.012;
+    let cache =
+        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
+    let options =
+        gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
+    let (direct, direct_state) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    let state = moved.set_load(0.012).unwrap();
+    let size = direct_state.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let dx = state.x.iter().zip(&direct_state.x).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+    eprintln!("set_load: static states differ by {dx:e} of {size:e}");
+    assert!(dx < 1e-8 * size, "static states differ by {dx:e} of {size:e}");
+    for (p, q) in moved.static_load.iter().zip(&direct.static_load) {
+        assert!((p - q).abs() <= 1e-12 * q.abs().max(1.0));
+    }
+    let m = moved.size();
+    let rel = |a: &faer::Mat<f64>, b: &faer::Mat<f64>| {
+        let scale = (0..m).map(|i| b[(i, i)].abs()).fold(0.0f64, f64::max);
+        (0..m).flat_map(|i| (0..m).map(move |j| (i, j))).fold(0.0f64, |s, (i, j)| s.max((a[(i, j)] - b[(i, j)]).abs()))
+            / scale
+    };
+    assert!(rel(&moved.stiffness, &direct.stiffness) < 1e-6, "K: {:e}", rel(&moved.stiffness, &direct.stiffness));
+    assert!(rel(&moved.damping, &direct.damping) < 1e-6, "D: {:e}", rel(&moved.damping, &direct.damping));
+    let (mut a, mut b) = (vec![0.0; 2 * m], vec![0.0; 2 * m]);
+    let mut y = common::at_rest(&direct_state.x);
+    for i in 0..m {
+        y[m + i] = 1e-3 * (i as f64).cos();
+    }
+    moved.rhs(1e-4, &y, &mut a);
+    direct.rhs(1e-4, &y, &mut b);
+    let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    let diff = a.iter().zip(&b).fold(0.0f64, |s, (p, q)| s.max((p - q).abs()));
+    eprintln!("set_load: right-hand sides differ by {diff:e} of {scale:e}");
+    assert!(diff <= 1e-8 * scale, "right-hand sides differ by {diff:e} of {scale:e}");
+}
+
+/// A damping sweep changes a mesh's damping in place (`set_mesh_damping`): the same operator and
+/// right-hand side as condensing with that damping.
+#[test]
+fn changing_a_mesh_damping_equals_condensing_with_it() {
+    let (mut moved, state) = common::reference_gearbox();
+    let mut model = common::reference_model();
+    model.meshes[0].damping *= 1.7;
+    let cache =
+        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
+    let options =
+        gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
+    let (direct, _) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    moved.set_mesh_damping(0, model.meshes[0].damping).unwrap();
+    assert!(moved.set_mesh_damping(0, -1.0).is_err());
+    let m = moved.size();
+    let dd = (0..m)
+        .flat_map(|i| (0..m).map(move |j| (i, j)))
+        .fold(0.0f64, |s, (i, j)| s.max((moved.damping[(i, j)] - direct.damping[(i, j)]).abs()));
+    assert!(dd < 1e-9, "damping matrices differ by {dd:e}");
+    let (mut a, mut b) = (vec![0.0; 2 * m], vec![0.0; 2 * m]);
+    let mut y = common::at_rest(&state.x);
+    for i in 0..m {
+        y[m + i] = 1e-3 * (i as f64).sin();
+    }
+    moved.rhs(2e-4, &y, &mut a);
+    direct.rhs(2e-4, &y, &mut b);
+    let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+    let diff = a.iter().zip(&b).fold(0.0f64, |s, (p, q)| s.max((p - q).abs()));
+    assert!(diff <= 1e-12 * scale, "right-hand sides differ by {diff:e} of {scale:e}");
+}

@@ -70,6 +70,8 @@ pub struct TorsionalCoupling {
     pub stiffness: f64,
     /// k_t·Δφ with the sign of the load (drive: along the rotation; brake: against it), N·m.
     pub static_torque: f64,
+    /// +1 or −1: the sign of `static_torque` per unit k_t·Δφ.
+    pub sense: f64,
 }
 
 impl TorsionalCoupling {
@@ -136,6 +138,29 @@ impl BearingCoupling {
         f
     }
 
+    /// Adds `Rᵀ k R` of a 3 × 3 matrix on the relative translation (R = R_inner − R_outer) to an
+    /// m × m operator.
+    fn add_to_operator(&self, k: &[[f64; 3]; 3], target: &mut Mat<f64>) {
+        let mut parts = vec![(&self.inner, 1.0)];
+        if let Some(o) = &self.outer {
+            parts.push((o, -1.0));
+        }
+        for &(a, sa) in &parts {
+            for &(b, sb) in &parts {
+                let (na, nb) = (a.rows.ncols(), b.rows.ncols());
+                for i in 0..na {
+                    // (k R_b)[:, j] contracted with R_a[:, i].
+                    let ra = [a.rows[(0, i)], a.rows[(1, i)], a.rows[(2, i)]];
+                    let w: [f64; 3] = std::array::from_fn(|q| (0..3).map(|p| ra[p] * k[p][q]).sum());
+                    for j in 0..nb {
+                        let v = w[0] * b.rows[(0, j)] + w[1] * b.rows[(1, j)] + w[2] * b.rows[(2, j)];
+                        target[(a.offset + i, b.offset + j)] += sa * sb * v;
+                    }
+                }
+            }
+        }
+    }
+
     /// Adds the force `f` on the inner race (and −f on the outer race) as generalised forces.
     fn add_force(&self, f: [f64; 3], out: &mut [f64]) {
         self.inner.add_translation_force(f, 1.0, out);
@@ -168,6 +193,10 @@ pub struct Gearbox {
     /// The same operator without the meshes and rolling bearings, by structure: what the
     /// right-hand side applies, the couplings then adding their full laws.
     pub structured: StructuredLinear,
+    /// K and D (without ω₀G) before the rolling bearings' K_B and B_B: what a load change
+    /// starts from.
+    base_stiffness: Mat<f64>,
+    base_damping: Mat<f64>,
 }
 
 /// The static equilibrium (16) under the full coupling laws.
@@ -329,34 +358,28 @@ impl Gearbox {
             }
         }
 
-        // Static torques of the couplings: drive torque in the sense of rotation, brake
-        // torque against it (SPEC §7).
-        let mut gearbox_partial = builder.clone().build();
-        let mut static_load = vec![0.0; gearbox_partial.size()];
+        // The couplings' senses: drive torque in the sense of rotation, brake torque against it
+        // (SPEC §7); their torques are set with the load below.
+        let base = builder.clone().build();
         let mut couplings = Vec::new();
         for c in &model.couplings {
             if let Some(e) = endpoint(&builder, &c.node) {
                 let w = if c.node.subsystem < model.shafts.len() { shaft_speeds[c.node.subsystem] } else { 0.0 };
-                let sense = if w != 0.0 { w.signum() } else { model.operating.spin };
-                let torque = c.torsional_stiffness
-                    * model.operating.load_twist
-                    * match c.side {
-                        CouplingSide::Drive => sense,
-                        CouplingSide::Brake => -sense,
-                    };
-                for j in 0..e.rows.ncols() {
-                    static_load[e.offset + j] += e.rows[(5, j)] * torque;
-                }
+                let spin = if w != 0.0 { w.signum() } else { model.operating.spin };
+                let sense = match c.side {
+                    CouplingSide::Drive => spin,
+                    CouplingSide::Brake => -spin,
+                };
                 couplings.push(TorsionalCoupling {
                     name: c.name.clone(),
                     endpoint: e,
                     stiffness: c.torsional_stiffness,
-                    static_torque: torque,
+                    static_torque: 0.0,
+                    sense,
                 });
             }
         }
 
-        // Static state with a provisional bearing stiffness, then the tangent K_B there.
         let omega0 = model.operating.driving_speed();
         let structured = builder.structured(omega0);
         let seats = match (&housing, housing_block) {
@@ -365,12 +388,15 @@ impl Gearbox {
             }
             _ => Vec::new(),
         };
+        let m = base.size();
         let mut gearbox = Gearbox {
             seats,
             structured,
-            stiffness: gearbox_partial.stiffness.clone(),
-            damping: Mat::zeros(0, 0),
-            linear: gearbox_partial.clone(),
+            stiffness: base.stiffness.clone(),
+            damping: Mat::zeros(m, m),
+            base_stiffness: base.stiffness.clone(),
+            base_damping: base.damping.clone(),
+            linear: base,
             omega0,
             meshes,
             bearings,
@@ -378,35 +404,70 @@ impl Gearbox {
             free_gear_directions: free_gear_directions
                 .into_iter()
                 .map(|(k, mut d)| {
-                    d.resize(gearbox_partial.size(), 0.0);
+                    d.resize(m, 0.0);
                     (k, d)
                 })
                 .collect(),
-            static_load,
+            static_load: vec![0.0; m],
         };
-        let state = gearbox.static_state()?;
-        for b in &mut gearbox.bearings {
+        let state = gearbox.set_load(model.operating.load_twist)?;
+        Ok((gearbox, state))
+    }
+
+    /// Loads the drive with the twist Δφ (rad) of its torsional couplings (SPEC §7) and finds
+    /// the static state (16) there, without condensing again: the couplings' torques k_t Δφ,
+    /// the static load, the static state, and the bearings' tangent stiffness K_B and damping
+    /// B_B = β_B K_B at that state (in the linear operator and in the bearings' laws). What a
+    /// load sweep changes per step; the modes and meshes stay.
+    pub fn set_load(&mut self, twist: f64) -> Result<StaticState, GearboxError> {
+        let m = self.size();
+        self.static_load.iter_mut().for_each(|v| *v = 0.0);
+        for c in &mut self.couplings {
+            c.static_torque = c.stiffness * twist * c.sense;
+            for j in 0..c.endpoint.rows.ncols() {
+                self.static_load[c.endpoint.offset + j] += c.endpoint.rows[(5, j)] * c.static_torque;
+            }
+        }
+        // The static state with the bearings out of the linear operator (their laws act in
+        // full), then the tangent K_B there.
+        self.stiffness = self.base_stiffness.clone();
+        for b in &mut self.bearings {
+            b.linear_stiffness = [[0.0; 3]; 3];
+            b.linear_damping = [[0.0; 3]; 3];
+        }
+        let state = self.static_state()?;
+        let (mut k, mut d) = (self.base_stiffness.clone(), self.base_damping.clone());
+        for b in &mut self.bearings {
             let delta = b.relative_displacement(&state.x);
-            let k3 = b.bearing.tangent_stiffness(0.0, &delta);
-            let c3 = b.bearing.damping_matrix(&k3);
-            b.linear_stiffness = k3;
-            b.linear_damping = c3;
-            let (mut k, mut c) = ([[0.0; 6]; 6], [[0.0; 6]; 6]);
-            for i in 0..3 {
-                for j in 0..3 {
-                    k[i][j] = k3[i][j];
-                    c[i][j] = c3[i][j];
+            b.linear_stiffness = b.bearing.tangent_stiffness(0.0, &delta);
+            b.linear_damping = b.bearing.damping_matrix(&b.linear_stiffness);
+            b.add_to_operator(&b.linear_stiffness, &mut k);
+            b.add_to_operator(&b.linear_damping, &mut d);
+        }
+        self.damping = Mat::from_fn(m, m, |i, j| d[(i, j)] + self.omega0 * self.linear.gyroscopic[(i, j)]);
+        self.stiffness = k.clone();
+        self.linear.stiffness = k;
+        self.linear.damping = d;
+        Ok(state)
+    }
+
+    /// Changes the damping b of mesh `mesh` (N s/m) in its law and in the linear operator — the
+    /// step of a damping sweep (the paper's Figs. 7–8), without condensing again.
+    pub fn set_mesh_damping(&mut self, mesh: usize, damping: f64) -> Result<(), GearboxError> {
+        let mc = &mut self.meshes[mesh];
+        let change = damping - mc.mesh.law().damping();
+        mc.mesh.law_mut().set_damping(damping).map_err(|source| MeshSetupError { mesh: mc.name.clone(), source })?;
+        for (oi, ci) in &mc.row.pieces {
+            for (oj, cj) in &mc.row.pieces {
+                for (i, a) in ci.iter().enumerate() {
+                    for (j, b) in cj.iter().enumerate() {
+                        self.linear.damping[(oi + i, oj + j)] += change * a * b;
+                        self.damping[(oi + i, oj + j)] += change * a * b;
+                    }
                 }
             }
-            builder.add_spring(b.inner.clone(), b.outer.clone(), k, c);
         }
-        gearbox_partial = builder.build();
-        let m = gearbox_partial.size();
-        gearbox.damping =
-            Mat::from_fn(m, m, |i, j| gearbox_partial.damping[(i, j)] + omega0 * gearbox_partial.gyroscopic[(i, j)]);
-        gearbox.stiffness = gearbox_partial.stiffness.clone();
-        gearbox.linear = gearbox_partial;
-        Ok((gearbox, state))
+        Ok(())
     }
 
     pub fn size(&self) -> usize {
