@@ -143,12 +143,20 @@ class CondensedGearbox:
 
 def run_gearvib(args):
     out = args.gearvib_out or "target/scipy-bench/gearvib"
+    best = None
     if args.gearvib_out is None:
         cmd = [args.gearvib, "simulate", args.model, "--t-end", repr(args.t_end), "--rtol", repr(args.rtol),
                "--atol", repr(args.atol), "--out", out]
-        print("running:", " ".join(cmd))
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        print("running:", " ".join(cmd), f"(best of {args.repeat})")
+        for _ in range(args.repeat):
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            wall = json.load(open(os.path.join(out, "summary.json")))["results"]["wall_seconds"]
+            best = wall if best is None else min(best, wall)
     summary = json.load(open(os.path.join(out, "summary.json")))
+    if best is not None:  # every run integrates the same steps; keep the least disturbed time
+        res = summary["results"]
+        res["simulated_seconds_per_wall_second"] *= res["wall_seconds"] / best
+        res["wall_seconds"] = best
     header = open(os.path.join(out, "time_courses.csv")).readline().strip().split(",")
     data = np.load(os.path.join(out, "time_courses.npy"))
     return out, summary, dict(zip(header, data.T))
@@ -163,6 +171,8 @@ def main():
     p.add_argument("--t-end", type=float, default=0.02, help="s (0.02 s ≈ 18 mesh periods of G1 at 2300 rpm)")
     p.add_argument("--rtol", type=float, default=1e-8, help="the model's analysis.rtol default")
     p.add_argument("--atol", type=float, default=1e-12, help="the model's analysis.atol default")
+    p.add_argument("--repeat", type=int, default=3,
+                   help="run each integrator this many times and report the best wall time (a shared machine)")
     args = p.parse_args()
 
     if not os.path.exists(os.path.join(args.export, "index.json")):
@@ -185,9 +195,11 @@ def main():
     y0 = np.concatenate([g.x0, np.zeros(g.m)])
     print(f"model {g.index['model']}: m = {g.m}, {len(g.meshes)} meshes, {g.nb} bearings; "
           f"t_end = {args.t_end:g} s, rtol = {args.rtol:g}, atol = {args.atol:g}")
-    start = time.perf_counter()
-    sol = solve_ivp(g.rhs, (0.0, args.t_end), y0, method="DOP853", t_eval=t_grid, rtol=args.rtol, atol=args.atol)
-    wall = time.perf_counter() - start
+    wall = math.inf
+    for _ in range(max(1, args.repeat)):
+        start = time.perf_counter()
+        sol = solve_ivp(g.rhs, (0.0, args.t_end), y0, method="DOP853", t_eval=t_grid, rtol=args.rtol, atol=args.atol)
+        wall = min(wall, time.perf_counter() - start)
     if not sol.success:
         print("warning: SciPy stopped early:", sol.message)
     reached = sol.t[-1] if len(sol.t) else 0.0

@@ -79,7 +79,6 @@ impl Endpoint {
         std::array::from_fn(|c| dot(self.row(c), xs))
     }
 
-    /// `out += scale · R_tᵀ f`: a force `f` on the point's translations as generalised forces.
     /// Adds `scale·Rᵀf` for a 6-component generalised force (forces and moments).
     pub fn add_force6(&self, f: &[f64; 6], scale: f64, out: &mut [f64]) {
         let m = self.rows.ncols();
@@ -129,6 +128,7 @@ impl Endpoint {
         ([sums[0], sums[1], sums[2]], [sums[3], sums[4], sums[5]])
     }
 
+    /// `out += scale · R_tᵀ f`: a force `f` on the point's translations as generalised forces.
     pub fn add_translation_force(&self, f: [f64; 3], scale: f64, out: &mut [f64]) {
         let m = self.rows.ncols();
         let (r0, r1, r2) = (self.row(0), self.row(1), self.row(2));
