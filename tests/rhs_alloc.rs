@@ -22,8 +22,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The count is global: the tests of this binary take turns so that one's set-up does not land
+/// in another's count.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 #[test]
 fn right_hand_side_does_not_allocate() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let (gearbox, state) = common::reference_gearbox();
     let m = gearbox.size();
     let mut y = vec![0.0; 2 * m];
@@ -38,4 +43,30 @@ fn right_hand_side_does_not_allocate() {
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     assert_eq!(after - before, 0, "the right-hand side allocated {} times in 1000 calls", after - before);
     assert!(dy.iter().all(|v| v.is_finite()));
+}
+
+/// The same for what the integrator calls while stepping: the branch-held right-hand side and
+/// the 84 switching functions of the simulation adapter.
+#[test]
+fn simulation_adapter_does_not_allocate_while_stepping() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    use gearvib_ode::System;
+    let (gearbox, state) = common::reference_gearbox();
+    let m = gearbox.size();
+    let mut y = common::at_rest(&state.x);
+    y[m + 3] = 1e-3;
+    let mut system = gearvib::simulate::GearboxSystem::new(&gearbox, 0.0, &y);
+    let mut dy = vec![0.0; 2 * m];
+    let mut g = vec![0.0; system.switching_count()];
+    system.rhs(0.0, &y, &mut dy);
+    system.switching(0.0, &y, &mut g);
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for k in 0..1000 {
+        let t = 1e-5 * k as f64;
+        system.rhs(t, &y, &mut dy);
+        system.switching(t, &y, &mut g);
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(after - before, 0, "the adapter allocated {} times in 1000 steps' calls", after - before);
+    assert!(g.iter().all(|v| v.is_finite()));
 }
