@@ -73,8 +73,11 @@ pub enum Command {
     /// the static state under the couplings' load (16) and integrates eq. (14) with DOP853,
     /// locating every contact switch (each mesh's GD = 0 and GD = −c, each rolling element's
     /// δ = 0) and stepping exactly onto the jumps of Cai's stiffness. Writes the gearing
-    /// deformation and force of every mesh (time_courses.csv/.npy), plots like the paper's
-    /// Figs. 9–10 and summary.json (settings, static residual, steps, switches, regimes, speed).
+    /// deformation and force of every mesh, the force of every rolling bearing and any
+    /// requested DOF (time_courses.csv/.npy), plots like the paper's Figs. 9–10 and of the
+    /// bearing forces, the final state (final_state.npy, to --continue from) and summary.json
+    /// (settings, static residual, steps, switches, regimes, speed). A run that fails keeps
+    /// what it computed and names the time and the couplings' state.
     Simulate(simulate::SimulateArgs),
     /// Export the condensed model of eq. (14) for use outside gearvib.
     ///
