@@ -250,6 +250,25 @@ fn simulate_rejects_non_physical_settings() {
     let out = gearvib(&["simulate", &example("reference-gearbox.toml"), "--rpm=-5", "--no-cache"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--rpm must be positive"));
+    for (bad, says) in [
+        (["--rtol", "0"], "--rtol (or analysis.rtol) must lie in (0, 1), got 0"),
+        (["--atol=-1", "--rtol=1e-6"], "--atol (or analysis.atol) must be positive, got -1"),
+        (["--t-end", "inf"], "--t-end (or analysis.t_end) must be a positive time in s, got inf"),
+        (["--points-per-period", "0"], "--points-per-period must be at least 1"),
+        (["--dof", "driving:0:ux"], "--dof driving:0:ux is given twice"),
+    ] {
+        let model = example("reference-gearbox.toml");
+        let mut args = vec!["simulate", model.as_str()];
+        args.extend(bad);
+        if bad[0] == "--dof" {
+            args.extend(bad);
+        }
+        args.push("--no-cache");
+        let out = gearvib(&args);
+        assert_eq!(out.status.code(), Some(1), "{bad:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says) && !err.contains("panicked"), "{bad:?}: {err}");
+    }
 }
 
 #[test]

@@ -229,9 +229,21 @@ pub fn run_model(
     let t_end = t_end.unwrap_or(model.analysis.t_end);
     let rtol = rtol.unwrap_or(model.analysis.rtol);
     let atol = atol.unwrap_or(model.analysis.atol);
-    let valid = t_end.is_finite() && t_end > 0.0 && rtol > 0.0 && rtol < 1.0 && atol > 0.0 && atol.is_finite();
-    if !valid {
-        return Err(CliError::Usage("t_end, rtol (0 < rtol < 1) and atol must be positive".into()));
+    // The values may come from the model's [analysis] section or from the command line.
+    if !(t_end.is_finite() && t_end > 0.0) {
+        return Err(CliError::Usage(format!("--t-end (or analysis.t_end) must be a positive time in s, got {t_end}")));
+    }
+    if !(rtol > 0.0 && rtol < 1.0) {
+        return Err(CliError::Usage(format!("--rtol (or analysis.rtol) must lie in (0, 1), got {rtol}")));
+    }
+    if !(atol.is_finite() && atol > 0.0) {
+        return Err(CliError::Usage(format!("--atol (or analysis.atol) must be positive, got {atol}")));
+    }
+    if points == 0 {
+        return Err(CliError::Usage("--points-per-period must be at least 1".into()));
+    }
+    if let Some(twice) = dofs.iter().enumerate().find_map(|(i, d)| dofs[..i].contains(d).then_some(d)) {
+        return Err(CliError::Usage(format!("--dof {twice} is given twice")));
     }
     let start = std::time::Instant::now();
     let (gearbox, state) =
