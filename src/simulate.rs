@@ -219,67 +219,41 @@ pub fn simulate_with_progress(
         ..Options::default()
     };
 
-    let mut output = Output::grid(grid);
     let mut observer = |t: f64, _: &[f64]| progress(t);
+    let mut record = Recorder::new(gearbox, &options.probes, grid.len());
+    // The grid in chunks: only one chunk's full states are held at a time (a 10⁴-period run at
+    // 40 points per period would otherwise keep ~1 GB of states for a few time courses).
+    const CHUNK: usize = 4096;
     let (result, stats, final_state, final_time) = match Solver::new(&system, opts) {
         Ok(mut solver) => {
-            let result = solver
-                .init(t0, y0)
-                .and_then(|_| solver.integrate_observed(&mut system, options.t_end, &mut output, &mut observer));
+            let mut result = solver.init(t0, y0);
+            let mut start = 0;
+            while result.is_ok() {
+                let end = (start + CHUNK).min(grid.len());
+                let chunk_end = if end == grid.len() { options.t_end } else { grid[end - 1] };
+                let mut output = Output::grid(grid[start..end].to_vec());
+                let step = solver.integrate_observed(&mut system, chunk_end, &mut output, &mut observer);
+                record.absorb(gearbox, &options.probes, &output);
+                result = step.map(|_| ());
+                if end == grid.len() {
+                    break;
+                }
+                start = end;
+            }
             (result, solver.stats(), solver.y().to_vec(), solver.t())
         }
         Err(e) => (Err(e), Default::default(), y0.to_vec(), t0),
     };
-    let traj = &output.grid_values;
-    let dim = 2 * gearbox.size();
-    let count = traj.t.len();
-    let meshes = gearbox.meshes.len();
-    let mut gd = vec![Vec::with_capacity(count); meshes];
-    let mut force = vec![Vec::with_capacity(count); meshes];
-    let mut bearing_force: Vec<[Vec<f64>; 3]> =
-        gearbox.bearings.iter().map(|_| std::array::from_fn(|_| Vec::with_capacity(count))).collect();
-    let mut probe_values = vec![Vec::with_capacity(count); options.probes.len()];
-    let m = gearbox.size();
-    for (i, &t) in traj.t.iter().enumerate() {
-        let y = &traj.y[i * dim..(i + 1) * dim];
-        let (x, v) = y.split_at(m);
-        for (k, mc) in gearbox.meshes.iter().enumerate() {
-            let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
-            gd[k].push(e.gearing_deformation);
-            force[k].push(e.force);
-        }
-        for (b, out) in gearbox.bearings.iter().zip(&mut bearing_force) {
-            let f = b.force(t, x, v);
-            for c in 0..3 {
-                out[c].push(f[c]);
-            }
-        }
-        for (p, out) in options.probes.iter().zip(&mut probe_values) {
-            out.push(p.value(x));
-        }
-    }
-    let mesh_events: Vec<(f64, usize, usize)> =
-        output.events.iter().filter(|e| e.index < 2 * meshes).map(|e| (e.t, e.index / 2, e.index % 2)).collect();
-    let mesh_switches = mesh_events.len() as u64;
-    let last_switches = output
-        .events
-        .iter()
-        .rev()
-        .take(5)
-        .map(|e| (e.t, system.switching_name(e.index)))
-        .collect::<Vec<_>>()
-        .into_iter()
-        .rev()
-        .collect();
+    let mesh_switches = record.mesh_events.len() as u64;
     Simulation {
-        t: traj.t.clone(),
-        gearing_deformation: gd,
-        mesh_force: force,
-        bearing_force,
-        probe_values,
+        t: record.t,
+        gearing_deformation: record.gd,
+        mesh_force: record.force,
+        bearing_force: record.bearing_force,
+        probe_values: record.probes,
         regime_entries: system.regime_entries.clone(),
         mesh_switches,
-        mesh_events,
+        mesh_events: record.mesh_events,
         bearing_switches: system.bearing_switches,
         steps: stats.accepted,
         rhs_evaluations: stats.rhs_evals,
@@ -287,7 +261,72 @@ pub fn simulate_with_progress(
         error: result.err(),
         final_state,
         final_time,
-        last_switches,
+        last_switches: record.last_switches.into_iter().map(|(t, i)| (t, system.switching_name(i))).collect(),
+    }
+}
+
+/// The time courses a simulation keeps, filled chunk by chunk from the integrator's grid
+/// output.
+struct Recorder {
+    t: Vec<f64>,
+    gd: Vec<Vec<f64>>,
+    force: Vec<Vec<f64>>,
+    bearing_force: Vec<[Vec<f64>; 3]>,
+    probes: Vec<Vec<f64>>,
+    mesh_events: Vec<(f64, usize, usize)>,
+    /// The last 5 located switches: (time, switching function).
+    last_switches: std::collections::VecDeque<(f64, usize)>,
+}
+
+impl Recorder {
+    fn new(gearbox: &Gearbox, probes: &[CouplingRow], count: usize) -> Self {
+        let n = gearbox.meshes.len();
+        Recorder {
+            t: Vec::with_capacity(count),
+            gd: vec![Vec::with_capacity(count); n],
+            force: vec![Vec::with_capacity(count); n],
+            bearing_force: gearbox
+                .bearings
+                .iter()
+                .map(|_| std::array::from_fn(|_| Vec::with_capacity(count)))
+                .collect(),
+            probes: vec![Vec::with_capacity(count); probes.len()],
+            mesh_events: Vec::new(),
+            last_switches: std::collections::VecDeque::with_capacity(6),
+        }
+    }
+
+    fn absorb(&mut self, gearbox: &Gearbox, probes: &[CouplingRow], output: &Output) {
+        let traj = &output.grid_values;
+        let m = gearbox.size();
+        for (i, &t) in traj.t.iter().enumerate() {
+            let (x, v) = traj.y[i * 2 * m..(i + 1) * 2 * m].split_at(m);
+            self.t.push(t);
+            for (k, mc) in gearbox.meshes.iter().enumerate() {
+                let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
+                self.gd[k].push(e.gearing_deformation);
+                self.force[k].push(e.force);
+            }
+            for (b, out) in gearbox.bearings.iter().zip(&mut self.bearing_force) {
+                let f = b.force(t, x, v);
+                for c in 0..3 {
+                    out[c].push(f[c]);
+                }
+            }
+            for (p, out) in probes.iter().zip(&mut self.probes) {
+                out.push(p.value(x));
+            }
+        }
+        let meshes = gearbox.meshes.len();
+        for e in &output.events {
+            if e.index < 2 * meshes {
+                self.mesh_events.push((e.t, e.index / 2, e.index % 2));
+            }
+            if self.last_switches.len() == 5 {
+                self.last_switches.pop_front();
+            }
+            self.last_switches.push_back((e.t, e.index));
+        }
     }
 }
 
