@@ -219,15 +219,18 @@ fn simulate_records_requested_dofs() {
         let refs: Vec<&str> = args.iter().map(|a| a.as_str()).collect();
         gearvib(&refs)
     };
-    let out = run(&["driving:7:uy", "driven:14:rz", "housing:B1:uy"]);
+    let out = run(&["driving:7:uy", "driven:14:rz", "housing:B1:uy", "housing:1200:uz"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let csv = std::fs::read_to_string(dir.join("time_courses.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    assert_eq!(header[header.len() - 3..], ["dof_driving_7_uy_m", "dof_driven_14_rz_rad", "dof_housing_B1_uy_m"]);
+    assert_eq!(
+        header[header.len() - 4..],
+        ["dof_driving_7_uy_m", "dof_driven_14_rz_rad", "dof_housing_B1_uy_m", "dof_housing_1200_uz_m"]
+    );
     assert!(dir.join("dofs.png").exists());
     // A static twist of a few mrad at the brake end, a lateral deflection of microns.
     let last: Vec<f64> = csv.lines().nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
-    let (uy, rz, seat) = (last[last.len() - 3], last[last.len() - 2], last[last.len() - 1]);
+    let (uy, rz, seat) = (last[last.len() - 4], last[last.len() - 3], last[last.len() - 2]);
     assert!(uy.abs() < 1e-4 && rz.abs() > 1e-5 && rz.abs() < 0.05, "uy {uy}, rz {rz}");
     // The seat of B1 moves under the bearing load: elastic, sub-micron to microns.
     assert!(seat != 0.0 && seat.abs() < 1e-4, "seat {seat}");
@@ -236,7 +239,9 @@ fn simulate_records_requested_dofs() {
         ("nowhere:1:ux", "no subsystem `nowhere`"),
         ("driving:99:ux", "has no DOF ux at node 99"),
         ("driving:x:ux", "is not a node index"),
-        ("housing:B9:ux", "has no seat `B9` (its seats: B1, B2, B3, B4)"),
+        ("housing:B9:ux", "has no seat `B9` (its seats: B1, B2, B3, B4; or give a node id)"),
+        ("housing:99999:ux", "has no node 99999"),
+        ("housing:1200:rx", "housing node 1200 has no rx"),
     ] {
         let out = run(&[bad]);
         assert_eq!(out.status.code(), Some(1), "{bad}");

@@ -32,9 +32,10 @@ pub struct SimulateArgs {
     /// Output points per mesh period of the first mesh.
     #[arg(long, default_value_t = 40)]
     pub points_per_period: usize,
-    /// Also record one DOF of a shaft or body node or of a housing seat,
-    /// `<subsystem>:<node or seat>:<component>` with the component one of ux, uy, uz (m) or
-    /// rx, ry, rz (rad), e.g. `driving:7:uy` or `housing:B1:ux`; repeatable.
+    /// Also record one DOF of a shaft or body node, of a housing seat or of a housing node (by
+    /// its id: a sensor on the wall), `<subsystem>:<node, seat or node id>:<component>` with the
+    /// component one of ux, uy, uz (m) or rx, ry, rz (rad), e.g. `driving:7:uy`, `housing:B1:ux`
+    /// or `housing:1200:uz`; repeatable.
     #[arg(long = "dof", value_name = "NODE:COMPONENT")]
     pub dofs: Vec<String>,
     /// Folder for time_courses.csv/.npy (GD and force of every mesh, force of every rolling
@@ -179,12 +180,22 @@ fn dof_probe(model: &Model, gearbox: &Gearbox, spec: &str) -> Result<(String, Co
             (block.offset, (0..block.count()).map(|j| block.vectors[(dof, j)]).collect::<Vec<f64>>())
         }
         None => {
-            // The housing: a seat by name (its RBE3 motion).
-            let (_, seat) = gearbox.seats.iter().find(|(n, _)| n == node).ok_or_else(|| {
-                let names: Vec<&str> = gearbox.seats.iter().map(|(n, _)| n.as_str()).collect();
-                bad(format!("`{name}` has no seat `{node}` (its seats: {})", names.join(", ")))
-            })?;
-            (seat.offset, seat.rows.row(c).iter().copied().collect())
+            // The housing: a seat by name (its RBE3 motion) or a node by its id.
+            let block = gearbox.linear.blocks.last().filter(|_| !gearbox.housing_nodes.is_empty());
+            if let (Ok(id), Some(block)) = (node.parse::<u64>(), block) {
+                let n = gearbox.housing_nodes.iter().find(|n| n.id == id).ok_or_else(|| {
+                    bad(format!("`{name}` has no node {id} (node ids run from 1 to {})", gearbox.housing_nodes.len()))
+                })?;
+                let dof = n.dofs[c]
+                    .ok_or_else(|| bad(format!("housing node {id} has no {component} (solid nodes translate only)")))?;
+                (block.offset, (0..block.count()).map(|j| block.vectors[(dof, j)]).collect::<Vec<f64>>())
+            } else {
+                let (_, seat) = gearbox.seats.iter().find(|(n, _)| n == node).ok_or_else(|| {
+                    let names: Vec<&str> = gearbox.seats.iter().map(|(n, _)| n.as_str()).collect();
+                    bad(format!("`{name}` has no seat `{node}` (its seats: {}; or give a node id)", names.join(", ")))
+                })?;
+                (seat.offset, seat.rows.row(c).iter().copied().collect())
+            }
         }
     };
     let unit = if c < 3 { "m" } else { "rad" };

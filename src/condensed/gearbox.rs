@@ -184,6 +184,9 @@ pub struct Gearbox {
     /// Every housing seat as an endpoint (its RBE3 motion in condensed coordinates), by name:
     /// for recording a seat's motion.
     pub seats: Vec<(String, Endpoint)>,
+    /// The housing's nodes (id, position, DOFs within the housing block), for recording the
+    /// motion of any point of it (a sensor on the wall); empty without a housing.
+    pub housing_nodes: Vec<crate::housing::HousingNode>,
     /// For each mesh with a free-rotating gear: the condensed coordinates of a unit rotation of
     /// that gear alone (its statically undetermined motion inside the backlash).
     pub free_gear_directions: Vec<(usize, Vec<f64>)>,
@@ -389,8 +392,10 @@ impl Gearbox {
             _ => Vec::new(),
         };
         let m = base.size();
+        let housing_nodes = housing.as_ref().map(|h| h.nodes.clone()).unwrap_or_default();
         let mut gearbox = Gearbox {
             seats,
+            housing_nodes,
             structured,
             stiffness: base.stiffness.clone(),
             damping: Mat::zeros(m, m),
