@@ -206,3 +206,17 @@ fn changing_a_mesh_damping_equals_condensing_with_it() {
     let diff = a.iter().zip(&b).fold(0.0f64, |s, (p, q)| s.max((p - q).abs()));
     assert!(diff <= 1e-12 * scale, "right-hand sides differ by {diff:e} of {scale:e}");
 }
+
+/// An unloaded drive (Δφ = 0) has a static state too: no load, so the residual is judged
+/// against an absolute floor (1 nN) instead of a fraction of a zero load.
+#[test]
+fn the_unloaded_drive_has_a_static_state() {
+    let (mut gearbox, _) = common::reference_gearbox();
+    let state = gearbox.set_load(0.0).unwrap();
+    assert!(gearbox.static_load.iter().all(|&f| f == 0.0));
+    assert!(state.residual <= 1e-9, "residual {:e} N", state.residual);
+    // Without load the gears sit at the contact point of G1 and mid-backlash in G2; the
+    // shafts carry no elastic deformation worth a micron.
+    let g1 = &gearbox.meshes[0];
+    assert!(g1.row.value(&state.x).abs() < 1e-9, "G1 deformation {:e} m", g1.row.value(&state.x));
+}

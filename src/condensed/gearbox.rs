@@ -629,7 +629,10 @@ impl Gearbox {
     /// (a free gear inside its backlash) stay where the linear solution put them.
     pub fn static_state(&self) -> Result<StaticState, GearboxError> {
         let m = self.size();
-        let scale = self.static_load.iter().fold(0.0f64, |a, &b| a.max(b.abs())).max(1e-300);
+        // Residual targets relative to the load, with an absolute floor for an unloaded drive
+        // (whose residual is round-off of the internal forces, ~1e-13 N).
+        let scale = self.static_load.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+        let (target, accept) = ((1e-13 * scale).max(1e-12), (1e-6 * scale).max(1e-9));
         // First guess: K x = f_E with a little regularisation for rigid directions.
         let k_max = (0..m).map(|i| self.stiffness[(i, i)].abs()).fold(0.0f64, f64::max).max(1.0);
         let reg = Mat::from_fn(m, m, |i, j| self.stiffness[(i, j)] + if i == j { 1e-9 * k_max } else { 0.0 });
@@ -646,10 +649,10 @@ impl Gearbox {
         let mut lambda = 1e-6 * k_max;
         let mut iterations = 0;
         let mut history: Vec<f64> = Vec::new();
-        while res > 1e-13 * scale && iterations < 60 {
+        while res > target && iterations < 60 {
             // Stagnation below 1e-6 of the load: the Hertz laws (exponent 10/9 especially) are not
             // twice differentiable at the load-zone boundary, which caps Newton's last digits.
-            if res < 1e-6 * scale && history.len() >= 3 && res > 0.9 * history[history.len() - 3] {
+            if res < accept && history.len() >= 3 && res > 0.9 * history[history.len() - 3] {
                 break;
             }
             history.push(res);
@@ -712,7 +715,7 @@ impl Gearbox {
         }
         self.static_residual(&x, &mut r);
         let res = norm(&r);
-        if res.is_nan() || res > 1e-6 * scale {
+        if res.is_nan() || res > accept {
             return Err(GearboxError::StaticState { residual: res, iterations });
         }
         Ok(StaticState { x, residual: res, iterations })
