@@ -2,10 +2,12 @@
 //! meshes and rolling-element bearings acting at their endpoints, the static load of the
 //! torsional couplings (SPEC §7), the static state (16) and the right-hand side.
 //!
-//! Force split (eq. 3, 6): the linear operator holds each mesh at its mean stiffness k̄ and
+//! Force split (eq. 3, 6): the linear operator K, D holds each mesh at its mean stiffness k̄ and
 //! damping b, and each bearing at its tangent stiffness K_B at the static state with
-//! B_B = β_B K_B; the right-hand side adds, per coupling, exactly the difference between its
-//! full force law and that linear part, so the total is the law (SPEC §5–6).
+//! B_B = β_B K_B — the linearised model that is exported, solved for the static state and used
+//! for the frequency response. `rhs_dense` adds to it, per coupling, the difference between its
+//! full law and that linear part (eq. 6). `rhs` gets the same function by structure: the
+//! subsystem blocks without the couplings, then each coupling's full law (SPEC §5–6).
 
 use super::{CondensedBuilder, CondensedLinear, CouplingRow, Endpoint, StructuredLinear};
 use crate::couplings::{build_meshes, MeshSetupError};
