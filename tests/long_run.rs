@@ -1,0 +1,45 @@
+//! Long runs (issue "Dynamics", Must show): the reference gearbox at the paper's operating point
+//! (2300 rpm, Δφ = 0.03 rad) runs 10⁴ mesh periods of G1 (11.3 s simulated, ~1.7 M steps and
+//! ~170 000 located switches) and stays bounded — where the paper's own integration went
+//! unstable after 0.076 s. About 90–130 s on 2 cores; sampled once per mesh period.
+
+mod common;
+
+use gearvib::simulate::{simulate, SimulationOptions};
+
+#[test]
+fn reference_gearbox_runs_ten_thousand_mesh_periods_and_stays_bounded() {
+    let (gearbox, state) = common::reference_gearbox();
+    let model = common::reference_model();
+    let period = gearbox.meshes[0].mesh.period();
+    let options = SimulationOptions {
+        t_end: 1e4 * period,
+        rtol: model.analysis.rtol,
+        atol: model.analysis.atol,
+        points_per_mesh_period: 1,
+        ..Default::default()
+    };
+    let start = std::time::Instant::now();
+    let sim = simulate(&gearbox, &common::at_rest(&state.x), &options);
+    let wall = start.elapsed().as_secs_f64();
+    eprintln!(
+        "10⁴ periods ({:.3} s) in {wall:.1} s: {} steps, {} mesh and {} bearing switches, error {:?}",
+        options.t_end, sim.steps, sim.mesh_switches, sim.bearing_switches, sim.error
+    );
+    assert!(sim.error.is_none(), "{:?}", sim.failure_report(&gearbox));
+    assert!((sim.final_time - options.t_end).abs() < 1e-12 * options.t_end);
+    assert!(sim.t.len() >= 10_000);
+    for (k, gd) in sim.gearing_deformation.iter().enumerate() {
+        let (lo, hi) = gd.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let c = gearbox.meshes[k].mesh.law().backlash();
+        eprintln!("mesh {k}: GD in [{:.3}, {:.3}] µm", lo * 1e6, hi * 1e6);
+        // Bounded: within two backlashes of the flanks on either side. An unstable integration
+        // leaves this band within a few periods (and then grows without limit).
+        assert!(lo > -3.0 * c && hi < 2.0 * c, "mesh {k}: GD in [{lo:e}, {hi:e}] m");
+    }
+    // And it keeps doing what it did: G1 stays in contact, G2's free gear keeps striking both
+    // flanks until the end (switches in the last tenth of the run).
+    assert!(sim.gearing_deformation[0].iter().all(|&g| g > 0.0), "G1 in constant mesh");
+    let late = sim.mesh_events.iter().filter(|e| e.1 == 1 && e.0 > 0.9 * options.t_end).count();
+    assert!(late > 100, "{late} G2 switches in the last tenth");
+}
