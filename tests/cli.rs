@@ -429,3 +429,17 @@ fn failed_simulation_reports_the_couplings_and_keeps_its_results() {
     let rows = std::fs::read_to_string(dir.join("time_courses.csv")).unwrap().lines().count();
     assert!(rows > 10, "the computed part is kept: {rows} rows");
 }
+
+/// A rotor without meshes simulates too (its DOFs on request); there is no gearing
+/// deformation to plot, so none is drawn.
+#[test]
+fn simulate_runs_a_model_without_meshes() {
+    let dir = scratch("simulate-rotor");
+    let model = example("friswell-5.9.1.toml");
+    let out = gearvib(&["simulate", &model, "--t-end", "0.01", "--dof", "rotor:2:uy", "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!dir.join("gearing_deformation.png").exists());
+    assert!(dir.join("dofs.png").exists() && dir.join("final_state.npy").exists());
+    let csv = std::fs::read_to_string(dir.join("time_courses.csv")).unwrap();
+    assert!(csv.starts_with("t_s,dof_rotor_2_uy_m"), "{}", csv.lines().next().unwrap());
+}

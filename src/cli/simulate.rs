@@ -408,7 +408,8 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
     gearvib_output::write_npy_vector(out.join("final_state.npy"), &sim.final_state)?;
     let t_ms: Vec<f64> = sim.t.iter().map(|t| 1e3 * t).collect();
     let (t0, t1) = (t_ms.first().copied().unwrap_or(0.0), t_ms.last().copied().unwrap_or(1.0));
-    let panels = gearbox
+    // A drive without meshes (a rotor model) has no gearing deformation to draw.
+    let panels: Vec<Panel> = gearbox
         .meshes
         .iter()
         .zip(&sim.gearing_deformation)
@@ -426,8 +427,10 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
                 .with_legend(Legend::Outside)
         })
         .collect();
-    Figure::panels("Time course of the gearing deformation (cf. the paper's Figs. 9 and 10)", "time [ms]", panels)
-        .write_all(out, "gearing_deformation")?;
+    if !panels.is_empty() {
+        Figure::panels("Time course of the gearing deformation (cf. the paper's Figs. 9 and 10)", "time [ms]", panels)
+            .write_all(out, "gearing_deformation")?;
+    }
     if !gearbox.bearings.is_empty() {
         let panels = gearbox
             .bearings
