@@ -157,7 +157,12 @@ pub struct Overrides {
 const COMPONENTS: [&str; 6] = ["ux", "uy", "uz", "rx", "ry", "rz"];
 
 /// A requested DOF: its column name and the row of the modal matrix that gives it.
-fn dof_probe(model: &Model, gearbox: &Gearbox, spec: &str) -> Result<(String, CouplingRow), CliError> {
+fn dof_probe(
+    model: &Model,
+    subsystems: &[gearvib::subsystem::Subsystem],
+    gearbox: &Gearbox,
+    spec: &str,
+) -> Result<(String, CouplingRow), CliError> {
     let bad = |why: String| CliError::Usage(format!("--dof {spec}: {why}"));
     let (node, component) =
         spec.rsplit_once(':').ok_or_else(|| bad("expected <subsystem>:<node>:<component>".into()))?;
@@ -169,7 +174,6 @@ fn dof_probe(model: &Model, gearbox: &Gearbox, spec: &str) -> Result<(String, Co
     let index = model
         .subsystem_index(name)
         .ok_or_else(|| bad(format!("no subsystem `{name}` (the model has {})", model.subsystem_names().join(", "))))?;
-    let subsystems = gearvib::subsystem::from_model::build_subsystems(model);
     let (offset, row) = match subsystems.get(index) {
         Some(sub) => {
             let k: usize = node.parse().map_err(|_| bad(format!("node `{node}` is not a node index of `{name}`")))?;
@@ -278,8 +282,11 @@ pub fn run_model(
     let t_end = t_start + duration;
     let mut names = Vec::new();
     let mut probes = Vec::new();
+    // The subsystems give each node's DOF numbering; built once, and only when asked for.
+    let subsystems =
+        if dofs.is_empty() { Vec::new() } else { gearvib::subsystem::from_model::build_subsystems(&model) };
     for spec in dofs {
-        let (name, row) = dof_probe(&model, &gearbox, spec)?;
+        let (name, row) = dof_probe(&model, &subsystems, &gearbox, spec)?;
         names.push(name);
         probes.push(row);
     }

@@ -427,7 +427,6 @@ impl Gearbox {
     /// B_B = β_B K_B at that state (in the linear operator and in the bearings' laws). What a
     /// load sweep changes per step; the modes and meshes stay.
     pub fn set_load(&mut self, twist: f64) -> Result<StaticState, GearboxError> {
-        let m = self.size();
         self.static_load.iter_mut().for_each(|v| *v = 0.0);
         for c in &mut self.couplings {
             c.static_torque = c.stiffness * twist * c.sense;
@@ -451,10 +450,10 @@ impl Gearbox {
             b.add_to_operator(&b.linear_stiffness, &mut k);
             b.add_to_operator(&b.linear_damping, &mut d);
         }
-        self.damping = Mat::from_fn(m, m, |i, j| d[(i, j)] + self.omega0 * self.linear.gyroscopic[(i, j)]);
         self.stiffness = k.clone();
         self.linear.stiffness = k;
         self.linear.damping = d;
+        self.refresh_damping();
         Ok(state)
     }
 
@@ -464,16 +463,8 @@ impl Gearbox {
         let mc = &mut self.meshes[mesh];
         let change = damping - mc.mesh.law().damping();
         mc.mesh.law_mut().set_damping(damping).map_err(|source| MeshSetupError { mesh: mc.name.clone(), source })?;
-        for (oi, ci) in &mc.row.pieces {
-            for (oj, cj) in &mc.row.pieces {
-                for (i, a) in ci.iter().enumerate() {
-                    for (j, b) in cj.iter().enumerate() {
-                        self.linear.damping[(oi + i, oj + j)] += change * a * b;
-                        self.damping[(oi + i, oj + j)] += change * a * b;
-                    }
-                }
-            }
-        }
+        mc.row.add_outer_product(change, &mut self.linear.damping);
+        mc.row.add_outer_product(change, &mut self.damping);
         Ok(())
     }
 
@@ -498,11 +489,17 @@ impl Gearbox {
         for b in &mut self.bearings {
             b.bearing.set_shaft_speed(b.speed_ratio * omega0);
         }
-        let m = self.size();
-        self.damping = Mat::from_fn(m, m, |i, j| self.linear.damping[(i, j)] + omega0 * self.linear.gyroscopic[(i, j)]);
         self.structured.set_speed(omega0);
         self.omega0 = omega0;
+        self.refresh_damping();
         Ok(())
+    }
+
+    /// `damping = D + ω₀G` from the linear operator's parts at the current speed.
+    fn refresh_damping(&mut self) {
+        let m = self.size();
+        let (d, g) = (&self.linear.damping, &self.linear.gyroscopic);
+        self.damping = Mat::from_fn(m, m, |i, j| d[(i, j)] + self.omega0 * g[(i, j)]);
     }
 
     /// The right-hand side of eq. (14) in first-order form, `y = [x; ẋ]`, `dy = [ẋ; ẍ]`:

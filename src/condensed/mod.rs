@@ -162,6 +162,19 @@ impl CouplingRow {
         Self { pieces: vec![pa, pb] }
     }
 
+    /// `target += scale · c cᵀ`: a scalar coupling `scale·d` on `d = c·x` in an m × m operator.
+    pub fn add_outer_product(&self, scale: f64, target: &mut Mat<f64>) {
+        for (oi, ci) in &self.pieces {
+            for (oj, cj) in &self.pieces {
+                for (i, a) in ci.iter().enumerate() {
+                    for (j, b) in cj.iter().enumerate() {
+                        target[(oi + i, oj + j)] += scale * a * b;
+                    }
+                }
+            }
+        }
+    }
+
     pub fn value(&self, x: &[f64]) -> f64 {
         self.pieces.iter().map(|(o, c)| dot(c, &x[*o..*o + c.len()])).sum()
     }
@@ -365,16 +378,8 @@ impl CondensedBuilder {
             }
         }
         for (row, k, c) in &self.scalars {
-            for (oi, ci) in &row.pieces {
-                for (oj, cj) in &row.pieces {
-                    for (i, a) in ci.iter().enumerate() {
-                        for (j, b) in cj.iter().enumerate() {
-                            stiffness[(oi + i, oj + j)] += k * a * b;
-                            damping[(oi + i, oj + j)] += c * a * b;
-                        }
-                    }
-                }
-            }
+            row.add_outer_product(*k, &mut stiffness);
+            row.add_outer_product(*c, &mut damping);
         }
         CondensedLinear { blocks: self.blocks, stiffness, damping, gyroscopic }
     }
