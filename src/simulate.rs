@@ -8,7 +8,9 @@
 use crate::condensed::gearbox::Gearbox;
 use crate::condensed::CouplingRow;
 use gearvib_coupling::mesh::{MeshRegime, PairSet};
-use gearvib_ode::{Options, Output, SolveError, Solver, SwitchAction, SwitchEvent, System};
+use gearvib_ode::{
+    Crossing, Observer, Options, Output, RootFinder, SolveError, Solver, Step, SwitchAction, SwitchEvent, System,
+};
 
 /// The gearbox with the branch state the integrator needs.
 pub struct GearboxSystem<'a> {
@@ -125,6 +127,31 @@ impl System for GearboxSystem<'_> {
     }
 }
 
+/// What a probe measures at its point: the displacement or the velocity of a linear
+/// functional of x (a node DOF, a seat's motion).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProbeQuantity {
+    #[default]
+    Displacement,
+    Velocity,
+}
+
+/// A linear functional of the state recorded on the output grid.
+#[derive(Debug, Clone)]
+pub struct Probe {
+    pub row: CouplingRow,
+    pub quantity: ProbeQuantity,
+}
+
+impl Probe {
+    fn value(&self, x: &[f64], v: &[f64]) -> f64 {
+        match self.quantity {
+            ProbeQuantity::Displacement => self.row.value(x),
+            ProbeQuantity::Velocity => self.row.value(v),
+        }
+    }
+}
+
 /// Settings of a simulation.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct SimulationOptions {
@@ -134,15 +161,23 @@ pub struct SimulationOptions {
     pub t_end: f64,
     pub rtol: f64,
     pub atol: f64,
-    /// Output points per mesh period of the first mesh.
+    /// Output points per mesh period of the first mesh; 0: no time courses (a sweep needs
+    /// only the extrema and stroboscopic samples).
     pub points_per_mesh_period: usize,
-    /// Linear functionals of the displacement recorded on the output grid (e.g. one DOF of a
-    /// node, in physical units: a row of the modal matrix).
+    /// Linear functionals of the state recorded on the output grid (e.g. one DOF of a node,
+    /// in physical units: a row of the modal matrix, or its velocity).
     #[serde(skip)]
-    pub probes: Vec<CouplingRow>,
+    pub probes: Vec<Probe>,
     /// Step attempts before the run gives up with "too many steps" (what was computed is
     /// kept); `None`: 10⁷.
     pub max_steps: Option<u64>,
+    /// Start of the record window, s: GD extrema, stroboscopic samples and the contact
+    /// regimes seen are kept from here on (a sweep's transient lies before it). `None`: from
+    /// the start.
+    pub record_from: Option<f64>,
+    /// Keep the stroboscopic (Poincaré) samples of every mesh at the multiples of its own mesh
+    /// period, t = kT (the phase of its excitation is the same at each).
+    pub stroboscopic: bool,
 }
 
 impl Default for SimulationOptions {
@@ -156,6 +191,68 @@ impl Default for SimulationOptions {
             points_per_mesh_period: 20,
             probes: Vec::new(),
             max_steps: None,
+            record_from: None,
+            stroboscopic: false,
+        }
+    }
+}
+
+/// Whether a located extremum of GD is a maximum or a minimum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExtremumKind {
+    Maximum,
+    Minimum,
+}
+
+/// A local extremum of a mesh's GD, located where dGD/dt changes sign on the dense output:
+/// its value does not depend on the output grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    /// s
+    pub t: f64,
+    /// GD there, m.
+    pub value: f64,
+    pub kind: ExtremumKind,
+}
+
+/// GD and dGD/dt of one mesh at t = kT (T its mesh period): one point of its Poincaré map.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StroboscopicSample {
+    /// s
+    pub t: f64,
+    /// m
+    pub gd: f64,
+    /// m/s
+    pub gd_rate: f64,
+}
+
+/// Which contact regimes a mesh passed through in the record window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RegimesSeen {
+    pub normal: bool,
+    pub interruption: bool,
+    pub inverse: bool,
+}
+
+impl RegimesSeen {
+    fn note(&mut self, regime: MeshRegime) {
+        match regime {
+            MeshRegime::Normal => self.normal = true,
+            MeshRegime::Interruption => self.interruption = true,
+            MeshRegime::Inverse => self.inverse = true,
+        }
+    }
+
+    /// The mesh regime of SPEC §9 over the window: constant mesh, interruption only
+    /// (single-sided impacts), or with inverse mesh (double-sided impacts).
+    pub fn summary(&self) -> MeshRegime {
+        if self.inverse {
+            MeshRegime::Inverse
+        } else if self.interruption {
+            MeshRegime::Interruption
+        } else {
+            MeshRegime::Normal
         }
     }
 }
@@ -166,16 +263,25 @@ pub struct Simulation {
     pub t: Vec<f64>,
     /// GD of every mesh at every output time: `gd[mesh][i]`, m.
     pub gearing_deformation: Vec<Vec<f64>>,
+    /// dGD/dt of every mesh at every output time, m/s (phase portraits).
+    pub gearing_deformation_rate: Vec<Vec<f64>>,
     /// Normal force of every mesh, N.
     pub mesh_force: Vec<Vec<f64>>,
     /// Force of every rolling bearing on its inner race (x, y, z), N: `bearing_force[b][c][i]`.
     pub bearing_force: Vec<[Vec<f64>; 3]>,
     /// The probes of the options at every output time.
     pub probe_values: Vec<Vec<f64>>,
+    /// Every located extremum of every mesh's GD in the record window, in time order.
+    pub extrema: Vec<Vec<Extremum>>,
+    /// The stroboscopic samples of every mesh in the record window (if requested).
+    pub stroboscopic: Vec<Vec<StroboscopicSample>>,
+    /// The contact regimes each mesh passed through in the record window (from the state at
+    /// its start and the located switches in it, not from samples).
+    pub regimes_seen: Vec<RegimesSeen>,
     pub regime_entries: Vec<[u64; 3]>,
     pub mesh_switches: u64,
-    /// Located mesh switches: (time s, mesh, function) with function 0 for GD = 0 and 1 for
-    /// GD = −c.
+    /// Located mesh switches: (time s, mesh, function) with function 0 for the front flanks
+    /// (GD = 0) and 1 for the back flanks (GD = −c in torsion).
     pub mesh_events: Vec<(f64, usize, usize)>,
     pub bearing_switches: u64,
     pub steps: u64,
@@ -198,19 +304,17 @@ pub fn simulate(gearbox: &Gearbox, y0: &[f64], options: &SimulationOptions) -> S
 }
 
 /// [`simulate`], calling `progress(t)` after every accepted step (for a progress display).
+///
+/// Everything is recorded from the accepted steps and their dense output by one observer
+/// (time courses, extrema, stroboscopic samples), never by cutting steps: the step sequence,
+/// and so every recorded number, is the same whatever the output grid.
 pub fn simulate_with_progress(
     gearbox: &Gearbox,
     y0: &[f64],
     options: &SimulationOptions,
     progress: &mut dyn FnMut(f64),
 ) -> Simulation {
-    let period = gearbox.meshes.first().map_or(1e-3, |m| m.mesh.period());
-    let dt = period / options.points_per_mesh_period.max(1) as f64;
-    // The grid is k·dt in absolute time, so a continued run samples at the same instants as an
-    // uninterrupted one would (the 1e-9 keeps a start at an exact multiple of dt on it).
     let t0 = options.t_start;
-    let (first, last) = ((t0 / dt - 1e-9).ceil().max(0.0) as usize, (options.t_end / dt + 1e-9).floor() as usize);
-    let grid: Vec<f64> = (first..=last).map(|k| k as f64 * dt).filter(|&t| t >= t0 && t <= options.t_end).collect();
     let mut system = GearboxSystem::new(gearbox, t0, y0);
     let opts = Options {
         rtol: gearvib_ode::Tolerance::Scalar(options.rtol),
@@ -218,42 +322,55 @@ pub fn simulate_with_progress(
         max_steps: options.max_steps.unwrap_or(Options::default().max_steps),
         ..Options::default()
     };
-
-    let mut observer = |t: f64, _: &[f64]| progress(t);
-    let mut record = Recorder::new(gearbox, &options.probes, grid.len());
-    // The grid in chunks: only one chunk's full states are held at a time (a 10⁴-period run at
-    // 40 points per period would otherwise keep ~1 GB of states for a few time courses).
-    const CHUNK: usize = 4096;
+    let mut record = Recorder::new(gearbox, options, progress);
+    record.begin(t0, y0);
+    let mut output = Output::none();
     let (result, stats, final_state, final_time) = match Solver::new(&system, opts) {
         Ok(mut solver) => {
-            let mut result = solver.init(t0, y0);
-            let mut start = 0;
-            while result.is_ok() {
-                let end = (start + CHUNK).min(grid.len());
-                let chunk_end = if end == grid.len() { options.t_end } else { grid[end - 1] };
-                let mut output = Output::grid(grid[start..end].to_vec());
-                let step = solver.integrate_observed(&mut system, chunk_end, &mut output, &mut observer);
-                record.absorb(gearbox, &options.probes, &output);
-                result = step.map(|_| ());
-                if end == grid.len() {
-                    break;
-                }
-                start = end;
-            }
-            (result, solver.stats(), solver.y().to_vec(), solver.t())
+            let result = solver
+                .init(t0, y0)
+                .and_then(|_| solver.integrate_observed(&mut system, options.t_end, &mut output, &mut record));
+            (result.map(|_| ()), solver.stats(), solver.y().to_vec(), solver.t())
         }
         Err(e) => (Err(e), Default::default(), y0.to_vec(), t0),
     };
-    let mesh_switches = record.mesh_events.len() as u64;
+    let meshes = gearbox.meshes.len();
+    let mut mesh_events = Vec::new();
+    let mut last_switches = std::collections::VecDeque::with_capacity(6);
+    for e in &output.events {
+        if e.index < 2 * meshes {
+            let (mesh, function) = (e.index / 2, e.index % 2);
+            mesh_events.push((e.t, mesh, function));
+            if e.t >= record.record_from {
+                // Front flanks: GD falling through 0 leaves contact; back flanks: their
+                // switching function falling through 0 makes contact.
+                let regime = match (function, e.direction) {
+                    (0, Crossing::Rising) => MeshRegime::Normal,
+                    (0, Crossing::Falling) => MeshRegime::Interruption,
+                    (_, Crossing::Falling) => MeshRegime::Inverse,
+                    (_, Crossing::Rising) => MeshRegime::Interruption,
+                };
+                record.regimes_seen[mesh].note(regime);
+            }
+        }
+        if last_switches.len() == 5 {
+            last_switches.pop_front();
+        }
+        last_switches.push_back((e.t, e.index));
+    }
     Simulation {
         t: record.t,
         gearing_deformation: record.gd,
+        gearing_deformation_rate: record.gd_rate,
         mesh_force: record.force,
         bearing_force: record.bearing_force,
-        probe_values: record.probes,
+        probe_values: record.probe_values,
+        extrema: record.extrema,
+        stroboscopic: record.stroboscopic,
+        regimes_seen: record.regimes_seen,
         regime_entries: system.regime_entries.clone(),
-        mesh_switches,
-        mesh_events: record.mesh_events,
+        mesh_switches: mesh_events.len() as u64,
+        mesh_events,
         bearing_switches: system.bearing_switches,
         steps: stats.accepted,
         rhs_evaluations: stats.rhs_evals,
@@ -261,72 +378,259 @@ pub fn simulate_with_progress(
         error: result.err(),
         final_state,
         final_time,
-        last_switches: record.last_switches.into_iter().map(|(t, i)| (t, system.switching_name(i))).collect(),
+        last_switches: last_switches.into_iter().map(|(t, i)| (t, system.switching_name(i))).collect(),
     }
 }
 
-/// The time courses a simulation keeps, filled chunk by chunk from the integrator's grid
-/// output.
-struct Recorder {
+/// What a simulation keeps, gathered step by step from the integrator: the time courses on
+/// the output grid, and in the record window the located extrema of GD, the stroboscopic
+/// samples and the regimes at the window's start. Holds no full states beyond one scratch
+/// vector, so memory grows only with what is recorded.
+struct Recorder<'a> {
+    gearbox: &'a Gearbox,
+    probes: &'a [Probe],
+    progress: &'a mut dyn FnMut(f64),
+    m: usize,
+    /// Output grid k·dt, k in `next_grid..=last_grid` (absolute multiples, so that a continued
+    /// run samples where an uninterrupted one does); no grid if `dt` is 0.
+    dt: f64,
+    next_grid: u64,
+    last_grid: u64,
+    record_from: f64,
+    /// Next multiple k of each mesh's period to sample (stroboscopic), if requested.
+    next_strobe: Option<Vec<u64>>,
+    /// dGD/dt at the last accepted step's end, and the sign it last had (0 keeps the sign).
+    rate: Vec<f64>,
+    sign: Vec<f64>,
+    end_rate: Vec<f64>,
+    scratch: Vec<f64>,
     t: Vec<f64>,
     gd: Vec<Vec<f64>>,
+    gd_rate: Vec<Vec<f64>>,
     force: Vec<Vec<f64>>,
     bearing_force: Vec<[Vec<f64>; 3]>,
-    probes: Vec<Vec<f64>>,
-    mesh_events: Vec<(f64, usize, usize)>,
-    /// The last 5 located switches: (time, switching function).
-    last_switches: std::collections::VecDeque<(f64, usize)>,
+    probe_values: Vec<Vec<f64>>,
+    extrema: Vec<Vec<Extremum>>,
+    stroboscopic: Vec<Vec<StroboscopicSample>>,
+    regimes_seen: Vec<RegimesSeen>,
 }
 
-impl Recorder {
-    fn new(gearbox: &Gearbox, probes: &[CouplingRow], count: usize) -> Self {
+impl<'a> Recorder<'a> {
+    fn new(gearbox: &'a Gearbox, options: &'a SimulationOptions, progress: &'a mut dyn FnMut(f64)) -> Self {
         let n = gearbox.meshes.len();
+        let m = gearbox.size();
+        let period = gearbox.meshes.first().map_or(1e-3, |mc| mc.mesh.period());
+        let (dt, next_grid, last_grid) = if options.points_per_mesh_period == 0 {
+            (0.0, 1, 0)
+        } else {
+            let dt = period / options.points_per_mesh_period as f64;
+            // The 1e-9 keeps a start or end at an exact multiple of dt on the grid.
+            let first = (options.t_start / dt - 1e-9).ceil().max(0.0) as u64;
+            (dt, first, (options.t_end / dt + 1e-9).floor().max(0.0) as u64)
+        };
+        let count = if dt > 0.0 { (last_grid + 1).saturating_sub(next_grid) as usize } else { 0 };
+        let record_from = options.record_from.unwrap_or(options.t_start).max(options.t_start);
+        let next_strobe = options.stroboscopic.then(|| {
+            gearbox.meshes.iter().map(|mc| (record_from / mc.mesh.period() - 1e-9).ceil().max(0.0) as u64).collect()
+        });
         Recorder {
+            gearbox,
+            probes: &options.probes,
+            progress,
+            m,
+            dt,
+            next_grid,
+            last_grid,
+            record_from,
+            next_strobe,
+            rate: vec![0.0; n],
+            sign: vec![0.0; n],
+            end_rate: vec![0.0; n],
+            scratch: vec![0.0; 2 * m],
             t: Vec::with_capacity(count),
             gd: vec![Vec::with_capacity(count); n],
+            gd_rate: vec![Vec::with_capacity(count); n],
             force: vec![Vec::with_capacity(count); n],
             bearing_force: gearbox
                 .bearings
                 .iter()
                 .map(|_| std::array::from_fn(|_| Vec::with_capacity(count)))
                 .collect(),
-            probes: vec![Vec::with_capacity(count); probes.len()],
-            mesh_events: Vec::new(),
-            last_switches: std::collections::VecDeque::with_capacity(6),
+            probe_values: vec![Vec::with_capacity(count); options.probes.len()],
+            extrema: vec![Vec::new(); n],
+            stroboscopic: vec![Vec::new(); n],
+            regimes_seen: vec![RegimesSeen::default(); n],
         }
     }
 
-    fn absorb(&mut self, gearbox: &Gearbox, probes: &[CouplingRow], output: &Output) {
-        let traj = &output.grid_values;
-        let m = gearbox.size();
-        for (i, &t) in traj.t.iter().enumerate() {
-            let (x, v) = traj.y[i * 2 * m..(i + 1) * 2 * m].split_at(m);
-            self.t.push(t);
-            for (k, mc) in gearbox.meshes.iter().enumerate() {
-                let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
-                self.gd[k].push(e.gearing_deformation);
-                self.force[k].push(e.force);
+    /// The initial point: grid and stroboscopic samples at t₀, the rates' signs, the regimes
+    /// at the window's start if it starts here.
+    fn begin(&mut self, t0: f64, y0: &[f64]) {
+        for (k, mc) in self.gearbox.meshes.iter().enumerate() {
+            let (_, rate) = mc.gearing_deformation(t0, y0, self.m);
+            self.rate[k] = rate;
+            self.sign[k] = rate.signum() * (rate != 0.0) as u8 as f64;
+        }
+        if self.record_from <= t0 {
+            self.note_regimes(t0, y0);
+        }
+        self.sample_at(t0, y0);
+    }
+
+    fn note_regimes(&mut self, t: f64, y: &[f64]) {
+        for (k, mc) in self.gearbox.meshes.iter().enumerate() {
+            let (gd, _) = mc.gearing_deformation(t, y, self.m);
+            self.regimes_seen[k].note(mc.mesh.law().regime(gd));
+        }
+    }
+
+    /// Grid and stroboscopic samples that fall exactly on t (the state there is y).
+    fn sample_at(&mut self, t: f64, y: &[f64]) {
+        if self.dt > 0.0 && self.next_grid <= self.last_grid && self.next_grid as f64 * self.dt <= t {
+            self.grid_point(t, y);
+            self.next_grid += 1;
+        }
+        self.strobe_until(t, t, y, None);
+    }
+
+    fn grid_point(&mut self, t: f64, y: &[f64]) {
+        let (x, v) = y.split_at(self.m);
+        self.t.push(t);
+        for (k, mc) in self.gearbox.meshes.iter().enumerate() {
+            let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
+            self.gd[k].push(e.gearing_deformation);
+            self.gd_rate[k].push(e.gearing_deformation_rate);
+            self.force[k].push(e.force);
+        }
+        for (b, out) in self.gearbox.bearings.iter().zip(&mut self.bearing_force) {
+            let f = b.force(t, x, v);
+            for c in 0..3 {
+                out[c].push(f[c]);
             }
-            for (b, out) in gearbox.bearings.iter().zip(&mut self.bearing_force) {
-                let f = b.force(t, x, v);
-                for c in 0..3 {
-                    out[c].push(f[c]);
+        }
+        for (p, out) in self.probes.iter().zip(&mut self.probe_values) {
+            out.push(p.value(x, v));
+        }
+    }
+
+    /// Stroboscopic samples at multiples kT ≤ `t_end` of each mesh's period (in the record
+    /// window), from the step's dense output or, at its end, from `y`.
+    fn strobe_until(&mut self, t_end: f64, t: f64, y: &[f64], step: Option<&Step<'_>>) {
+        let Some(next) = self.next_strobe.as_mut() else { return };
+        for (k, mc) in self.gearbox.meshes.iter().enumerate() {
+            let period = mc.mesh.period();
+            loop {
+                let ts = next[k] as f64 * period;
+                if ts > t_end {
+                    break;
                 }
-            }
-            for (p, out) in probes.iter().zip(&mut self.probes) {
-                out.push(p.value(x));
+                next[k] += 1;
+                if ts < self.record_from {
+                    continue;
+                }
+                let state: &[f64] = if ts == t {
+                    y
+                } else if let Some(step) = step {
+                    if !step.interpolate(ts, &mut self.scratch) {
+                        continue;
+                    }
+                    &self.scratch
+                } else {
+                    continue;
+                };
+                let (gd, gd_rate) = mc.gearing_deformation(ts, state, self.m);
+                self.stroboscopic[k].push(StroboscopicSample { t: ts, gd, gd_rate });
             }
         }
-        let meshes = gearbox.meshes.len();
-        for e in &output.events {
-            if e.index < 2 * meshes {
-                self.mesh_events.push((e.t, e.index / 2, e.index % 2));
+    }
+
+    /// Locates the zero of dGD/dt of mesh `k` in the step (its sign differs at the two ends)
+    /// on the dense output and records the extremum there.
+    fn locate_extremum(&mut self, k: usize, step: &Step<'_>) {
+        let mc = &self.gearbox.meshes[k];
+        let (fa, fb) = (self.rate[k], self.end_rate[k]);
+        // RootFinder wants f(a) ≥ 0 > f(b): a maximum as it is, a minimum with −dGD/dt.
+        let (kind, orient) =
+            if self.sign[k] > 0.0 { (ExtremumKind::Maximum, 1.0) } else { (ExtremumKind::Minimum, -1.0) };
+        let tol = 1e-12 * (step.t - step.t_start).max(step.t.abs() * 1e-4);
+        let mut finder = RootFinder::new(step.t_start, orient * fa, step.t, orient * fb, tol);
+        while let Some(c) = finder.next_point() {
+            if !step.interpolate(c, &mut self.scratch) {
+                return;
             }
-            if self.last_switches.len() == 5 {
-                self.last_switches.pop_front();
-            }
-            self.last_switches.push_back((e.t, e.index));
+            let (_, rate) = mc.gearing_deformation(c, &self.scratch, self.m);
+            finder.update(c, orient * rate);
         }
+        let (a, b) = finder.bracket();
+        let t = 0.5 * (a + b);
+        if t < self.record_from || !step.interpolate(t, &mut self.scratch) {
+            return;
+        }
+        let (value, _) = mc.gearing_deformation(t, &self.scratch, self.m);
+        self.extrema[k].push(Extremum { t, value, kind });
+    }
+}
+
+impl Observer for Recorder<'_> {
+    fn observe(&mut self, t: f64, _: &[f64]) {
+        (self.progress)(t);
+    }
+
+    /// Dense output only where something lies inside the step: a sign change of a mesh's
+    /// dGD/dt between its ends, a grid or stroboscopic time, the window's start.
+    fn needs_dense_for(&mut self, t_start: f64, t: f64, y: &[f64]) -> bool {
+        let mut needs = false;
+        for (k, mc) in self.gearbox.meshes.iter().enumerate() {
+            let (_, rate) = mc.gearing_deformation(t, y, self.m);
+            self.end_rate[k] = rate;
+            needs |= rate * self.sign[k] < 0.0;
+        }
+        if self.dt > 0.0 && self.next_grid <= self.last_grid && (self.next_grid as f64 * self.dt) < t {
+            needs = true;
+        }
+        if let Some(next) = &self.next_strobe {
+            needs |= self.gearbox.meshes.iter().zip(next).any(|(mc, &k)| (k as f64 * mc.mesh.period()) < t);
+        }
+        needs || (self.record_from > t_start && self.record_from < t)
+    }
+
+    fn observe_step(&mut self, step: &Step<'_>) {
+        let (t, y) = (step.t, step.y);
+        if self.record_from > step.t_start && self.record_from <= t {
+            let at = self.record_from;
+            if at == t {
+                self.note_regimes(t, y);
+            } else if step.interpolate(at, &mut self.scratch) {
+                let state = std::mem::take(&mut self.scratch);
+                self.note_regimes(at, &state);
+                self.scratch = state;
+            }
+        }
+        for k in 0..self.gearbox.meshes.len() {
+            if self.end_rate[k] * self.sign[k] < 0.0 {
+                self.locate_extremum(k, step);
+            }
+            self.rate[k] = self.end_rate[k];
+            if self.end_rate[k] != 0.0 {
+                self.sign[k] = self.end_rate[k].signum();
+            }
+        }
+        while self.dt > 0.0 && self.next_grid <= self.last_grid {
+            let tg = self.next_grid as f64 * self.dt;
+            if tg > t {
+                break;
+            }
+            self.next_grid += 1;
+            if tg == t {
+                self.grid_point(t, y);
+            } else if step.interpolate(tg, &mut self.scratch) {
+                let state = std::mem::take(&mut self.scratch);
+                self.grid_point(tg, &state);
+                self.scratch = state;
+            }
+        }
+        self.strobe_until(t, t, y, Some(step));
+        (self.progress)(t);
     }
 }
 

@@ -6,7 +6,7 @@
 use faer::Mat;
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::model::Model;
-use gearvib::simulate::{simulate, SimulationOptions};
+use gearvib::simulate::{simulate, ExtremumKind, SimulationOptions};
 
 const MODEL: &str = r#"
 name = "linear-pair"
@@ -147,6 +147,7 @@ fn linear_limit_matches_the_frequency_response() {
         rtol: 1e-10,
         atol: 1e-16,
         points_per_mesh_period: 32,
+        record_from: Some((periods - 20.0) * period),
         ..Default::default()
     };
     let sim = simulate(&gearbox, &y0, &options);
@@ -177,4 +178,31 @@ fn linear_limit_matches_the_frequency_response() {
         "linear limit: simulated ({s:e}, {q:e}), frequency response ({gr:e}, {gi:e}), relative difference {err:e}"
     );
     assert!(err < 1e-4, "relative difference {err:e}");
+
+    // The located extrema of the steady state (last 20 periods) are g₀ ± |G| of the frequency
+    // response: one maximum and one minimum per period, independent of the output grid. Same
+    // bound as above: the fitted mean g₀ carries the decayed transient (< 1e-5) and the
+    // integration error (rtol 1e-10).
+    let amplitude = (gr * gr + gi * gi).sqrt();
+    let g0 = fit[(0, 0)];
+    let extrema = &sim.extrema[0];
+    let maxima: Vec<f64> = extrema.iter().filter(|e| e.kind == ExtremumKind::Maximum).map(|e| e.value).collect();
+    let minima: Vec<f64> = extrema.iter().filter(|e| e.kind == ExtremumKind::Minimum).map(|e| e.value).collect();
+    assert!((19..=21).contains(&maxima.len()) && (19..=21).contains(&minima.len()), "{extrema:?}");
+    for (values, expected) in [(&maxima, g0 + amplitude), (&minima, g0 - amplitude)] {
+        for v in values {
+            assert!((v - expected).abs() < 1e-4 * amplitude, "extremum {v:e}, expected {expected:e}");
+        }
+    }
+    // dGD/dt vanishes at each: GD there is stationary, so the samples around it are no larger.
+    for e in extrema {
+        let i = sim.t.partition_point(|&t| t < e.t);
+        for j in [i.saturating_sub(1), i.min(sim.t.len() - 1)] {
+            let sample = sim.gearing_deformation[0][j];
+            match e.kind {
+                ExtremumKind::Maximum => assert!(sample <= e.value + 1e-12 * amplitude),
+                ExtremumKind::Minimum => assert!(sample >= e.value - 1e-12 * amplitude),
+            }
+        }
+    }
 }

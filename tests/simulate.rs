@@ -376,3 +376,44 @@ fn one_gearbox_simulates_on_several_threads() {
         assert_eq!(sim.final_state, alone.final_state);
     }
 }
+
+/// Issue "Analysis I": reported extrema must not depend on the output grid (sampled minima of
+/// G1 were 5.08 / 4.82 / 4.56 µm at 10 / 40 / 400 points per period). The extrema are located
+/// where dGD/dt = 0 on the dense output and the output grid never cuts a step, so the step
+/// sequence and every located extremum are the same bit for bit; 1e-9 relative is the issue's
+/// bound.
+#[test]
+fn located_extrema_do_not_depend_on_the_output_grid() {
+    let (gearbox, state) = common::reference_gearbox();
+    let y0 = common::at_rest(&state.x);
+    let t_end = 12.0 * gearbox.meshes[0].mesh.period();
+    let run = |points| {
+        simulate(&gearbox, &y0, &SimulationOptions { t_end, points_per_mesh_period: points, ..Default::default() })
+    };
+    let (coarse, fine) = (run(10), run(400));
+    assert!(coarse.error.is_none() && fine.error.is_none());
+    assert_eq!(coarse.steps, fine.steps);
+    for k in 0..gearbox.meshes.len() {
+        let (a, b) = (&coarse.extrema[k], &fine.extrema[k]);
+        assert!(a.len() >= 12, "mesh {k}: {} extrema", a.len());
+        assert_eq!(a.len(), b.len());
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!(x.kind, y.kind);
+            assert!((x.value - y.value).abs() <= 1e-9 * x.value.abs(), "{x:?} vs {y:?}");
+        }
+        // The samples never exceed the located extremes (they lie on the same curve).
+        let (lo, hi) = a.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), e| (l.min(e.value), h.max(e.value)));
+        let gd = &fine.gearing_deformation[k];
+        let scale = hi - lo;
+        for &g in &gd[1..gd.len() - 1] {
+            assert!(g >= lo - 1e-9 * scale && g <= hi + 1e-9 * scale, "sample {g:e} outside [{lo:e}, {hi:e}]");
+        }
+        // dGD/dt is recorded and consistent with GD (central differences at 400 points per
+        // period: second-order error ~ (2π/400)² of the rate's scale).
+        let (t, rate) = (&fine.t, &fine.gearing_deformation_rate[k]);
+        let mid = gd.len() / 2;
+        let fd = (gd[mid + 1] - gd[mid - 1]) / (t[mid + 1] - t[mid - 1]);
+        let rate_scale = rate.iter().fold(0.0f64, |a, r| a.max(r.abs()));
+        assert!((fd - rate[mid]).abs() < 2e-2 * rate_scale, "fd {fd:e} vs {:e}", rate[mid]);
+    }
+}

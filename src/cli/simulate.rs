@@ -4,7 +4,7 @@ use super::{load_model, CliError};
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::condensed::CouplingRow;
 use gearvib::model::Model;
-use gearvib::simulate::{simulate_with_progress, Simulation, SimulationOptions};
+use gearvib::simulate::{simulate_with_progress, ExtremumKind, Probe, ProbeQuantity, Simulation, SimulationOptions};
 use gearvib_output::{write_summary, Color, Figure, Legend, Panel, Series, Table};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -33,13 +33,16 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 40)]
     pub points_per_period: usize,
     /// Also record one DOF of a shaft or body node, of a housing seat or of a housing node (by
-    /// its id: a sensor on the wall), `<subsystem>:<node, seat or node id>:<component>` with the
-    /// component one of ux, uy, uz (m) or rx, ry, rz (rad), e.g. `driving:7:uy`, `housing:B1:ux`
-    /// or `housing:1200:uz`; repeatable.
-    #[arg(long = "dof", value_name = "NODE:COMPONENT")]
+    /// its id: a sensor on the wall), `<subsystem>:<node, seat or node id>:<component>[:vel]`
+    /// with the component one of ux, uy, uz (m) or rx, ry, rz (rad), e.g. `driving:7:uy`,
+    /// `housing:B1:ux` or `housing:1200:uz`; append `:vel` for its velocity (m/s, rad/s), e.g.
+    /// `driving:7:uy:vel`; repeatable.
+    #[arg(long = "dof", value_name = "NODE:COMPONENT[:vel]")]
     pub dofs: Vec<String>,
-    /// Folder for time_courses.csv/.npy (GD and force of every mesh, force of every rolling
-    /// bearing, requested DOFs), gearing_deformation.png/.svg, bearing_forces.png/.svg,
+    /// Folder for time_courses.csv/.npy (GD, dGD/dt and force of every mesh, force of every
+    /// rolling bearing, requested DOFs), extrema.csv/.npy (every local maximum and minimum of
+    /// every mesh's GD, located where dGD/dt = 0 on the integrator's dense output, so they do
+    /// not depend on --points-per-period), gearing_deformation.png/.svg, bearing_forces.png/.svg,
     /// dofs.png/.svg (with --dof), final_state.npy (for --continue) and summary.json.
     #[arg(long, default_value = "gearvib-out/simulate")]
     pub out: PathBuf,
@@ -156,16 +159,21 @@ pub struct Overrides {
 
 const COMPONENTS: [&str; 6] = ["ux", "uy", "uz", "rx", "ry", "rz"];
 
-/// A requested DOF: its column name and the row of the modal matrix that gives it.
+/// A requested DOF: its column name and the row of the modal matrix that gives it, or its
+/// velocity with a `:vel` suffix.
 fn dof_probe(
     model: &Model,
     subsystems: &[gearvib::subsystem::Subsystem],
     gearbox: &Gearbox,
     spec: &str,
-) -> Result<(String, CouplingRow), CliError> {
+) -> Result<(String, Probe), CliError> {
     let bad = |why: String| CliError::Usage(format!("--dof {spec}: {why}"));
+    let (base, quantity) = match spec.strip_suffix(":vel") {
+        Some(base) => (base, ProbeQuantity::Velocity),
+        None => (spec, ProbeQuantity::Displacement),
+    };
     let (node, component) =
-        spec.rsplit_once(':').ok_or_else(|| bad("expected <subsystem>:<node>:<component>".into()))?;
+        base.rsplit_once(':').ok_or_else(|| bad("expected <subsystem>:<node>:<component>[:vel]".into()))?;
     let c = COMPONENTS
         .iter()
         .position(|&n| n == component)
@@ -202,8 +210,17 @@ fn dof_probe(
             }
         }
     };
-    let unit = if c < 3 { "m" } else { "rad" };
-    Ok((format!("dof_{name}_{node}_{component}_{unit}"), CouplingRow { pieces: vec![(offset, row)] }))
+    let unit = match (c < 3, quantity) {
+        (true, ProbeQuantity::Displacement) => "m",
+        (false, ProbeQuantity::Displacement) => "rad",
+        (true, ProbeQuantity::Velocity) => "m_per_s",
+        (false, ProbeQuantity::Velocity) => "rad_per_s",
+    };
+    let kind = if quantity == ProbeQuantity::Velocity { "_vel" } else { "" };
+    Ok((
+        format!("dof_{name}_{node}_{component}{kind}_{unit}"),
+        Probe { row: CouplingRow { pieces: vec![(offset, row)] }, quantity },
+    ))
 }
 
 /// What to run and where to write it (the command-line options of `simulate`).
@@ -290,7 +307,16 @@ pub fn run_model(
         names.push(name);
         probes.push(row);
     }
-    let options = SimulationOptions { t_start, t_end, rtol, atol, points_per_mesh_period: points, probes, max_steps };
+    let options = SimulationOptions {
+        t_start,
+        t_end,
+        rtol,
+        atol,
+        points_per_mesh_period: points,
+        probes,
+        max_steps,
+        ..Default::default()
+    };
     let sim_start = std::time::Instant::now();
     // Progress on the terminal (not when stderr is redirected): percent of t_end, at most
     // every 2 %.
@@ -312,16 +338,35 @@ pub fn run_model(
     let reached = sim.t.last().copied().unwrap_or(t_start);
 
     write_outputs(out, &gearbox, &sim, &names)?;
+    // Extremes from the located extrema (and the run's end points, where GD may still be
+    // rising or falling), not from the output samples.
+    let half = 0.5 * (t_start + reached);
     let meshes: Vec<MeshResult> = gearbox
         .meshes
         .iter()
-        .zip(&sim.gearing_deformation)
+        .enumerate()
         .zip(&sim.regime_entries)
-        .map(|((mc, gd), entries)| {
-            let range =
-                |g: &[f64]| g.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-            let (lo, hi) = range(gd);
-            let (lo2, hi2) = range(&gd[gd.len() / 2..]);
+        .map(|((k, mc), entries)| {
+            let ends = |from: f64| {
+                let gd = &sim.gearing_deformation[k];
+                sim.t
+                    .iter()
+                    .zip(gd)
+                    .filter(move |(t, _)| **t >= from)
+                    .map(|(_, g)| *g)
+                    .take(1)
+                    .chain(gd.last().copied())
+            };
+            let range = |from: f64| {
+                sim.extrema[k]
+                    .iter()
+                    .filter(|e| e.t >= from)
+                    .map(|e| e.value)
+                    .chain(ends(from))
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
+            };
+            let (lo, hi) = range(t_start);
+            let (lo2, hi2) = range(half);
             let mut r = MeshResult {
                 mesh: mc.name.clone(),
                 backlash: mc.mesh.law().backlash(),
@@ -398,9 +443,10 @@ pub fn run_model(
 
 fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[String]) -> Result<(), CliError> {
     let mut table = Table::new().with_column("t_s", sim.t.clone());
-    for (mc, (gd, f)) in gearbox.meshes.iter().zip(sim.gearing_deformation.iter().zip(&sim.mesh_force)) {
-        table.push_column(format!("gd_{}_m", mc.name), gd.clone());
-        table.push_column(format!("force_{}_n", mc.name), f.clone());
+    for (k, mc) in gearbox.meshes.iter().enumerate() {
+        table.push_column(format!("gd_{}_m", mc.name), sim.gearing_deformation[k].clone());
+        table.push_column(format!("gd_rate_{}_m_per_s", mc.name), sim.gearing_deformation_rate[k].clone());
+        table.push_column(format!("force_{}_n", mc.name), sim.mesh_force[k].clone());
     }
     for (b, f) in gearbox.bearings.iter().zip(&sim.bearing_force) {
         for (axis, values) in ["x", "y", "z"].iter().zip(f) {
@@ -412,6 +458,21 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
     }
     table.write_csv(out.join("time_courses.csv"))?;
     table.write_npy(out.join("time_courses.npy"))?;
+    let extrema = sim.extrema.iter().enumerate().flat_map(|(k, list)| list.iter().map(move |e| (k, e)));
+    let (mut mesh, mut kind, mut t, mut value) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (k, e) in extrema {
+        mesh.push(k as f64);
+        kind.push(if e.kind == ExtremumKind::Maximum { 1.0 } else { -1.0 });
+        t.push(e.t);
+        value.push(e.value);
+    }
+    let table = Table::new()
+        .with_column("mesh", mesh)
+        .with_column("kind", kind)
+        .with_column("t_s", t)
+        .with_column("gd_m", value);
+    table.write_csv(out.join("extrema.csv"))?;
+    table.write_npy(out.join("extrema.npy"))?;
     gearvib_output::write_npy_vector(out.join("final_state.npy"), &sim.final_state)?;
     let t_ms: Vec<f64> = sim.t.iter().map(|t| 1e3 * t).collect();
     let (t0, t1) = (t_ms.first().copied().unwrap_or(0.0), t_ms.last().copied().unwrap_or(1.0));
@@ -463,8 +524,13 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
             .iter()
             .zip(&sim.probe_values)
             .map(|(name, values)| {
-                let (scale, unit) = if name.ends_with("_m") { (1e6, "µm") } else { (1e3, "mrad") };
-                let label = name.trim_start_matches("dof_").rsplit_once('_').map_or(name.as_str(), |(a, _)| a);
+                let (scale, unit, suffix) =
+                    [(1e6, "µm", "_m"), (1e3, "mrad", "_rad"), (1e3, "mm/s", "_m_per_s"), (1.0, "rad/s", "_rad_per_s")]
+                        .into_iter()
+                        .rev()
+                        .find(|(_, _, s)| name.ends_with(s))
+                        .unwrap_or((1.0, "", ""));
+                let label = name.trim_start_matches("dof_").strip_suffix(suffix).unwrap_or(name);
                 Panel::new(format!("{label} [{unit}]")).with_series(Series::line(
                     label.to_string(),
                     t_ms.clone(),

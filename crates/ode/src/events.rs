@@ -34,7 +34,7 @@ enum Last {
 /// Anderson–Björck bracketing on `[a, b]` with `f(a) ≥ 0 > f(b)`, driven from outside
 /// (the caller evaluates `f`): `while let Some(t) = rf.next_point() { rf.update(t, f(t)) }`.
 #[derive(Debug, Clone)]
-pub(crate) struct RootFinder {
+pub struct RootFinder {
     a: f64,
     fa: f64,
     b: f64,

@@ -79,6 +79,7 @@ mod system;
 pub mod tableau;
 
 pub use error::SolveError;
+pub use events::RootFinder;
 pub use options::{Controller, EventOptions, Options, Sampling, Tolerance};
 pub use output::{Observer, Output, Step, Trajectory};
 pub use solver::{solve, Outcome, Solution, Solver, SolverState, Stats};

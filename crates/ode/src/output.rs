@@ -262,6 +262,15 @@ pub trait Observer {
         false
     }
 
+    /// Whether this step, from `t_start` to `(t, y)`, needs the dense output — asked before
+    /// every [`Observer::observe_step`]. An observer that interpolates only in some steps (an
+    /// extremum bracketed by the end values, a sample time inside the step) says so here and
+    /// spares the other steps the extra stages. Defaults to [`Observer::needs_dense`].
+    fn needs_dense_for(&mut self, t_start: f64, t: f64, y: &[f64]) -> bool {
+        let _ = (t_start, t, y);
+        self.needs_dense()
+    }
+
     /// The whole step; by default forwards its end to [`Observer::observe`].
     fn observe_step(&mut self, step: &Step<'_>) {
         self.observe(step.t, step.y);

@@ -570,7 +570,7 @@ impl Solver {
                 }
                 _ => t1,
             };
-            let needs_dense_obs = obs.needs_dense();
+            let needs_dense_obs = obs.needs_dense_for(self.t, t_acc, &self.y1);
             if needs_dense_obs {
                 self.ensure_dense(sys);
             }
