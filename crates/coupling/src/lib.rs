@@ -8,9 +8,10 @@
 //! side, the static solver and the plots share. Inputs are plain numbers in SI units; mapping a
 //! model file to them is the caller's job.
 //!
-//! * [`mesh`]: gear-pair geometry and the mesh kinematics δ_i, δ_j ([`MeshGeometry`]), the mesh
-//!   stiffness (constant or Cai's law, [`MeshStiffness`]), the transmission error
-//!   ([`TransmissionError`]) and the backlash law with its regimes ([`BacklashLaw`]).
+//! * [`mesh`]: gear-pair geometry and the mesh kinematics δ_i, δ_j of the front and the back
+//!   flanks ([`MeshGeometry`], [`Flank`]), the mesh stiffness (constant or Cai's law,
+//!   [`MeshStiffness`]), the transmission error ([`TransmissionError`]) and the backlash law
+//!   with its two contacts and its torsional regimes ([`BacklashLaw`]).
 //! * [`bearing`]: Hertz contacts of N rolling elements on a rotating cage, tangent stiffness,
 //!   remainder force, switching functions and the static load distribution.
 //!
@@ -48,7 +49,7 @@ pub use bearing::{BearingEquilibrium, RollingBearing, RollingBearingData, Rollin
 pub use error::CouplingError;
 pub use mesh::{
     cai_mean_stiffness, cai_pair_stiffness, cai_single_pair_stiffness, inverse_involute, involute, BacklashLaw,
-    DampingMode, ForceArm, GearMesh, GearToothing, Hand, Harmonic, MeshDynamicsData, MeshEvaluation, MeshGeometry,
-    MeshGeometryData, MeshNodalForces, MeshRegime, MeshStiffness, PairSet, SplitMeshForces, StiffnessLaw,
-    StiffnessValue, TransmissionError, CAI_MEAN_FACTOR,
+    Contact, DampingMode, Flank, FlankEvaluation, FlankForces, FlankGeometry, ForceArm, GearMesh, GearToothing, Hand,
+    Harmonic, MeshDynamicsData, MeshEvaluation, MeshGeometry, MeshGeometryData, MeshNodalForces, MeshRegime,
+    MeshStiffness, PairSet, SplitMeshForces, StiffnessLaw, StiffnessValue, TransmissionError, CAI_MEAN_FACTOR,
 };

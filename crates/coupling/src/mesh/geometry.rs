@@ -1,19 +1,24 @@
 //! Gear-pair geometry and the kinematics of the mesh coupling (SPEC §5, seed eq. (5), (8)).
 //!
 //! Everything here is computed once, in [`MeshGeometry::new`]: the involute data of the pair
-//! (base radii, working pressure angle, contact ratios) and the two 6-vectors `δ_i`, `δ_j` that
-//! map the node coordinates of the driving gear `i` and the driven gear `j` to the gearing
-//! deformation along the tooth normal,
+//! (base radii, working pressure angle, contact ratios) and, for each of the two pairs of flanks
+//! that can touch ([`Flank`]), the two 6-vectors `δ_i`, `δ_j` that map the node coordinates of
+//! the driving gear `i` and the driven gear `j` to the approach of those flanks along their
+//! normal,
 //!
 //! ```text
-//! d = δ_iᵀ q_i − δ_jᵀ q_j        (positive = teeth compressed)
+//! d = δ_iᵀ q_i − δ_jᵀ q_j        (positive = flanks compressed)
 //! ```
 //!
-//! and, by virtual work (`F δd = fᵀ δq`), the normal force `F` back to nodal forces
+//! and, by virtual work (`F δd = fᵀ δq`), a contact force `F ≥ 0` back to nodal forces
 //! `f_i = −δ_i F`, `f_j = +δ_j F`. The right-hand side, the static solver and the plots all read
-//! these vectors from the same [`MeshGeometry`].
+//! these vectors from the same [`MeshGeometry`]. The front (driving) flanks carry the load in
+//! normal mesh; the back flanks touch in inverse mesh, after the backlash is used up. Both are
+//! needed because the two contacts push along different lines: an inverse-mesh force along the
+//! front normal would pull the gears together, by `2F sin α_w cos β_b` wrong in the radial
+//! direction, and load the bearings and the housing with the wrong sign.
 //!
-//! # Geometry of the line of action (derived again, see the tests)
+//! # Front line of action (derived again, see the tests)
 //!
 //! The driving gear `i` sits at the origin of its transverse plane, the driven gear `j` at
 //! `a·ê`, `ê = (cos γ, sin γ, 0)`; `i` spins with sense `s = ±1` about `+z`. The tooth force on the
@@ -25,33 +30,66 @@
 //!
 //! Its tangential part `s·(ẑ × ê)·cos α_w` drives `j` against `i`'s rotation and its radial part
 //! `+sin α_w·ê` points from `i` to `j`: the mesh **pushes the gears apart** (the separating force
-//! `F_t tan α_w`). SPEC §5 prints `γ + s·α_w`, which is the mirror line (the tangent of the
-//! *back* flanks) and would pull the gears together; every other relation of SPEC §5 is kept
-//! as printed, and all its invariants hold for either line because they only involve base radii.
+//! `F_t tan α_w`). This is the line SPEC §5 prints; its mirror `γ + s·α_w` is the back flanks'
+//! (below). The invariants of SPEC §5 hold for either line because they only involve base radii,
+//! so they cannot tell the two apart; the separating-force test does.
 //!
 //! The axial sign is `h = −s·hand` with `hand = +1` for a right-hand **driving** gear (the driven
-//! gear of an external pair has the opposite hand). Derivation: a right-hand tooth line at the
-//! pitch point runs along `(0, sin β, cos β)` in the frame where the contact moves along `+y`;
-//! the loaded flank's normal is perpendicular to it, so its axial part has the opposite sign of
-//! its tangential part. Reversing the spin loads the other flank and reverses the whole normal
-//! (transverse *and* axial), which the SPEC's `h` alone (without `s`) would not. The reaction on
-//! the driver follows the right-hand rule: curl the fingers of the driver's hand in its sense of
-//! rotation, the thumb gives the driver's thrust.
+//! gear of an external pair has the opposite hand). Derivation: the flank contains its tooth
+//! line, which on the working pitch cylinder at the pitch point runs along
+//! `τ = hand·sin β_w (ẑ × ê) + cos β_w ẑ` (a right-hand helix turns in the positive sense as it
+//! advances along `+z`; `tan β_w = tan β_b / cos α_w`), and the driven gear's tooth line of
+//! opposite hand at the same point runs along the same `τ`. The flank normal is perpendicular to
+//! it: `n·τ = 0` gives `h sin β_b cos β_w = −hand · (t·(ẑ × ê)) · cos β_b sin β_w`, and with
+//! `t·(ẑ × ê) = s cos α_w` this is `h = −s·hand`: the axial part has the opposite sign of the
+//! tangential part (times the hand). Reversing the spin loads the other flank and reverses the
+//! whole normal (transverse *and* axial). The reaction on the driver follows the right-hand
+//! rule: curl the fingers of the driver's hand in its sense of rotation, the thumb gives the
+//! driver's thrust.
+//!
+//! # Back flanks (inverse mesh)
+//!
+//! The back flanks touch along the other inner tangent of the base circles, the mirror of `t`
+//! about the centre line (radial part kept, tangential part reversed):
+//!
+//! ```text
+//! t_b = s·(sin(γ + s·α_w), −cos(γ + s·α_w), 0) = 2(t·ê)ê − t,     n_b = cos β_b · t_b + h_b · sin β_b · ẑ.
+//! ```
+//!
+//! Its radial part is again `+sin α_w·ê`: a back-flank contact also **pushes the gears apart**,
+//! while its tangential part `−s·(ẑ × ê)·cos α_w` now drives the driver (the driven gear
+//! overruns). Both inner tangents pass through the pitch point `C = r_wi·ê`, so the pitch-point
+//! arms below are the same for both flanks. The back flank contains the same tooth line `τ` (it
+//! is the other side of the same helical tooth), so `n_b·τ = 0` with `t_b·(ẑ × ê) = −s cos α_w`
+//! gives `h_b = +s·hand = −h`: for the same sense of the force the back flank's thrust is
+//! opposite to the front flank's.
+//!
+//! The back approach `d_b = δ_b,iᵀ q_i − δ_b,jᵀ q_j` with `δ_b = [n_b; ρ_b × n_b]` is positive
+//! when the back flanks move towards each other (`n_b` points from the driver's back flank into
+//! the driven gear's). The `rz` entries are `δ_b,i[5] = −s r_bi cos β_b = −δ_i[5]` and
+//! `δ_b,j[5] = −δ_j[5]`, so a pure torsional motion gives `d_b = −d`: closing the front gap by a
+//! rotation opens the back gap by as much. A translation of the driven gear along `ê` (a larger
+//! centre distance) gives `d = d_b = −Δa sin α_w cos β_b`: it opens both gaps, the normal
+//! backlash grows by `2Δa sin α_w cos β_b` (`2Δa sin α_w` for spur gears, the textbook
+//! `j_bn`).
 //!
 //! # Arms of the contact force
 //!
 //! The moment of the normal force about each gear centre is `ρ × n F`. Two choices of the
 //! contact point are offered ([`ForceArm`]); they give identical `δ` for spur gears and differ
 //! only in the tilting moments of the helical axial force:
-//! * [`ForceArm::PitchPoint`] (default): both gears are loaded at the pitch point
-//!   `C = r_wi·ê` (the mean contact point), `ρ_i = r_wi ê`, `ρ_j = −r_wj ê`. The mesh then exerts
-//!   equal and opposite forces *at one point*, so it is in global moment equilibrium and a rigid
-//!   motion of the whole gearbox does not deform it; the axial force tilts each gear with the
-//!   textbook moment `F_a·d_w/2`.
-//! * [`ForceArm::BaseTangency`]: SPEC §5 literally, `ρ_i = s·r_bi (t × ẑ)`,
-//!   `ρ_j = −s·r_bj (t × ẑ)` (the points where the line of action touches the base circles).
-//!   For a helical mesh the two contact points differ by `a sin α_w · t`, so the pair leaves a
-//!   net moment `F sin β_b · a sin α_w` and a rigid tilt of the whole assembly deforms the mesh.
+//! * [`ForceArm::PitchPoint`] (default, SPEC §5): both gears are loaded at the pitch point
+//!   `C = r_wi·ê` (the mean contact point), `ρ_i = r_wi ê`, `ρ_j = −r_wj ê`, for both flanks. The
+//!   mesh then exerts equal and opposite forces *at one point*, so it is in global moment
+//!   equilibrium and a rigid motion of the whole gearbox does not deform it; the axial force
+//!   tilts each gear with the textbook moment `F_a·d_w/2`.
+//! * [`ForceArm::BaseTangency`]: the points where the line of action touches the base circles,
+//!   `ρ_i = s·r_bi (t × ẑ)`, `ρ_j = −s·r_bj (t × ẑ)` on the front line and
+//!   `ρ_b,i = −s·r_bi (t_b × ẑ)`, `ρ_b,j = +s·r_bj (t_b × ẑ)` on the back line (the sign flips
+//!   with the tangential part of the line; each is the foot of the perpendicular from the gear
+//!   centre onto its line, tested). For a helical mesh the two contact points differ by
+//!   `a sin α_w · t`, so the pair leaves a net moment `F sin β_b · a sin α_w` and a rigid tilt of
+//!   the whole assembly deforms the mesh.
 
 use crate::error::{finite, non_negative, positive, unit_sign, CouplingError};
 use crate::vec3::{cross, dot6, scale, wrench};
@@ -81,12 +119,148 @@ impl Hand {
 /// Where the normal force is applied on each gear (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum ForceArm {
-    /// At the common pitch point (default): global moment equilibrium.
+    /// At the common pitch point (default, SPEC §5): global moment equilibrium.
     #[default]
     PitchPoint,
-    /// At each gear's tangency point of the line of action with its base circle (SPEC §5 as
-    /// printed).
+    /// At each gear's tangency point of the flank's line of action with its base circle.
     BaseTangency,
+}
+
+/// Which pair of flanks a contact is on (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Flank {
+    /// The driving flanks, loaded in normal mesh, along `t` and `n`.
+    Front,
+    /// The back flanks, loaded in inverse mesh (the driven gear overruns), along the mirrored
+    /// line `t_b` and `n_b`.
+    Back,
+}
+
+impl Flank {
+    #[inline]
+    fn index(self) -> usize {
+        match self {
+            Flank::Front => 0,
+            Flank::Back => 1,
+        }
+    }
+}
+
+/// The kinematics of one pair of flanks: line of action, normal, arms and δ-vectors, computed
+/// once by [`MeshGeometry::new`] (reach it with [`MeshGeometry::flank`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlankGeometry {
+    axial_sign: f64,
+    line_of_action: [f64; 3],
+    normal: [f64; 3],
+    arm: [[f64; 3]; 2],
+    delta: [[f64; 6]; 2],
+}
+
+impl FlankGeometry {
+    fn new(line_of_action: [f64; 3], axial_sign: f64, base_helix_angle: f64, arm: [[f64; 3]; 2]) -> Self {
+        let t = line_of_action;
+        let c = base_helix_angle.cos();
+        let normal = [c * t[0], c * t[1], axial_sign * base_helix_angle.sin()];
+        let delta = [wrench(normal, arm[0]), wrench(normal, arm[1])];
+        FlankGeometry { axial_sign, line_of_action, normal, arm, delta }
+    }
+
+    /// The axial sign of the normal, `n_z = h sin β_b`: `h = −s·hand(driving)` on the front
+    /// flanks, `h_b = −h` on the back flanks (module docs).
+    pub fn axial_sign(&self) -> f64 {
+        self.axial_sign
+    }
+
+    /// Unit line of action in the transverse plane (direction of this flank's contact force on
+    /// the driven gear, projected): `t` or `t_b`.
+    pub fn line_of_action(&self) -> [f64; 3] {
+        self.line_of_action
+    }
+
+    /// Unit flank normal `cos β_b t + h sin β_b ẑ`; a positive contact force pushes the driven
+    /// gear along it.
+    pub fn normal(&self) -> [f64; 3] {
+        self.normal
+    }
+
+    /// Arms `[ρ_i, ρ_j]` from each gear centre to its point of application of the force, m.
+    pub fn arms(&self) -> [[f64; 3]; 2] {
+        self.arm
+    }
+
+    /// `δ_i = [n; ρ_i × n]`: `∂d/∂q_i` of this flank's approach.
+    pub fn delta_driving(&self) -> &[f64; 6] {
+        &self.delta[0]
+    }
+
+    /// `δ_j = [n; ρ_j × n]`: `−∂d/∂q_j` of this flank's approach.
+    pub fn delta_driven(&self) -> &[f64; 6] {
+        &self.delta[1]
+    }
+
+    /// Approach of the flanks along their normal, `d = δ_iᵀ q_i − δ_jᵀ q_j` (positive = flanks
+    /// compressed), from the 6 node coordinates `[ux, uy, uz, rx, ry, rz]` of each gear. The
+    /// same call with node velocities gives the rate.
+    #[inline]
+    pub fn deformation(&self, q_i: &[f64; 6], q_j: &[f64; 6]) -> f64 {
+        dot6(&self.delta[0], q_i) - dot6(&self.delta[1], q_j)
+    }
+
+    /// [`Self::deformation`] for gears that may rotate freely on their shafts (see
+    /// [`MeshGeometry::deformation_with_rotations`]).
+    #[inline]
+    pub fn deformation_with_rotations(
+        &self,
+        q_i: &[f64; 6],
+        rotation_i: Option<f64>,
+        q_j: &[f64; 6],
+        rotation_j: Option<f64>,
+    ) -> f64 {
+        let part = |delta: &[f64; 6], q: &[f64; 6], own: Option<f64>| match own {
+            None => dot6(delta, q),
+            Some(theta) => {
+                delta[0] * q[0]
+                    + delta[1] * q[1]
+                    + delta[2] * q[2]
+                    + delta[3] * q[3]
+                    + delta[4] * q[4]
+                    + delta[5] * theta
+            }
+        };
+        part(&self.delta[0], q_i, rotation_i) - part(&self.delta[1], q_j, rotation_j)
+    }
+
+    /// Nodal forces of a contact force F on this flank (positive pushes the driven gear along
+    /// the flank's normal), by virtual work `F δd = fᵀ δq`: `f_i = −δ_i F`, `f_j = +δ_j F`.
+    #[inline]
+    pub fn nodal_forces(&self, force: f64) -> MeshNodalForces {
+        let mut out = MeshNodalForces { driving: [0.0; 6], driven: [0.0; 6] };
+        for k in 0..6 {
+            out.driving[k] = -self.delta[0][k] * force;
+            out.driven[k] = self.delta[1][k] * force;
+        }
+        out
+    }
+
+    /// [`Self::nodal_forces`] for gears rotating freely on their shafts: for a free gear the
+    /// moment about z goes to its own rotation DOF and the node's `rz` entry is 0.
+    #[inline]
+    pub fn nodal_forces_with_rotations(&self, force: f64, free_i: bool, free_j: bool) -> SplitMeshForces {
+        let f = self.nodal_forces(force);
+        let split = |mut node: [f64; 6], free: bool| {
+            if free {
+                let m = node[5];
+                node[5] = 0.0;
+                (node, m)
+            } else {
+                (node, 0.0)
+            }
+        };
+        let (driving, driving_rotation) = split(f.driving, free_i);
+        let (driven, driven_rotation) = split(f.driven, free_j);
+        SplitMeshForces { driving, driving_rotation, driven, driven_rotation }
+    }
 }
 
 /// Tooth data of one gear of the pair (the data that differs between the two gears).
@@ -254,11 +428,8 @@ pub struct MeshGeometry {
     path_of_contact: f64,
     transverse_contact_ratio: f64,
     overlap_ratio: f64,
-    axial_sign: f64,
-    line_of_action: [f64; 3],
-    normal: [f64; 3],
-    arm: [[f64; 3]; 2],
-    delta: [[f64; 6]; 2],
+    /// Indexed by [`Flank::index`]: front, back.
+    flanks: [FlankGeometry; 2],
 }
 
 impl MeshGeometry {
@@ -332,19 +503,24 @@ impl MeshGeometry {
 
         let phi = gamma - s * alpha_w;
         let t = scale(s, [-phi.sin(), phi.cos(), 0.0]);
-        let n = [beta_b.cos() * t[0], beta_b.cos() * t[1], h * beta_b.sin()];
+        let phi_b = gamma + s * alpha_w;
+        let t_b = scale(s, [phi_b.sin(), -phi_b.cos(), 0.0]);
         let rw = [rb[0] / cos_alpha_w, rb[1] / cos_alpha_w];
-        let arm = match data.force_arm {
+        // `sense` = +1 for the front line, −1 for the back line: the sign of the line's
+        // tangential part relative to s·(ẑ × ê), which decides on which side of the centre
+        // line its base-circle tangency points lie.
+        let arms = |line: [f64; 3], sense: f64| match data.force_arm {
             ForceArm::PitchPoint => {
                 let e = [gamma.cos(), gamma.sin(), 0.0];
                 [scale(rw[0], e), scale(-rw[1], e)]
             }
             ForceArm::BaseTangency => {
-                let txz = cross(t, [0.0, 0.0, 1.0]);
-                [scale(s * rb[0], txz), scale(-s * rb[1], txz)]
+                let txz = cross(line, [0.0, 0.0, 1.0]);
+                [scale(sense * s * rb[0], txz), scale(-sense * s * rb[1], txz)]
             }
         };
-        let delta = [wrench(n, arm[0]), wrench(n, arm[1])];
+        let front = FlankGeometry::new(t, h, beta_b, arms(t, 1.0));
+        let back = FlankGeometry::new(t_b, -h, beta_b, arms(t_b, -1.0));
         Ok(MeshGeometry {
             data: *data,
             transverse_pressure_angle: alpha_t,
@@ -359,11 +535,7 @@ impl MeshGeometry {
             path_of_contact: path,
             transverse_contact_ratio: path / base_pitch,
             overlap_ratio: face * beta.sin() / (PI * m_n),
-            axial_sign: h,
-            line_of_action: t,
-            normal: n,
-            arm,
-            delta,
+            flanks: [front, back],
         })
     }
 
@@ -439,45 +611,61 @@ impl MeshGeometry {
         self.transverse_contact_ratio + self.overlap_ratio
     }
 
-    /// The axial sign h = −s·hand(driving) of the normal, `n_z = h sin β_b` (module docs).
+    /// The kinematics of one pair of flanks.
+    #[inline]
+    pub fn flank(&self, flank: Flank) -> &FlankGeometry {
+        &self.flanks[flank.index()]
+    }
+
+    /// The axial sign h = −s·hand(driving) of the front normal, `n_z = h sin β_b` (module
+    /// docs; the back flanks have `−h`).
     pub fn axial_sign(&self) -> f64 {
-        self.axial_sign
+        self.flanks[0].axial_sign
     }
 
-    /// Unit line of action t in the transverse plane (direction of the force on the driven
-    /// gear, projected).
+    /// Unit front line of action t in the transverse plane (direction of the force on the
+    /// driven gear, projected).
     pub fn line_of_action(&self) -> [f64; 3] {
-        self.line_of_action
+        self.flanks[0].line_of_action
     }
 
-    /// Unit tooth normal n = cos β_b t + h sin β_b ẑ; a positive normal force pushes the driven
-    /// gear along n.
+    /// Unit front tooth normal n = cos β_b t + h sin β_b ẑ; a positive normal force pushes the
+    /// driven gear along n.
     pub fn normal(&self) -> [f64; 3] {
-        self.normal
+        self.flanks[0].normal
     }
 
-    /// Arms `[ρ_i, ρ_j]` from each gear centre to its point of application of the force, m.
+    /// Arms `[ρ_i, ρ_j]` of the front flanks from each gear centre to its point of application
+    /// of the force, m.
     pub fn arms(&self) -> [[f64; 3]; 2] {
-        self.arm
+        self.flanks[0].arm
     }
 
-    /// δ_i = [n; ρ_i × n]: `∂d/∂q_i` (SPEC §5).
+    /// δ_i = [n; ρ_i × n]: `∂d/∂q_i` of the front flanks (SPEC §5).
     pub fn delta_driving(&self) -> &[f64; 6] {
-        &self.delta[0]
+        &self.flanks[0].delta[0]
     }
 
-    /// δ_j = [n; ρ_j × n]: `−∂d/∂q_j` (SPEC §5).
+    /// δ_j = [n; ρ_j × n]: `−∂d/∂q_j` of the front flanks (SPEC §5).
     pub fn delta_driven(&self) -> &[f64; 6] {
-        &self.delta[1]
+        &self.flanks[0].delta[1]
     }
 
-    /// Gearing deformation along the normal, `d = δ_iᵀ q_i − δ_jᵀ q_j` (positive = teeth
+    /// Gearing deformation along the front normal, `d = δ_iᵀ q_i − δ_jᵀ q_j` (positive = teeth
     /// compressed), from the 6 node coordinates `[ux, uy, uz, rx, ry, rz]` of each gear.
     ///
     /// The paper's `c_z` of eq. (8) is this map with the opposite overall sign (SPEC §5).
     #[inline]
     pub fn deformation(&self, q_i: &[f64; 6], q_j: &[f64; 6]) -> f64 {
-        dot6(&self.delta[0], q_i) - dot6(&self.delta[1], q_j)
+        self.flanks[0].deformation(q_i, q_j)
+    }
+
+    /// Approach of the given flanks, `d = δ_iᵀ q_i − δ_jᵀ q_j` with that flank's δ (the back
+    /// approach `d_b` is positive when the back flanks move towards each other; `d_b = −d` in
+    /// pure torsion). The same call with node velocities gives the rate.
+    #[inline]
+    pub fn deformation_on(&self, flank: Flank, q_i: &[f64; 6], q_j: &[f64; 6]) -> f64 {
+        self.flank(flank).deformation(q_i, q_j)
     }
 
     /// Rate of the gearing deformation, `ḋ = δ_iᵀ q̇_i − δ_jᵀ q̇_j` (the same linear map on the
@@ -499,49 +687,53 @@ impl MeshGeometry {
         q_j: &[f64; 6],
         rotation_j: Option<f64>,
     ) -> f64 {
-        let part = |delta: &[f64; 6], q: &[f64; 6], own: Option<f64>| match own {
-            None => dot6(delta, q),
-            Some(theta) => {
-                delta[0] * q[0]
-                    + delta[1] * q[1]
-                    + delta[2] * q[2]
-                    + delta[3] * q[3]
-                    + delta[4] * q[4]
-                    + delta[5] * theta
-            }
-        };
-        part(&self.delta[0], q_i, rotation_i) - part(&self.delta[1], q_j, rotation_j)
+        self.flanks[0].deformation_with_rotations(q_i, rotation_i, q_j, rotation_j)
     }
 
-    /// Nodal forces of a normal force F (positive pushes the driven gear along n), by virtual
-    /// work `F δd = fᵀ δq`: `f_i = −δ_i F`, `f_j = +δ_j F` (seed eq. (5)).
+    /// [`Self::deformation_with_rotations`] on the given flanks.
+    #[inline]
+    pub fn deformation_with_rotations_on(
+        &self,
+        flank: Flank,
+        q_i: &[f64; 6],
+        rotation_i: Option<f64>,
+        q_j: &[f64; 6],
+        rotation_j: Option<f64>,
+    ) -> f64 {
+        self.flank(flank).deformation_with_rotations(q_i, rotation_i, q_j, rotation_j)
+    }
+
+    /// Nodal forces of a front normal force F (positive pushes the driven gear along n), by
+    /// virtual work `F δd = fᵀ δq`: `f_i = −δ_i F`, `f_j = +δ_j F` (seed eq. (5)).
     #[inline]
     pub fn nodal_forces(&self, force: f64) -> MeshNodalForces {
-        let mut out = MeshNodalForces { driving: [0.0; 6], driven: [0.0; 6] };
-        for k in 0..6 {
-            out.driving[k] = -self.delta[0][k] * force;
-            out.driven[k] = self.delta[1][k] * force;
-        }
-        out
+        self.flanks[0].nodal_forces(force)
+    }
+
+    /// Nodal forces of a contact force F on the given flanks (positive pushes the driven gear
+    /// along that flank's normal; a back-flank contact force `F_b ≥ 0` pushes along `n_b`).
+    #[inline]
+    pub fn nodal_forces_on(&self, flank: Flank, force: f64) -> MeshNodalForces {
+        self.flank(flank).nodal_forces(force)
     }
 
     /// [`Self::nodal_forces`] for gears rotating freely on their shafts: for a free gear the
     /// moment about z goes to its own rotation DOF and the node's `rz` entry is 0.
     #[inline]
     pub fn nodal_forces_with_rotations(&self, force: f64, free_i: bool, free_j: bool) -> SplitMeshForces {
-        let f = self.nodal_forces(force);
-        let split = |mut node: [f64; 6], free: bool| {
-            if free {
-                let m = node[5];
-                node[5] = 0.0;
-                (node, m)
-            } else {
-                (node, 0.0)
-            }
-        };
-        let (driving, driving_rotation) = split(f.driving, free_i);
-        let (driven, driven_rotation) = split(f.driven, free_j);
-        SplitMeshForces { driving, driving_rotation, driven, driven_rotation }
+        self.flanks[0].nodal_forces_with_rotations(force, free_i, free_j)
+    }
+
+    /// [`Self::nodal_forces_with_rotations`] on the given flanks.
+    #[inline]
+    pub fn nodal_forces_with_rotations_on(
+        &self,
+        flank: Flank,
+        force: f64,
+        free_i: bool,
+        free_j: bool,
+    ) -> SplitMeshForces {
+        self.flank(flank).nodal_forces_with_rotations(force, free_i, free_j)
     }
 
     /// Mesh period T = 2π/(z_i |ω_i|) of seed eq. (10), s, for the driving gear's speed ω_i
@@ -580,7 +772,7 @@ pub struct SplitMeshForces {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn data(helix: f64, spin: f64, gamma: f64, arm: ForceArm) -> MeshGeometryData {
@@ -599,7 +791,7 @@ mod tests {
     }
 
     /// All combinations of spin, centre-line angle, helix and arm that the invariants must hold for.
-    fn cases() -> Vec<MeshGeometry> {
+    pub(crate) fn cases() -> Vec<MeshGeometry> {
         let mut out = Vec::new();
         for &spin in &[1.0, -1.0] {
             for &gamma in &[0.0, 0.7, -2.4] {
@@ -811,5 +1003,275 @@ mod tests {
         let omega = -2.0 * PI * 1500.0 / 60.0;
         assert!((g.mesh_period(omega) - 2.0 / (23.0 * 50.0)).abs() < 1e-17);
         assert!((g.mesh_frequency_hz(omega) - 23.0 * 25.0).abs() < 1e-10);
+    }
+
+    // ---- Back flanks -------------------------------------------------------------------------
+
+    fn norm3(a: [f64; 3]) -> f64 {
+        (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+    }
+
+    fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+    }
+
+    fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    }
+
+    fn centre_line(g: &MeshGeometry) -> [f64; 3] {
+        let gamma = g.data().centre_line_angle;
+        [gamma.cos(), gamma.sin(), 0.0]
+    }
+
+    // Tolerances of the geometric identities: unit vectors and radii O(0.1 m) built from a few
+    // trigonometric values, so each identity holds to a few ulps; 1e-15 for unit quantities
+    // and 1e-15 m for lengths of O(0.1 m) leave several ulps of headroom.
+
+    #[test]
+    fn back_line_is_the_mirror_of_the_front_line_about_the_centre_line() {
+        for g in cases() {
+            let (t, t_b, e) = (g.line_of_action(), g.flank(Flank::Back).line_of_action(), centre_line(&g));
+            let te = dot3(t, e);
+            for k in 0..3 {
+                assert!((t_b[k] - (2.0 * te * e[k] - t[k])).abs() < 1e-15, "{t_b:?} vs mirror of {t:?}");
+            }
+            // Radial part +sin α_w (pushes apart), tangential part −s cos α_w (drives the driver).
+            let alpha_w = g.working_pressure_angle();
+            let tangential = [-e[1], e[0], 0.0];
+            assert!((dot3(t_b, e) - alpha_w.sin()).abs() < 1e-15);
+            assert!((dot3(t_b, tangential) + g.data().spin * alpha_w.cos()).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn back_line_is_the_other_inner_tangent_through_the_pitch_point() {
+        for g in cases() {
+            let back = g.flank(Flank::Back);
+            let t_b = back.line_of_action();
+            let e = centre_line(&g);
+            let a = g.data().centre_distance;
+            let pitch = scale(g.working_pitch_radii()[0], e);
+            let c_j = scale(a, e);
+            let [rbi, rbj] = g.base_radii();
+            // The base-tangency arms, whatever the arm choice of g (same formula as new()).
+            let s = g.data().spin;
+            let txz = cross(t_b, [0.0, 0.0, 1.0]);
+            let (rho_i, rho_j) = (scale(-s * rbi, txz), scale(s * rbj, txz));
+            if g.data().force_arm == ForceArm::BaseTangency {
+                assert_eq!(back.arms(), [rho_i, rho_j]);
+            }
+            // Each is the foot of the perpendicular from the gear centre onto the line through
+            // the pitch point along t_b: on the base circle, perpendicular to t_b, on the line.
+            for (rho, centre, rb) in [(rho_i, [0.0; 3], rbi), (rho_j, c_j, rbj)] {
+                assert!((norm3(rho) - rb).abs() < 1e-15, "|ρ| = {} vs r_b = {rb}", norm3(rho));
+                assert!(dot3(rho, t_b).abs() < 1e-15);
+                let on_line = cross(sub3([centre[0] + rho[0], centre[1] + rho[1], 0.0], pitch), t_b);
+                assert!(norm3(on_line) < 1e-15, "tangency point off the line by {}", norm3(on_line));
+            }
+            // An inner tangent: the two centres lie on opposite sides of the line.
+            let side_i = cross(sub3([0.0; 3], pitch), t_b)[2];
+            let side_j = cross(sub3(c_j, pitch), t_b)[2];
+            assert!(side_i * side_j < 0.0);
+            // And it is not the front line (α_w > 0).
+            assert!(norm3(cross(t_b, g.line_of_action())) > 0.1);
+        }
+    }
+
+    #[test]
+    fn front_base_tangency_arms_are_on_the_front_line() {
+        // The same foot-of-perpendicular check for the front arms of new(), as a control of the
+        // back-arm test's method.
+        for g in cases().into_iter().filter(|g| g.data().force_arm == ForceArm::BaseTangency) {
+            let (t, e) = (g.line_of_action(), centre_line(&g));
+            let pitch = scale(g.working_pitch_radii()[0], e);
+            let c_j = scale(g.data().centre_distance, e);
+            for (rho, centre) in [(g.arms()[0], [0.0; 3]), (g.arms()[1], c_j)] {
+                assert!(dot3(rho, t).abs() < 1e-15);
+                assert!(norm3(cross(sub3([centre[0] + rho[0], centre[1] + rho[1], 0.0], pitch), t)) < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn both_flank_normals_are_perpendicular_to_the_tooth_line() {
+        // Checks h = −s·hand and h_b = −h from the tooth line at the pitch point (module docs):
+        // τ = hand·sin β_w (ẑ × ê) + cos β_w ẑ, β_w from the reference helix and the pitch radii,
+        // tan β_w = tan β · r_w / r, independently of the β_b that built n.
+        for hand in [Hand::Right, Hand::Left] {
+            for g in cases() {
+                let mut d = *g.data();
+                d.driving_hand = hand;
+                let g = MeshGeometry::new(&d).unwrap();
+                let e = centre_line(&g);
+                let beta_w = (d.helix_angle.tan() * g.working_pitch_radii()[0] / g.pitch_radii()[0]).atan();
+                let tangential = [-e[1], e[0], 0.0];
+                let tau = [
+                    hand.sign() * beta_w.sin() * tangential[0],
+                    hand.sign() * beta_w.sin() * tangential[1],
+                    beta_w.cos(),
+                ];
+                let (front, back) = (g.flank(Flank::Front), g.flank(Flank::Back));
+                assert!(dot3(front.normal(), tau).abs() < 1e-15, "front n·τ = {}", dot3(front.normal(), tau));
+                assert!(dot3(back.normal(), tau).abs() < 1e-15, "back n_b·τ = {}", dot3(back.normal(), tau));
+                assert!((norm3(back.normal()) - 1.0).abs() < 1e-15);
+                assert_eq!(front.axial_sign(), -d.spin * hand.sign());
+                assert_eq!(back.axial_sign(), -front.axial_sign());
+            }
+        }
+    }
+
+    #[test]
+    fn pure_torsion_gives_the_opposite_back_approach() {
+        for g in cases() {
+            for &(rz_i, rz_j) in &[(1e-3, 0.0), (0.0, -2e-3), (3e-4, 7e-4), (-5e-4, 2e-4)] {
+                let (q_i, q_j) = (rotation(rz_i), rotation(rz_j));
+                let d = g.deformation(&q_i, &q_j);
+                let d_b = g.deformation_on(Flank::Back, &q_i, &q_j);
+                let [rbi, rbj] = g.base_radii();
+                // A difference of two O(r_b·rz) products per flank: 1e-14 of that scale is
+                // tens of ulps.
+                let scale = rbi * rz_i.abs() + rbj * rz_j.abs();
+                assert!((d_b + d).abs() < 1e-14 * scale, "d_b = {d_b}, d = {d}");
+                assert_eq!(g.deformation_on(Flank::Front, &q_i, &q_j), d);
+            }
+        }
+    }
+
+    #[test]
+    fn back_flank_invariants_of_spec_5() {
+        for g in cases() {
+            let back = g.flank(Flank::Back);
+            let [rbi, rbj] = g.base_radii();
+            // Rigid rotation in the kinematic ratio; same 1e-14 relative tolerance as the front.
+            let eps = 1e-3;
+            let d_b = back.deformation(&rotation(eps), &rotation(-rbi / rbj * eps));
+            assert!(d_b.abs() < 1e-14 * rbi * eps, "d_b = {d_b}");
+            // Equal translation: the force parts cancel exactly up to one rounding each.
+            let u = [1e-4, -3e-5, 2e-5, 0.0, 0.0, 0.0];
+            assert!(back.deformation(&u, &u).abs() < 1e-18);
+            // Pinion rotation alone opens the back gap by its base arc.
+            let eps = 2e-3;
+            let d_b = back.deformation(&rotation(eps), &[0.0; 6]);
+            let expected = -g.data().spin * rbi * g.base_helix_angle().cos() * eps;
+            assert!((d_b - expected).abs() < 1e-14 * expected.abs(), "{d_b} vs {expected}");
+        }
+    }
+
+    #[test]
+    fn a_larger_centre_distance_opens_both_gaps() {
+        // Translating the driven gear by Δa·ê: d = d_b = −Δa sin α_w cos β_b (spur: −Δa sin α_w).
+        for g in cases() {
+            let da = 1e-5;
+            let e = centre_line(&g);
+            let q_j = [da * e[0], da * e[1], 0.0, 0.0, 0.0, 0.0];
+            let expected = -da * g.working_pressure_angle().sin() * g.base_helix_angle().cos();
+            let d = g.deformation(&[0.0; 6], &q_j);
+            let d_b = g.deformation_on(Flank::Back, &[0.0; 6], &q_j);
+            // Two products of O(1) unit-vector components with Δa: 1e-15·Δa is a few ulps.
+            assert!((d - expected).abs() < 1e-15 * da, "front {d} vs {expected}");
+            assert!((d_b - expected).abs() < 1e-15 * da, "back {d_b} vs {expected}");
+            if g.data().helix_angle == 0.0 {
+                assert!((d_b + da * g.working_pressure_angle().sin()).abs() < 1e-15 * da);
+            }
+        }
+    }
+
+    #[test]
+    fn back_virtual_work_and_action_equals_reaction() {
+        let q_i = [1e-5, -2e-5, 3e-6, 1e-4, -2e-4, 5e-4];
+        let q_j = [-4e-6, 7e-6, -1e-6, 3e-5, 8e-5, -2e-4];
+        for g in cases() {
+            let force = 1234.5;
+            let f = g.nodal_forces_on(Flank::Back, force);
+            // Same bound as the front test: 12 products of O(F·1e-4) summed.
+            let work = dot6(&f.driving, &q_i) + dot6(&f.driven, &q_j);
+            let d_b = g.deformation_on(Flank::Back, &q_i, &q_j);
+            assert!((work + force * d_b).abs() < 1e-12 * force * 1e-4, "work {work} vs −F d_b {}", -force * d_b);
+            // Equal and opposite forces; moments are arm × force on each gear (1e-12 N and
+            // 1e-10 N m: round-off of O(1e3) products).
+            for k in 0..3 {
+                assert!((f.driving[k] + f.driven[k]).abs() < 1e-12);
+            }
+            let back = g.flank(Flank::Back);
+            for (node, arm) in [(f.driving, back.arms()[0]), (f.driven, back.arms()[1])] {
+                let m = cross(arm, [node[0], node[1], node[2]]);
+                for k in 0..3 {
+                    assert!((m[k] - node[3 + k]).abs() < 1e-10);
+                }
+            }
+            // The force on the driven gear is F_b along n_b.
+            for k in 0..3 {
+                assert!((f.driven[k] - force * back.normal()[k]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn back_contact_force_also_pushes_the_gears_apart_and_drives_the_driver() {
+        for g in cases() {
+            let force = 1000.0;
+            let f = g.nodal_forces_on(Flank::Back, force);
+            let front = g.nodal_forces(force);
+            let e = centre_line(&g);
+            let radial = f.driven[0] * e[0] + f.driven[1] * e[1];
+            let expected = force * g.base_helix_angle().cos() * g.working_pressure_angle().sin();
+            // O(1e3 N) products: 1e-9 N is ~1e-12 relative.
+            assert!((radial - expected).abs() < 1e-9, "{radial} vs {expected}");
+            let front_radial = front.driven[0] * e[0] + front.driven[1] * e[1];
+            assert!((radial - front_radial).abs() < 1e-9);
+            // The driven gear is braked (torque along its own spin −s), the driver accelerated.
+            let s = g.data().spin;
+            assert!(f.driven[5] * s > 0.0 && f.driving[5] * s > 0.0);
+        }
+    }
+
+    #[test]
+    fn back_thrust_is_opposite_to_the_front_thrust() {
+        for g in cases().into_iter().filter(|g| g.data().helix_angle > 0.0) {
+            let (front, back) = (g.nodal_forces(1.0), g.nodal_forces_on(Flank::Back, 1.0));
+            let thrust = g.base_helix_angle().sin();
+            assert!((front.driving[2] + back.driving[2]).abs() < 1e-16);
+            assert!((back.driving[2].abs() - thrust).abs() < 1e-16);
+            // Right-hand driver on the back flank: thrust on the driver against its spin vector.
+            assert!(back.driving[2] * g.data().spin < 0.0);
+        }
+    }
+
+    #[test]
+    fn front_accessors_are_the_front_flank() {
+        let q_i = [1e-5, -2e-5, 3e-6, 1e-4, -2e-4, 5e-4];
+        let q_j = [-4e-6, 7e-6, -1e-6, 3e-5, 8e-5, -2e-4];
+        for g in cases() {
+            let front = g.flank(Flank::Front);
+            assert_eq!(front.normal(), g.normal());
+            assert_eq!(front.line_of_action(), g.line_of_action());
+            assert_eq!(front.arms(), g.arms());
+            assert_eq!(front.delta_driving(), g.delta_driving());
+            assert_eq!(front.delta_driven(), g.delta_driven());
+            assert_eq!(front.axial_sign(), g.axial_sign());
+            assert_eq!(g.deformation_on(Flank::Front, &q_i, &q_j), g.deformation(&q_i, &q_j));
+            assert_eq!(g.nodal_forces_on(Flank::Front, 3.0), g.nodal_forces(3.0));
+        }
+    }
+
+    #[test]
+    fn back_free_rotating_variant_matches_the_node_form() {
+        let q_i = [1e-5, -2e-5, 3e-6, 1e-4, -2e-4, 5e-4];
+        let q_j = [-4e-6, 7e-6, -1e-6, 3e-5, 8e-5, -2e-4];
+        for g in cases() {
+            let whole = g.deformation_on(Flank::Back, &q_i, &q_j);
+            let mut qj = q_j;
+            qj[5] = 99.0; // ignored when the rotation is given separately
+            let split = g.deformation_with_rotations_on(Flank::Back, &q_i, None, &qj, Some(q_j[5]));
+            assert!((whole - split).abs() < 1e-18);
+            let s = g.nodal_forces_with_rotations_on(Flank::Back, 10.0, true, false);
+            let f = g.nodal_forces_on(Flank::Back, 10.0);
+            assert_eq!(s.driven, f.driven);
+            assert_eq!(s.driven_rotation, 0.0);
+            assert_eq!(s.driving[5], 0.0);
+            assert_eq!(s.driving_rotation, f.driving[5]);
+            assert_eq!(&s.driving[..5], &f.driving[..5]);
+        }
     }
 }
