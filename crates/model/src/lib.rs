@@ -38,6 +38,7 @@
 
 pub mod error;
 pub mod file;
+pub mod keypath;
 pub mod model;
 mod parse;
 mod speeds;
@@ -45,4 +46,5 @@ mod validate;
 
 pub use error::{ModelError, ModelErrors};
 pub use file::ModelFile;
+pub use keypath::{get_number, model_hash, numeric_keys, parse_assignment, set_number, KeyPathError};
 pub use model::*;
