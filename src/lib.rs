@@ -12,3 +12,4 @@ pub mod housing;
 pub mod modal;
 pub mod simulate;
 pub mod subsystem;
+pub mod sweep;

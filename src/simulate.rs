@@ -7,7 +7,7 @@
 
 use crate::condensed::gearbox::Gearbox;
 use crate::condensed::CouplingRow;
-use gearvib_coupling::mesh::{MeshRegime, PairSet};
+use gearvib_coupling::mesh::{Contact, MeshRegime, PairSet};
 use gearvib_ode::{
     Crossing, Observer, Options, Output, RootFinder, SolveError, Solver, Step, SwitchAction, SwitchEvent, System,
 };
@@ -15,13 +15,18 @@ use gearvib_ode::{
 /// The gearbox with the branch state the integrator needs.
 pub struct GearboxSystem<'a> {
     pub gearbox: &'a Gearbox,
-    branch: Vec<(MeshRegime, PairSet)>,
+    branch: Vec<(Contact, PairSet)>,
     /// Number of switching functions per bearing (one per rolling element).
     bearing_offsets: Vec<usize>,
     /// Located switches per mesh regime entered: [normal, interruption, inverse] per mesh.
     pub regime_entries: Vec<[u64; 3]>,
     pub bearing_switches: u64,
     deflections: Vec<f64>,
+    /// From this time on, `min_loaded` follows every bearing switch.
+    record_from: f64,
+    /// The fewest rolling elements in contact, per bearing, at the bearing switches since
+    /// `record_from` (the count changes only there).
+    pub min_loaded: Vec<usize>,
 }
 
 impl<'a> GearboxSystem<'a> {
@@ -35,11 +40,13 @@ impl<'a> GearboxSystem<'a> {
         let max_elements = gearbox.bearings.iter().map(|b| b.bearing.element_count()).max().unwrap_or(0);
         let mut s = Self {
             gearbox,
-            branch: vec![(MeshRegime::Normal, PairSet { youngest: 0, count: 0 }); gearbox.meshes.len()],
+            branch: vec![(Contact::NONE, PairSet { youngest: 0, count: 0 }); gearbox.meshes.len()],
             bearing_offsets: offsets,
             regime_entries: vec![[0; 3]; gearbox.meshes.len()],
             bearing_switches: 0,
             deflections: vec![0.0; max_elements],
+            record_from: f64::NEG_INFINITY,
+            min_loaded: gearbox.bearings.iter().map(|b| b.bearing.element_count()).collect(),
         };
         s.update_branch(t0, y0);
         s
@@ -48,9 +55,9 @@ impl<'a> GearboxSystem<'a> {
     fn update_branch(&mut self, t: f64, y: &[f64]) {
         let m = self.gearbox.size();
         for (k, mc) in self.gearbox.meshes.iter().enumerate() {
-            let (gd, _) = mc.gearing_deformation(t, y, m);
-            let regime = mc.mesh.law().regime(gd);
-            if regime != self.branch[k].0 {
+            let contact = Contact::from_switching_functions(mc.switching_functions(t, y, m));
+            let regime = contact.regime();
+            if regime != self.branch[k].0.regime() {
                 let slot = match regime {
                     MeshRegime::Normal => 0,
                     MeshRegime::Interruption => 1,
@@ -58,12 +65,21 @@ impl<'a> GearboxSystem<'a> {
                 };
                 self.regime_entries[k][slot] += 1;
             }
-            self.branch[k] = (regime, mc.mesh.stiffness().pairs_at(t));
+            self.branch[k] = (contact, mc.mesh.stiffness().pairs_at(t));
         }
     }
 }
 
 impl GearboxSystem<'_> {
+    /// Rolling elements of bearing `b` in contact (deflection > 0) in state y at t.
+    pub fn loaded_elements(&mut self, b: usize, t: f64, y: &[f64]) -> usize {
+        let m = self.gearbox.size();
+        let bearing = &self.gearbox.bearings[b];
+        let n = bearing.bearing.element_count();
+        bearing.bearing.deflections(t, &bearing.relative_displacement(&y[..m]), &mut self.deflections[..n]);
+        self.deflections[..n].iter().filter(|&&d| d > 0.0).count()
+    }
+
     /// What switching function `index` is, in the gearbox's terms.
     pub fn switching_name(&self, index: usize) -> String {
         let meshes = self.gearbox.meshes.len();
@@ -96,8 +112,7 @@ impl System for GearboxSystem<'_> {
     fn switching(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
         let m = self.gearbox.size();
         for (k, mc) in self.gearbox.meshes.iter().enumerate() {
-            let (gd, _) = mc.gearing_deformation(t, y, m);
-            let [a, b] = mc.mesh.switching_functions(gd);
+            let [a, b] = mc.switching_functions(t, y, m);
             g[2 * k] = a;
             g[2 * k + 1] = b;
         }
@@ -111,7 +126,14 @@ impl System for GearboxSystem<'_> {
 
     fn on_switch(&mut self, t: f64, y: &mut [f64], events: &[SwitchEvent]) -> SwitchAction {
         let mesh_switches = 2 * self.gearbox.meshes.len();
-        self.bearing_switches += events.iter().filter(|e| e.index >= mesh_switches).count() as u64;
+        let bearing_events = events.iter().filter(|e| e.index >= mesh_switches).count();
+        self.bearing_switches += bearing_events as u64;
+        if bearing_events > 0 && t >= self.record_from {
+            for b in 0..self.gearbox.bearings.len() {
+                let loaded = self.loaded_elements(b, t, y);
+                self.min_loaded[b] = self.min_loaded[b].min(loaded);
+            }
+        }
         self.update_branch(t, y);
         SwitchAction::Continue
     }
@@ -265,7 +287,8 @@ pub struct Simulation {
     pub gearing_deformation: Vec<Vec<f64>>,
     /// dGD/dt of every mesh at every output time, m/s (phase portraits).
     pub gearing_deformation_rate: Vec<Vec<f64>>,
-    /// Normal force of every mesh, N.
+    /// Normal force of every mesh, N: the front flanks' force minus the back flanks' (negative
+    /// in inverse mesh, as in the torsional law).
     pub mesh_force: Vec<Vec<f64>>,
     /// Force of every rolling bearing on its inner race (x, y, z), N: `bearing_force[b][c][i]`.
     pub bearing_force: Vec<[Vec<f64>; 3]>,
@@ -278,6 +301,9 @@ pub struct Simulation {
     /// The contact regimes each mesh passed through in the record window (from the state at
     /// its start and the located switches in it, not from samples).
     pub regimes_seen: Vec<RegimesSeen>,
+    /// The fewest rolling elements in contact per bearing in the record window (0: the
+    /// bearing lost contact on all its elements).
+    pub bearing_min_loaded: Vec<usize>,
     pub regime_entries: Vec<[u64; 3]>,
     pub mesh_switches: u64,
     /// Located mesh switches: (time s, mesh, function) with function 0 for the front flanks
@@ -316,6 +342,7 @@ pub fn simulate_with_progress(
 ) -> Simulation {
     let t0 = options.t_start;
     let mut system = GearboxSystem::new(gearbox, t0, y0);
+    system.record_from = options.record_from.unwrap_or(t0).max(t0);
     let opts = Options {
         rtol: gearvib_ode::Tolerance::Scalar(options.rtol),
         atol: gearvib_ode::Tolerance::Scalar(options.atol),
@@ -324,6 +351,11 @@ pub fn simulate_with_progress(
     };
     let mut record = Recorder::new(gearbox, options, progress);
     record.begin(t0, y0);
+    if system.record_from <= t0 {
+        for b in 0..gearbox.bearings.len() {
+            system.min_loaded[b] = system.loaded_elements(b, t0, y0);
+        }
+    }
     let mut output = Output::none();
     let (result, stats, final_state, final_time) = match Solver::new(&system, opts) {
         Ok(mut solver) => {
@@ -368,6 +400,12 @@ pub fn simulate_with_progress(
         extrema: record.extrema,
         stroboscopic: record.stroboscopic,
         regimes_seen: record.regimes_seen,
+        bearing_min_loaded: system
+            .min_loaded
+            .iter()
+            .zip(&record.loaded_at_start)
+            .map(|(&a, b)| b.map_or(a, |b| a.min(b)))
+            .collect(),
         regime_entries: system.regime_entries.clone(),
         mesh_switches: mesh_events.len() as u64,
         mesh_events,
@@ -413,6 +451,9 @@ struct Recorder<'a> {
     extrema: Vec<Vec<Extremum>>,
     stroboscopic: Vec<Vec<StroboscopicSample>>,
     regimes_seen: Vec<RegimesSeen>,
+    /// Loaded rolling elements of each bearing at the window's start (once it is reached).
+    loaded_at_start: Vec<Option<usize>>,
+    deflections: Vec<f64>,
 }
 
 impl<'a> Recorder<'a> {
@@ -460,6 +501,8 @@ impl<'a> Recorder<'a> {
             extrema: vec![Vec::new(); n],
             stroboscopic: vec![Vec::new(); n],
             regimes_seen: vec![RegimesSeen::default(); n],
+            loaded_at_start: vec![None; gearbox.bearings.len()],
+            deflections: Vec::new(),
         }
     }
 
@@ -477,10 +520,19 @@ impl<'a> Recorder<'a> {
         self.sample_at(t0, y0);
     }
 
+    /// The state at the window's start: each mesh's contact regime and each bearing's loaded
+    /// rolling elements.
     fn note_regimes(&mut self, t: f64, y: &[f64]) {
         for (k, mc) in self.gearbox.meshes.iter().enumerate() {
-            let (gd, _) = mc.gearing_deformation(t, y, self.m);
-            self.regimes_seen[k].note(mc.mesh.law().regime(gd));
+            let contact = Contact::from_switching_functions(mc.switching_functions(t, y, self.m));
+            self.regimes_seen[k].note(contact.regime());
+        }
+        let x = &y[..self.m];
+        for (b, count) in self.gearbox.bearings.iter().zip(&mut self.loaded_at_start) {
+            let n = b.bearing.element_count();
+            self.deflections.resize(n, 0.0);
+            b.bearing.deflections(t, &b.relative_displacement(x), &mut self.deflections[..n]);
+            *count = Some(self.deflections[..n].iter().filter(|&&d| d > 0.0).count());
         }
     }
 
@@ -497,10 +549,10 @@ impl<'a> Recorder<'a> {
         let (x, v) = y.split_at(self.m);
         self.t.push(t);
         for (k, mc) in self.gearbox.meshes.iter().enumerate() {
-            let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
+            let e = mc.evaluate(t, x, v);
             self.gd[k].push(e.gearing_deformation);
             self.gd_rate[k].push(e.gearing_deformation_rate);
-            self.force[k].push(e.force);
+            self.force[k].push(e.force - e.back_force);
         }
         for (b, out) in self.gearbox.bearings.iter().zip(&mut self.bearing_force) {
             let f = b.force(t, x, v);
@@ -660,9 +712,10 @@ impl Simulation {
             }
         };
         for mc in &gearbox.meshes {
-            let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
-            parts.push(format!("mesh {} GD = {:.4e} m, F = {:.4e} N", mc.name, e.gearing_deformation, e.force));
-            note(e.force, format!("mesh {}", mc.name));
+            let e = mc.evaluate(t, x, v);
+            let force = e.force - e.back_force;
+            parts.push(format!("mesh {} GD = {:.4e} m, F = {force:.4e} N", mc.name, e.gearing_deformation));
+            note(force, format!("mesh {}", mc.name));
         }
         for b in &gearbox.bearings {
             let f = b.force(t, x, v);

@@ -196,7 +196,9 @@ fn simulate_writes_time_courses_and_summary() {
     assert!(r["static_residual"].as_f64().unwrap() < 1e-2);
     assert_eq!(r["meshes"].as_array().unwrap().len(), 2);
     let csv = std::fs::read_to_string(dir.join("time_courses.csv")).unwrap();
-    assert!(csv.starts_with("t_s,gd_G1_m,force_G1_n,gd_G2_m,force_G2_n"));
+    assert!(csv.starts_with(
+        "t_s,gd_G1_m,gd_rate_G1_m_per_s,force_G1_n,gd_G2_m,gd_rate_G2_m_per_s,force_G2_n,bearing_B1_fx_n"
+    ));
     // Bearing forces of all four bearings follow, then nothing (no --dof).
     let header = csv.lines().next().unwrap();
     assert!(header.ends_with("bearing_B4_fx_n,bearing_B4_fy_n,bearing_B4_fz_n"), "{header}");
@@ -377,11 +379,13 @@ fn simulate_continues_from_an_earlier_run() {
         let csv = std::fs::read_to_string(d.join("time_courses.csv")).unwrap();
         csv.lines().last().unwrap().split(',').map(|v| v.parse().unwrap()).collect()
     };
+    let header = std::fs::read_to_string(whole.join("time_courses.csv")).unwrap();
+    let column = |name: &str| header.lines().next().unwrap().split(',').position(|c| c == name).unwrap();
     let (a, b) = (last(&whole), last(&second));
     assert!((a[0] - b[0]).abs() < 1e-12, "same final time {} {}", a[0], b[0]);
-    // GD of G1 and G2 (columns 1 and 3), µm-sized: agreement to 1e-12 m is ~1e-6 relative, far
-    // above rtol 1e-10 but below anything a wrong phase or state would give (µm).
-    for col in [1, 3] {
+    // GD of G1 and G2, µm-sized: agreement to 1e-12 m is ~1e-6 relative, far above rtol 1e-10
+    // but below anything a wrong phase or state would give (µm).
+    for col in [column("gd_G1_m"), column("gd_G2_m")] {
         assert!((a[col] - b[col]).abs() < 1e-12, "column {col}: {} vs {}", a[col], b[col]);
     }
     // A state of the wrong size.

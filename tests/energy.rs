@@ -12,8 +12,10 @@
 //! With M = I in condensed coordinates the motion ẍ = −K_s x − ω₀G ẋ − c F(GD), GD = c·x,
 //! conserves
 //!
-//!   E = ½ẋᵀẋ + ½xᵀK_s x + V(GD),   V = ½k̄ GD² (GD > 0), 0 (−c < GD ≤ 0), ½k̄ (GD + c)² (GD ≤ −c),
+//!   E = ½ẋᵀẋ + ½xᵀK_s x + V,   V = ½k̄ GD² (GD > 0) + ½k̄ (GD_b − c)² (GD_b ≥ c),
 //!
+//! with GD = c·x the front flanks' deformation and GD_b = c_b·x the back flanks' approach along
+//! their own line of action (SPEC §5; −GD in pure torsion, so this is ½k̄ (GD + c)² there),
 //! where K_s = K − k̄ c cᵀ is the operator's stiffness without the mesh (the gearbox holds the
 //! mesh at k̄ in K and adds the law's remainder in the right-hand side), and dE/dt = −ω₀ẋᵀGẋ = 0.
 //!
@@ -130,14 +132,12 @@ impl Case {
         }
         let mc = &self.gearbox.meshes[0];
         let (k_bar, c) = (mc.mesh.mean_stiffness(), mc.mesh.law().backlash());
-        let (gd, _) = mc.gearing_deformation(0.0, y, m);
-        e + if gd > 0.0 {
-            0.5 * k_bar * gd * gd
-        } else if gd > -c {
-            0.0
-        } else {
-            0.5 * k_bar * (gd + c).powi(2)
-        }
+        // Front flanks along c, back flanks along their own row c_b (SPEC §5): each stores
+        // ½k̄·(penetration)² while in contact.
+        let (gd, gd_b) = (mc.row.value(x), mc.back_row.value(x));
+        let front = if gd > 0.0 { 0.5 * k_bar * gd * gd } else { 0.0 };
+        let back = if gd_b >= c { 0.5 * k_bar * (gd_b - c).powi(2) } else { 0.0 };
+        e + front + back
     }
 
     /// Middle of the backlash, rattling at dGD/dt = RATE.

@@ -37,9 +37,22 @@ fn reference_gearbox_runs_ten_thousand_mesh_periods_and_stays_bounded() {
         // leaves this band within a few periods (and then grows without limit).
         assert!(lo > -3.0 * c && hi < 2.0 * c, "mesh {k}: GD in [{lo:e}, {hi:e}] m");
     }
-    // And it keeps doing what it did: G1 stays in contact, G2's free gear keeps striking both
-    // flanks until the end (switches in the last tenth of the run).
+    // And it keeps doing what it did: G1 stays in contact, and G2's free gear still swings
+    // through more than its backlash until the end (the range of its GD over the last tenth).
+    // With the back flanks on their own line of action (SPEC §5) G1's separating force pushes
+    // the shafts apart and widens G2's gap on both sides (to ~24 µm at this load, measured), so
+    // the free gear, which struck both flanks of the nominal 12 µm gap throughout with the
+    // old front-normal law, now strikes them only in the first ~20 ms and then swings freely
+    // (GD between −23.4 and −1.2 µm, no switches): no impacts are asserted any more.
     assert!(sim.gearing_deformation[0].iter().all(|&g| g > 0.0), "G1 in constant mesh");
-    let late = sim.mesh_events.iter().filter(|e| e.1 == 1 && e.0 > 0.9 * options.t_end).count();
-    assert!(late > 100, "{late} G2 switches in the last tenth");
+    let c = gearbox.meshes[1].mesh.law().backlash();
+    let late: Vec<f64> = sim
+        .t
+        .iter()
+        .zip(&sim.gearing_deformation[1])
+        .filter(|(t, _)| **t > 0.9 * options.t_end)
+        .map(|(_, g)| *g)
+        .collect();
+    let (lo, hi) = late.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    assert!(hi - lo > c, "G2 swings through [{lo:e}, {hi:e}] m in the last tenth");
 }

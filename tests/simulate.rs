@@ -153,8 +153,9 @@ modes = 20
 /// and with linear bearings the drive rests in its static state (Newton residual ~1e-10 of the
 /// load); give G2's free gear (held by nothing but its mesh, in the middle of its backlash,
 /// damped only in contact) a rotation rate alone: its gearing deformation then moves linearly,
-/// GD(t) = −c/2 + v t, until the back flanks meet at t* = (c/2)/|v|. The located switch must
-/// be within 1e-12 s of t* (the integrator locates to 1e-14 s).
+/// GD(t) = −c/2 + v t, and the back flanks' approach GD_b(t) = GD_b(0) − v t, until the back
+/// flanks meet at GD_b = c. The located switch must be within 1e-12 s of that instant (the
+/// integrator locates to 1e-14 s).
 #[test]
 fn free_flight_across_the_backlash_is_located_at_the_analytic_time() {
     let model = Model::from_toml_str(FREE_GEAR_PAIR, "free-gear-pair.toml").unwrap_or_else(|e| panic!("{e}"));
@@ -171,7 +172,13 @@ fn free_flight_across_the_backlash_is_located_at_the_analytic_time() {
         y0[m + i] = dir[i] * v / slope;
     }
     let c = g2.mesh.law().backlash();
-    let t_star = 0.5 * c / v.abs();
+    // The back flanks' gap is not c/2: G1's separating force has pushed the shafts apart,
+    // which opens both gaps of G2 (SPEC §5). A rotation of the free gear alone moves the back
+    // approach at −dGD/dt, so they meet at t* = (c − GD_b(0))/|v|.
+    let at_rest = vec![0.0; m];
+    let gd_b0 = g2.evaluate(0.0, &state.x, &at_rest).back_gearing_deformation;
+    assert!(c - gd_b0 > 0.5 * c, "the shafts' deflection widens G2's back gap ({gd_b0:e} m)");
+    let t_star = (c - gd_b0) / v.abs();
     let sim = simulate(
         &gearbox,
         &y0,
@@ -196,8 +203,12 @@ fn free_flight_across_the_backlash_is_located_at_the_analytic_time() {
 }
 
 /// Results converge at the method's order as the tolerance tightens (SPEC §8): the free-gear pair with transmission
-/// error, its free gear rattling with impacts at both flanks, integrated for 20 mesh periods at
-/// rtol = 1e-4, 1e-6, 1e-8 (atol = rtol·1e-6) against a 1e-11 reference. The GD error at the
+/// error, its free gear rattling with impacts at both flanks, integrated for 10 mesh periods at
+/// rtol = 1e-4, 1e-6, 1e-8 (atol = rtol·1e-6) against a 1e-11 reference. Why 10: with the back
+/// flanks on their own line of action the rattling is chaotic — two runs at rtol 1e-10 and
+/// 1e-12 separate by a factor ~10 every two mesh periods, smoothly, from round-off (1e-19 m)
+/// to 1e-10 m after 20 periods (measured), so over 20 periods the reference's own error would
+/// exceed the 1e-8 run's bound; after 10 periods it is ~2e-13 m. The GD error at the
 /// end must fall with the tolerance — by at least a factor 10 per two decades (DOP853's
 /// measured tolerance proportionality is 0.79 per decade on smooth problems) — and stay within
 /// 1000 × rtol of the GD scale. Tighter than 1e-8 the error reaches the floor set by the event
@@ -215,7 +226,7 @@ fn gearing_deformation_converges_as_the_tolerance_tightens() {
     let m = gearbox.size();
     let mut y0 = vec![0.0; 2 * m];
     y0[..m].copy_from_slice(&state.x);
-    let t_end = 20.0 * gearbox.meshes[0].mesh.period();
+    let t_end = 10.0 * gearbox.meshes[0].mesh.period();
     let run = |rtol: f64| {
         let sim = simulate(
             &gearbox,

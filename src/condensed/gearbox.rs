@@ -21,7 +21,7 @@ use crate::model::{BearingModel, Endpoint as ModelEndpoint, Model, NodeId, NodeR
 use crate::subsystem::from_model::build_subsystems;
 use crate::subsystem::DofLabel;
 use faer::Mat;
-use gearvib_coupling::mesh::{GearMesh, MeshRegime, PairSet};
+use gearvib_coupling::mesh::{Contact, Flank, FlankEvaluation, GearMesh, PairSet};
 use gearvib_coupling::{RollingBearing, RollingBearingData, RollingElementKind};
 
 /// Why the condensed gearbox could not be built or solved.
@@ -53,12 +53,17 @@ pub struct GearboxOptions {
     pub cache: Option<ModeCache>,
 }
 
-/// A mesh acting on the condensed coordinates: d = c·x.
+/// A mesh acting on the condensed coordinates: the front flanks' deformation d = c·x and
+/// the back flanks' approach d_b = c_b·x (SPEC §5).
 #[derive(Debug, Clone)]
 pub struct MeshCoupling {
     pub name: String,
     pub mesh: GearMesh,
+    /// c: the front (loaded) flanks' row, along their normal n; the linearised mesh K_G, B_G
+    /// acts on it.
     pub row: CouplingRow,
+    /// c_b: the back flanks' row, along their own normal n_b (the inverse mesh acts here).
+    pub back_row: CouplingRow,
     /// Speed of the driving gear per unit driving-shaft speed ω₀ (tooth-count ratios).
     pub speed_ratio: f64,
 }
@@ -89,12 +94,55 @@ impl MeshCoupling {
         self.mesh.gearing_deformation(t, self.row.value(&y[..m]), self.row.value(&y[m..]))
     }
 
-    /// Adds a normal-force correction `extra` (N) as generalised forces, `out += c·extra`.
+    /// The full mesh law at t for displacement x and velocity v, contact taken from the state.
+    #[inline]
+    pub fn evaluate(&self, t: f64, x: &[f64], v: &[f64]) -> FlankEvaluation {
+        let (d, dd, db, ddb) = self.approaches(x, v);
+        self.mesh.evaluate_flanks(t, d, dd, db, ddb)
+    }
+
+    /// The mesh law on a fixed branch (contact and Cai pair set held within a step).
+    #[inline]
+    pub fn evaluate_on(&self, contact: Contact, pairs: PairSet, t: f64, x: &[f64], v: &[f64]) -> FlankEvaluation {
+        let (d, dd, db, ddb) = self.approaches(x, v);
+        self.mesh.evaluate_flanks_on(contact, pairs, t, d, dd, db, ddb)
+    }
+
+    #[inline]
+    fn approaches(&self, x: &[f64], v: &[f64]) -> (f64, f64, f64, f64) {
+        (self.row.value(x), self.row.value(v), self.back_row.value(x), self.back_row.value(v))
+    }
+
+    /// The switching functions `[GD, c − GD_b]` at t for the state y = [x; ẋ] (front contact
+    /// where the first is positive, back contact where the second is not).
+    #[inline]
+    pub fn switching_functions(&self, t: f64, y: &[f64], m: usize) -> [f64; 2] {
+        let (gd, _) = self.mesh.gearing_deformation(t, self.row.value(&y[..m]), 0.0);
+        let (gd_b, _) = self.mesh.back_gearing_deformation(t, self.back_row.value(&y[..m]), 0.0);
+        self.mesh.flank_switching_functions(gd, gd_b)
+    }
+
+    /// Adds the flanks' forces of an evaluation as generalised forces, `out −= c·F + c_b·F_b`.
+    #[inline]
+    fn add_law(&self, e: &FlankEvaluation, out: &mut [f64]) {
+        add_row(&self.row, -e.force, out);
+        if e.back_force != 0.0 {
+            add_row(&self.back_row, -e.back_force, out);
+        }
+    }
+
+    /// Adds a normal-force correction `extra` (N) along the front row, `out += c·extra`.
     fn add_force(&self, extra: f64, out: &mut [f64]) {
-        for (o, c) in &self.row.pieces {
-            for (j, cj) in c.iter().enumerate() {
-                out[o + j] += cj * extra;
-            }
+        add_row(&self.row, extra, out);
+    }
+}
+
+/// `out += row·scale`.
+#[inline]
+fn add_row(row: &CouplingRow, scale: f64, out: &mut [f64]) {
+    for (o, c) in &row.pieces {
+        for (j, cj) in c.iter().enumerate() {
+            out[o + j] += cj * scale;
         }
     }
 }
@@ -292,6 +340,8 @@ impl Gearbox {
             let (ei, ej) = (gear_endpoint(&builder, m.driving), gear_endpoint(&builder, m.driven));
             let geometry = bm.mesh.geometry();
             let row = CouplingRow::from_endpoints(&ei, geometry.delta_driving(), &ej, geometry.delta_driven());
+            let back = geometry.flank(Flank::Back);
+            let back_row = CouplingRow::from_endpoints(&ei, back.delta_driving(), &ej, back.delta_driven());
             builder.add_scalar(row.clone(), bm.mesh.mean_stiffness(), m.damping);
             for g in [m.driving, m.driven] {
                 let gear = &model.shafts[g.shaft].gears[g.gear];
@@ -317,7 +367,7 @@ impl Gearbox {
                 free_gear_directions.push((meshes.len(), full));
             }
             let speed_ratio = gear_ratios[m.driving.shaft][m.driving.gear];
-            meshes.push(MeshCoupling { name: m.name.clone(), mesh: bm.mesh, row, speed_ratio });
+            meshes.push(MeshCoupling { name: m.name.clone(), mesh: bm.mesh, row, back_row, speed_ratio });
         }
 
         // Rolling bearings (linear bearings to the ground are inside the shafts already; linear
@@ -468,6 +518,25 @@ impl Gearbox {
         Ok(())
     }
 
+    /// Changes the backlash c of mesh `mesh` (m): it enters only the mesh's law, not the
+    /// linear operator — the step of a backlash sweep.
+    pub fn set_mesh_backlash(&mut self, mesh: usize, backlash: f64) -> Result<(), GearboxError> {
+        let mc = &mut self.meshes[mesh];
+        mc.mesh.law_mut().set_backlash(backlash).map_err(|source| MeshSetupError { mesh: mc.name.clone(), source })?;
+        Ok(())
+    }
+
+    /// Scales the transmission-error amplitudes of mesh `mesh` to `scale` times the model's
+    /// (the kinematic excitation of a TE sweep; the linear operator does not contain it).
+    pub fn set_transmission_error_scale(&mut self, mesh: usize, scale: f64) -> Result<(), GearboxError> {
+        let mc = &mut self.meshes[mesh];
+        mc.mesh
+            .transmission_error_mut()
+            .set_amplitude_scale(scale)
+            .map_err(|source| MeshSetupError { mesh: mc.name.clone(), source })?;
+        Ok(())
+    }
+
     pub fn size(&self) -> usize {
         self.stiffness.nrows()
     }
@@ -512,19 +581,17 @@ impl Gearbox {
     pub fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let (x, v, acc) = self.structured_part(y, dy);
         for mc in &self.meshes {
-            let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
-            mc.add_force(-e.force, acc);
+            mc.add_law(&mc.evaluate(t, x, v), acc);
         }
         self.add_bearing_laws(t, x, v, acc);
     }
 
-    /// [`Gearbox::rhs`] with each mesh held on a fixed branch (regime and Cai pair set), as the
-    /// integrator requires between located switches (SPEC §8).
-    pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(MeshRegime, PairSet)]) {
+    /// [`Gearbox::rhs`] with each mesh held on a fixed branch (flank contact and Cai pair set),
+    /// as the integrator requires between located switches (SPEC §8).
+    pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(Contact, PairSet)]) {
         let (x, v, acc) = self.structured_part(y, dy);
-        for (mc, &(regime, pairs)) in self.meshes.iter().zip(branch) {
-            let e = mc.mesh.evaluate_branch(regime, pairs, t, mc.row.value(x), mc.row.value(v));
-            mc.add_force(-e.force, acc);
+        for (mc, &(contact, pairs)) in self.meshes.iter().zip(branch) {
+            mc.add_law(&mc.evaluate_on(contact, pairs, t, x, v), acc);
         }
         self.add_bearing_laws(t, x, v, acc);
     }
@@ -599,9 +666,11 @@ impl Gearbox {
     pub fn add_coupling_forces(&self, t: f64, x: &[f64], v: &[f64], out: &mut [f64]) {
         for mc in &self.meshes {
             let (d, dd) = (mc.row.value(x), mc.row.value(v));
-            let e = mc.mesh.evaluate(t, d, dd);
-            // Linear part in the operator: k̄ d + b ḋ; the law gives e.force.
-            mc.add_force(mc.mesh.mean_stiffness() * d + mc.mesh.law().damping() * dd - e.force, out);
+            let e = mc.evaluate(t, x, v);
+            // Linear part in the operator: k̄ d + b ḋ along the front row; the law gives F
+            // there and F_b along the back row.
+            mc.add_force(mc.mesh.mean_stiffness() * d + mc.mesh.law().damping() * dd, out);
+            mc.add_law(&e, out);
         }
         self.add_bearing_forces(t, x, out);
     }
@@ -616,9 +685,11 @@ impl Gearbox {
             out[i] = self.static_load[i] - kx;
         }
         for mc in &self.meshes {
-            let d = mc.row.value(x);
-            let k = mc.mesh.mean_stiffness();
-            mc.add_force(k * d - mc.mesh.law().force_at(k, d, 0.0), out);
+            let (d, d_b) = (mc.row.value(x), mc.back_row.value(x));
+            let (k, law) = (mc.mesh.mean_stiffness(), mc.mesh.law());
+            let f = law.flank_forces(law.contact(d, d_b), k, d, 0.0, d_b, 0.0);
+            mc.add_force(k * d - f.front, out);
+            add_row(&mc.back_row, -f.back, out);
         }
         self.add_bearing_forces(0.0, x, out);
     }

@@ -163,6 +163,12 @@ impl BacklashLaw {
         self.mode
     }
 
+    /// Changes the backlash c (a backlash sweep), m.
+    pub fn set_backlash(&mut self, backlash: f64) -> Result<(), CouplingError> {
+        self.backlash = non_negative("backlash", backlash)?;
+        Ok(())
+    }
+
     /// Changes the damping b (a damping sweep), N s/m.
     pub fn set_damping(&mut self, damping: f64) -> Result<(), CouplingError> {
         self.damping = non_negative("damping", damping)?;

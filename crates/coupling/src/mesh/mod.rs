@@ -154,6 +154,11 @@ impl GearMesh {
         &self.transmission_error
     }
 
+    /// Mutable transmission error (its amplitude scale in a transmission-error sweep).
+    pub fn transmission_error_mut(&mut self) -> &mut TransmissionError {
+        &mut self.transmission_error
+    }
+
     /// The backlash law.
     pub fn law(&self) -> &BacklashLaw {
         &self.law

@@ -63,6 +63,17 @@ impl TransmissionError {
         self.period
     }
 
+    /// Scales every amplitude to `scale` times the given one (a transmission-error sweep);
+    /// the harmonics as given ([`Self::harmonics`]) stay the reference, so the result does not
+    /// depend on earlier scalings.
+    pub fn set_amplitude_scale(&mut self, scale: f64) -> Result<(), CouplingError> {
+        let scale = finite("transmission_error scale", scale)?;
+        for (h, given) in self.harmonics.iter_mut().zip(&self.source) {
+            h.0 = scale * given.amplitude;
+        }
+        Ok(())
+    }
+
     /// Changes the mesh period (a new driving speed) without allocating.
     pub fn set_period(&mut self, period: f64) -> Result<(), CouplingError> {
         self.period = positive("period", period)?;

@@ -1,0 +1,360 @@
+//! A sweep in a folder: every finished point on disk at once, the tables rebuilt from them,
+//! and resuming where an interrupted sweep stopped.
+//!
+//! Layout (a contract: scripts depend on these names):
+//! * `sweep.json` — what was asked (model hash, parameter, range, point settings); a resume
+//!   must ask for the same.
+//! * `points/row-NNNNNN.json` — one finished point (its table row, extrema, Poincaré samples
+//!   and the chain's end state), written atomically when it finishes: Ctrl-C, `kill -9` or a
+//!   crash loses only points still running.
+//! * `sweep.csv` — one row per finished point in row order, rewritten atomically after each
+//!   point; only deterministic columns, so an interrupted and resumed sweep gives the same
+//!   bytes as an uninterrupted one. Wall times go to `timing.csv`.
+//! * `extrema.npy`, `poincare.npy` — every extremum / stroboscopic sample of every point,
+//!   assembled when the sweep ends.
+
+use super::{ChainState, Direction, PlannedPoint, PointResult};
+use crate::simulate::ExtremumKind;
+use gearvib_coupling::mesh::MeshRegime;
+use gearvib_output::{write_atomic, write_json, OutputError, Table};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One point as stored: enough to rebuild every table row and to continue its chain.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct StoredPoint {
+    pub row: usize,
+    pub direction: String,
+    pub step: usize,
+    pub value: f64,
+    pub ok: bool,
+    pub error: Option<String>,
+    pub meshes: Vec<StoredMesh>,
+    pub bearing_min_loaded: Vec<usize>,
+    pub transient_periods: u64,
+    pub settled: bool,
+    pub steps: u64,
+    pub rhs_evaluations: u64,
+    pub rejected_steps: u64,
+    pub wall_seconds: f64,
+    /// Mesh periods elapsed and state at the end (absent after a failure).
+    pub end_periods: Option<u64>,
+    pub end_state: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct StoredMesh {
+    pub gd_max: f64,
+    pub gd_min: f64,
+    pub regime: String,
+    /// 0 for aperiodic.
+    pub period: usize,
+    pub f_mesh_hz: f64,
+    /// `[t, value, +1 max / −1 min]` of every located extremum.
+    pub extrema: Vec<[f64; 3]>,
+    /// `[t, gd, gd_rate]` of every stroboscopic sample.
+    pub poincare: Vec<[f64; 3]>,
+}
+
+/// The file name of a regime in tables: `constant`, `interruption`, `inverse`.
+pub fn regime_name(regime: MeshRegime) -> &'static str {
+    match regime {
+        MeshRegime::Normal => "constant",
+        MeshRegime::Interruption => "interruption",
+        MeshRegime::Inverse => "inverse",
+    }
+}
+
+impl StoredPoint {
+    pub fn new(p: &PlannedPoint, r: &PointResult) -> Self {
+        StoredPoint {
+            row: p.row,
+            direction: p.direction.name().to_string(),
+            step: p.step,
+            value: p.value,
+            ok: r.error.is_none(),
+            error: r.error.clone(),
+            meshes: r
+                .meshes
+                .iter()
+                .map(|m| StoredMesh {
+                    gd_max: m.gd_max,
+                    gd_min: m.gd_min,
+                    regime: regime_name(m.regime).to_string(),
+                    period: m.period.unwrap_or(0),
+                    f_mesh_hz: m.f_mesh_hz,
+                    extrema: m
+                        .extrema
+                        .iter()
+                        .map(|e| [e.t, e.value, if e.kind == ExtremumKind::Maximum { 1.0 } else { -1.0 }])
+                        .collect(),
+                    poincare: m.poincare.iter().map(|s| [s.t, s.gd, s.gd_rate]).collect(),
+                })
+                .collect(),
+            bearing_min_loaded: r.bearing_min_loaded.clone(),
+            transient_periods: r.transient_periods,
+            settled: r.settled,
+            steps: r.steps,
+            rhs_evaluations: r.rhs_evaluations,
+            rejected_steps: r.rejected_steps,
+            wall_seconds: r.wall_seconds,
+            end_periods: r.end.as_ref().map(|e| e.periods),
+            end_state: r.end.as_ref().map(|e| e.state.clone()),
+        }
+    }
+
+    pub fn end(&self) -> Option<ChainState> {
+        Some(ChainState { periods: self.end_periods?, state: self.end_state.clone()? })
+    }
+}
+
+/// Why a sweep folder cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error("{}: {message}", path.display())]
+    File { path: PathBuf, message: String },
+    #[error(
+        "{} holds a sweep of another model or other settings (its hash {found}, this request's {expected}); \
+         resume with the same model and options, or choose another --out",
+        dir.display()
+    )]
+    Mismatch { dir: PathBuf, found: String, expected: String },
+    #[error(
+        "{} already holds a sweep ({points} finished points); add --resume to continue it, or choose another --out",
+        dir.display()
+    )]
+    Exists { dir: PathBuf, points: usize },
+}
+
+/// What identifies a sweep request: written to `sweep.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Request {
+    /// BLAKE3 of the model as run and of the settings below.
+    pub hash: String,
+    pub model: String,
+    /// Everything else that decides the results (parameter, range, point settings).
+    pub settings: serde_json::Value,
+    /// Table layout: mesh and bearing names.
+    pub meshes: Vec<String>,
+    pub bearings: Vec<String>,
+    pub parameter: String,
+}
+
+impl Request {
+    pub fn new(
+        model_toml: &str,
+        model: String,
+        settings: serde_json::Value,
+        meshes: Vec<String>,
+        bearings: Vec<String>,
+        parameter: String,
+    ) -> Self {
+        let mut h = blake3::Hasher::new();
+        h.update(model_toml.as_bytes());
+        h.update(settings.to_string().as_bytes());
+        Request { hash: h.finalize().to_hex().to_string(), model, settings, meshes, bearings, parameter }
+    }
+}
+
+/// A sweep folder.
+pub struct Store {
+    dir: PathBuf,
+    request: Request,
+    points: std::sync::Mutex<Vec<StoredPoint>>,
+}
+
+impl Store {
+    /// Opens `dir` for `request`: a new sweep (the folder must not hold one), or with `resume`
+    /// the folder's finished points (its request must have the same hash).
+    pub fn open(dir: &Path, request: Request, resume: bool) -> Result<Self, StoreError> {
+        let points_dir = dir.join("points");
+        let existing = read_points(&points_dir)?;
+        let marker = dir.join("sweep.json");
+        if marker.exists() {
+            let text = std::fs::read_to_string(&marker)
+                .map_err(|e| StoreError::File { path: marker.clone(), message: e.to_string() })?;
+            let found: Request = serde_json::from_str(&text)
+                .map_err(|e| StoreError::File { path: marker.clone(), message: format!("not a sweep record: {e}") })?;
+            if !resume {
+                return Err(StoreError::Exists { dir: dir.to_path_buf(), points: existing.len() });
+            }
+            if found.hash != request.hash {
+                return Err(StoreError::Mismatch { dir: dir.to_path_buf(), found: found.hash, expected: request.hash });
+            }
+        } else if !existing.is_empty() {
+            return Err(StoreError::Exists { dir: dir.to_path_buf(), points: existing.len() });
+        }
+        gearvib_output::ensure_dir(&points_dir)?;
+        write_json(&marker, &request)?;
+        Ok(Store { dir: dir.to_path_buf(), request, points: std::sync::Mutex::new(existing) })
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn request(&self) -> &Request {
+        &self.request
+    }
+
+    /// How many leading points of `chain` are finished, and the state to continue from.
+    pub fn resume_point(&self, chain: &[PlannedPoint]) -> (usize, Option<ChainState>) {
+        let points = self.points.lock().unwrap_or_else(|e| e.into_inner());
+        let mut done = 0;
+        let mut state = None;
+        for p in chain {
+            match points.iter().find(|s| s.row == p.row) {
+                Some(s) => {
+                    done += 1;
+                    state = s.end();
+                }
+                None => break,
+            }
+        }
+        (done, state)
+    }
+
+    /// Records a finished point: its file, then the table with it.
+    pub fn record(&self, p: &PlannedPoint, r: &PointResult) -> Result<usize, StoreError> {
+        let stored = StoredPoint::new(p, r);
+        let path = self.dir.join("points").join(format!("row-{:06}.json", p.row));
+        write_json(&path, &stored)?;
+        let mut points = self.points.lock().unwrap_or_else(|e| e.into_inner());
+        points.retain(|s| s.row != p.row);
+        points.push(stored);
+        points.sort_by_key(|s| s.row);
+        self.write_table(&points)?;
+        Ok(points.len())
+    }
+
+    /// Every finished point, in row order.
+    pub fn points(&self) -> Vec<StoredPoint> {
+        self.points.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    fn write_table(&self, points: &[StoredPoint]) -> Result<(), StoreError> {
+        let table = sweep_table(&self.request, points);
+        let csv =
+            table.to_csv_string().map_err(|m| StoreError::File { path: self.dir.join("sweep.csv"), message: m })?;
+        write_atomic(self.dir.join("sweep.csv"), csv.as_bytes())?;
+        let timing = Table::new()
+            .with_column("row", points.iter().map(|p| p.row as f64).collect())
+            .with_column("wall_s", points.iter().map(|p| p.wall_seconds).collect());
+        timing.write_csv(self.dir.join("timing.csv"))?;
+        Ok(())
+    }
+
+    /// `extrema.npy` (row, mesh, kind +1/−1, value m, param, t s) and `poincare.npy` (row,
+    /// mesh, k, gd m, gd_rate m/s, param, t s), and their CSV twins.
+    pub fn write_samples(&self) -> Result<(), StoreError> {
+        let points = self.points();
+        let mut extrema: [Vec<f64>; 6] = Default::default();
+        let mut poincare: [Vec<f64>; 7] = Default::default();
+        for p in &points {
+            for (k, m) in p.meshes.iter().enumerate() {
+                for e in &m.extrema {
+                    for (col, v) in extrema.iter_mut().zip([p.row as f64, k as f64, e[2], e[1], p.value, e[0]]) {
+                        col.push(v);
+                    }
+                }
+                for (i, s) in m.poincare.iter().enumerate() {
+                    let row = [p.row as f64, k as f64, i as f64, s[1], s[2], p.value, s[0]];
+                    for (col, v) in poincare.iter_mut().zip(row) {
+                        col.push(v);
+                    }
+                }
+            }
+        }
+        let [a, b, c, d, e, f] = extrema;
+        let table = Table::new()
+            .with_column("row", a)
+            .with_column("mesh", b)
+            .with_column("kind", c)
+            .with_column("gd_m", d)
+            .with_column("param", e)
+            .with_column("t_s", f);
+        table.write_npy(self.dir.join("extrema.npy"))?;
+        table.write_csv(self.dir.join("extrema.csv"))?;
+        let [a, b, c, d, e, f, g] = poincare;
+        let table = Table::new()
+            .with_column("row", a)
+            .with_column("mesh", b)
+            .with_column("k", c)
+            .with_column("gd_m", d)
+            .with_column("gd_rate_m_per_s", e)
+            .with_column("param", f)
+            .with_column("t_s", g);
+        table.write_npy(self.dir.join("poincare.npy"))?;
+        table.write_csv(self.dir.join("poincare.csv"))?;
+        Ok(())
+    }
+}
+
+/// `sweep.csv`: one row per finished point (see the module docs for the columns).
+pub fn sweep_table(request: &Request, points: &[StoredPoint]) -> Table {
+    let col = |f: &dyn Fn(&StoredPoint) -> f64| points.iter().map(f).collect::<Vec<f64>>();
+    let mut t = Table::new()
+        .with_column("row", col(&|p| p.row as f64))
+        .with_text_column("direction", points.iter().map(|p| p.direction.clone()).collect())
+        .with_column("param", col(&|p| p.value))
+        .with_column("ok", col(&|p| p.ok as u8 as f64));
+    for (k, name) in request.meshes.iter().enumerate() {
+        let mesh = |p: &StoredPoint| p.meshes.get(k).cloned();
+        t.push_column(format!("gd_max_{name}_m"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.gd_max)));
+        t.push_column(format!("gd_min_{name}_m"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.gd_min)));
+        t.push_text_column(
+            format!("regime_{name}"),
+            points.iter().map(|p| mesh(p).map_or(String::new(), |m| m.regime)).collect(),
+        );
+        t.push_column(format!("period_{name}"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.period as f64)));
+        t.push_column(format!("f_mesh_{name}_hz"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.f_mesh_hz)));
+    }
+    for (b, name) in request.bearings.iter().enumerate() {
+        t.push_column(
+            format!("loaded_min_{name}"),
+            col(&|p| p.bearing_min_loaded.get(b).map_or(f64::NAN, |&n| n as f64)),
+        );
+    }
+    t.push_column("transient_periods", col(&|p| p.transient_periods as f64));
+    t.push_column("settled", col(&|p| p.settled as u8 as f64));
+    t.push_column("steps", col(&|p| p.steps as f64));
+    t.push_column("rhs_evaluations", col(&|p| p.rhs_evaluations as f64));
+    t.push_column("rejected_steps", col(&|p| p.rejected_steps as f64));
+    t.push_text_column(
+        "error",
+        points.iter().map(|p| p.error.clone().unwrap_or_default().replace([',', '\n', '"'], ";")).collect(),
+    );
+    t
+}
+
+fn read_points(dir: &Path) -> Result<Vec<StoredPoint>, StoreError> {
+    let Ok(entries) = std::fs::read_dir(dir) else { return Ok(Vec::new()) };
+    let mut points = Vec::new();
+    for e in entries.flatten() {
+        let path = e.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if !(name.starts_with("row-") && name.ends_with(".json")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| StoreError::File { path: path.clone(), message: e.to_string() })?;
+        let p: StoredPoint = serde_json::from_str(&text).map_err(|e| StoreError::File {
+            path: path.clone(),
+            message: format!("not a finished sweep point: {e}"),
+        })?;
+        points.push(p);
+    }
+    points.sort_by_key(|p| p.row);
+    Ok(points)
+}
+
+/// Direction of a stored point.
+pub fn direction_of(p: &StoredPoint) -> Direction {
+    if p.direction == "down" {
+        Direction::Down
+    } else {
+        Direction::Up
+    }
+}
