@@ -26,6 +26,7 @@ mod modes;
 mod simulate;
 mod stiffness;
 mod summary;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 pub use error::CliError;
@@ -87,6 +88,19 @@ pub enum Command {
     /// and each bearing's endpoint rows (NPY), with index.json describing every coupling law, so
     /// that the model can be rebuilt and integrated elsewhere.
     Condense(condense::CondenseArgs),
+    /// Bifurcation diagrams: sweep a parameter and record the attractor at each value.
+    ///
+    /// Walks rpm, load, a mesh's damping ratio, backlash or transmission-error scale, or any
+    /// numeric model key over a range, up, down or both (warm-started chains side by side on all
+    /// cores). At each point: a transient (lengthened by a settling test while the Poincaré
+    /// samples show no period), then a record window in which every local maximum and minimum
+    /// of each mesh's GD is located (dGD/dt = 0), the stroboscopic samples at each mesh's period
+    /// are taken, the mesh regime (constant / interruption / inverse) comes from the located
+    /// contact switches and the period from the samples. Writes sweep.csv row by row as points
+    /// finish (an interrupted sweep loses nothing finished; --resume continues it with the same
+    /// table), extrema.npy, poincare.npy, bifurcation.png/.svg (like the paper's Figs. 4–8) and
+    /// summary.json.
+    Sweep(sweep::SweepArgs),
     /// Draw the mesh stiffness of each mesh (the seed paper's Fig. 2).
     ///
     /// Cai's law for one tooth pair (eq. 9, thin lines) and the sum over the pairs in mesh
@@ -120,6 +134,7 @@ pub fn run() -> Result<(), CliError> {
         Command::Stiffness(a) => stiffness::run(&a),
         Command::Condense(a) => condense::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Sweep(a) => sweep::run(&a),
         Command::Demo(a) => demo::run(&a),
     }
 }
@@ -127,4 +142,21 @@ pub fn run() -> Result<(), CliError> {
 /// Load and validate a model file.
 pub(crate) fn load_model(path: &Path) -> Result<gearvib::model::Model, CliError> {
     gearvib::model::Model::from_path(path).map_err(CliError::Model)
+}
+
+/// Load a model file with `--set PATH=VALUE` assignments applied to its text, then validate it
+/// as that file (so errors still name the file and key).
+pub(crate) fn load_model_with_sets(path: &Path, sets: &[String]) -> Result<gearvib::model::Model, CliError> {
+    use gearvib::model::keypath::{parse_assignment, set_number};
+    if sets.is_empty() {
+        return load_model(path);
+    }
+    let mut text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Usage(format!("{}: cannot read model file: {e}", path.display())))?;
+    for s in sets {
+        let bad = |e: &dyn std::fmt::Display| CliError::Usage(format!("--set {s}: {e}"));
+        let (key, value) = parse_assignment(s).map_err(|e| bad(&e))?;
+        text = set_number(&text, &key, value).map_err(|e| bad(&e))?;
+    }
+    gearvib::model::Model::from_toml_str_at(&text, path).map_err(CliError::Model)
 }

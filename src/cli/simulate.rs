@@ -1,6 +1,6 @@
 //! `gearvib simulate MODEL`: time courses of the condensed gear drive from its static state.
 
-use super::{load_model, CliError};
+use super::CliError;
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::condensed::CouplingRow;
 use gearvib::model::Model;
@@ -55,6 +55,10 @@ pub struct SimulateArgs {
     /// Give up after this many step attempts (what was computed is written) [default: 10⁷].
     #[arg(long)]
     pub max_steps: Option<u64>,
+    /// Set a numeric model key for this run, `PATH=VALUE` (repeatable), e.g.
+    /// `--set mesh.G1.backlash=1.5e-5` (see docs/model-reference.md, "Key paths").
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
 }
@@ -545,7 +549,7 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
 }
 
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
-    let model = load_model(&args.model)?;
+    let model = super::load_model_with_sets(&args.model, &args.sets)?;
     run_model(
         &model,
         Some(args.model.display().to_string()),

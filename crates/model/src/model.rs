@@ -611,7 +611,15 @@ impl Model {
         let label = path.display().to_string();
         let src = std::fs::read_to_string(path)
             .map_err(|e| ModelErrors(vec![ModelError::whole_file(&label, format!("cannot read model file: {e}"))]))?;
-        let mut model = Model::from_toml_str(&src, &label)?;
+        Model::from_toml_str_at(&src, path)
+    }
+
+    /// [`Model::from_toml_str`] for the text of the file at `path` (as read, or changed, e.g.
+    /// by `--set`): errors name that file, and relative paths of an imported housing are
+    /// resolved against its directory.
+    pub fn from_toml_str_at(src: &str, path: &Path) -> Result<Model, ModelErrors> {
+        let label = path.display().to_string();
+        let mut model = Model::from_toml_str(src, &label)?;
         if let (Some(dir), Some(Housing { source: HousingSource::Imported(imp), .. })) =
             (path.parent(), model.housing.as_mut())
         {

@@ -1,0 +1,402 @@
+//! `gearvib sweep MODEL --param P --from A --to B --steps N`: bifurcation diagrams of the
+//! gearing deformation over a parameter (the paper's Figs. 4–8).
+
+use super::{load_model_with_sets, CliError};
+use gearvib::condensed::gearbox::GearboxOptions;
+use gearvib::sweep::store::{direction_of, Request, Store, StoredPoint};
+use gearvib::sweep::{self, Direction, Parameter, PointGearbox, PointSettings, Range};
+use gearvib_output::{write_summary, Color, Figure, Legend, MarkerShape, Panel, Series};
+use serde::Serialize;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+/// Which directions to sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Directions {
+    /// From --from to --to.
+    Up,
+    /// From --to to --from.
+    Down,
+    /// Both, as two warm-started chains side by side (hysteresis, jumps).
+    Both,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The model file (TOML, see docs/model-reference.md).
+    pub model: PathBuf,
+    /// The swept parameter: `rpm` (speed of the driving shaft, rpm), `load` (static twist Δφ,
+    /// rad), `damping:<mesh>` (damping ratio b/b_ref, see --damping-reference), `backlash:<mesh>`
+    /// (m), `te:<mesh>` (scale of the transmission-error amplitudes, 1 = the model's), or any
+    /// numeric model key by its path, e.g. `mesh.G1.single_pair_stiffness` or
+    /// `bearing.B1.clearance` (array tables by name; see docs/model-reference.md, "Key paths");
+    /// a key path condenses the model again at every point (the housing's modes come from the
+    /// cache).
+    #[arg(long)]
+    pub param: String,
+    /// First value of the range, in the parameter's unit.
+    #[arg(long)]
+    pub from: f64,
+    /// Last value of the range (above --from).
+    #[arg(long)]
+    pub to: f64,
+    /// Points per direction, equally spaced including both ends.
+    #[arg(long)]
+    pub steps: usize,
+    /// up: from --from to --to; down: back; both: the two side by side. Each direction is a
+    /// warm-started chain: a point starts from the previous point's end state with the
+    /// excitation phase continuous.
+    #[arg(long, value_enum, default_value = "up")]
+    pub direction: Directions,
+    /// Excitation periods (mesh periods of the first mesh) integrated before each point's
+    /// record window. The settling test then lengthens it, a record window at a time, while
+    /// some mesh's Poincaré samples show no period, up to --max-transient.
+    #[arg(long, default_value_t = 100)]
+    pub transient: u64,
+    /// Excitation periods recorded at each point.
+    #[arg(long, default_value_t = 64)]
+    pub record: u64,
+    /// Longest transient of the settling test, periods [default: 2 × --transient]; a point that
+    /// still shows no period there is recorded as aperiodic with settled = 0.
+    #[arg(long)]
+    pub max_transient: Option<u64>,
+    /// Largest period detected (distinct Poincaré points); longer cycles count as aperiodic
+    /// (period 0). At most --record / 2.
+    #[arg(long, default_value_t = 32)]
+    pub max_period: usize,
+    /// Poincaré points closer than this, relative to the size of the motion (GD range plus
+    /// backlash, and that times the mesh frequency for dGD/dt), are one point.
+    #[arg(long, default_value_t = 1e-4)]
+    pub period_tolerance: f64,
+    /// Split each direction into this many contiguous chains (each from its own static state)
+    /// so that a single direction can use several cores.
+    #[arg(long, default_value_t = 1)]
+    pub chains: usize,
+    /// Worker threads [default: all cores]; results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// b_ref of `damping:<mesh>`, N s/m (the paper's b₁^ref).
+    #[arg(long, default_value_t = sweep::PAPER_DAMPING_REFERENCE)]
+    pub damping_reference: f64,
+    /// Relative tolerance of the integrator [default: analysis.rtol].
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the integrator [default: analysis.atol].
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Step attempts per integration segment before a point fails [default: 10⁷].
+    #[arg(long)]
+    pub max_steps: Option<u64>,
+    /// Set a numeric model key for this sweep, `PATH=VALUE` (repeatable), e.g.
+    /// `--set mesh.G1.backlash=1.5e-5`.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Continue an interrupted sweep in --out: finished points are kept, each chain goes on
+    /// from its last finished point; the model and every setting must be the same.
+    #[arg(long)]
+    pub resume: bool,
+    /// Folder for sweep.csv (one row per point and direction), extrema.npy/.csv, poincare.npy/.csv,
+    /// points/ (one file per finished point), timing.csv, bifurcation.png/.svg and summary.json.
+    #[arg(long, default_value = "gearvib-out/sweep")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub cache: super::housing::CacheArgs,
+}
+
+#[derive(Serialize)]
+struct Settings<'a> {
+    parameter: &'a str,
+    range: &'a Range,
+    point: &'a PointSettings,
+    damping_reference: f64,
+    sets: &'a [String],
+}
+
+#[derive(Serialize)]
+struct Results {
+    points: usize,
+    failed: usize,
+    not_settled: usize,
+    regimes: Vec<(String, [usize; 3])>,
+    wall_seconds: f64,
+    points_per_minute: f64,
+}
+
+pub fn run(args: &SweepArgs) -> Result<(), CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    let model = load_model_with_sets(&args.model, &args.sets)?;
+    let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
+    let directions = match args.direction {
+        Directions::Up => vec![Direction::Up],
+        Directions::Down => vec![Direction::Down],
+        Directions::Both => vec![Direction::Up, Direction::Down],
+    };
+    let range =
+        Range { from: args.from, to: args.to, steps: args.steps, directions, chains_per_direction: args.chains };
+    range.check().map_err(|e| usage(e.to_string()))?;
+    for v in [args.from, args.to] {
+        parameter.check(v, &model).map_err(|e| usage(e.to_string()))?;
+    }
+    if args.transient == 0 || args.record == 0 {
+        return Err(usage(format!(
+            "--transient ({}) and --record ({}) must each be at least one excitation period",
+            args.transient, args.record
+        )));
+    }
+    if args.max_period == 0 || 2 * args.max_period > args.record as usize {
+        return Err(usage(format!(
+            "--max-period {} must lie between 1 and --record / 2 = {} (each Poincaré point must be seen twice)",
+            args.max_period,
+            args.record / 2
+        )));
+    }
+    if !(args.period_tolerance > 0.0 && args.period_tolerance < 1.0) {
+        return Err(usage(format!("--period-tolerance must lie in (0, 1), got {}", args.period_tolerance)));
+    }
+    if !(args.damping_reference.is_finite() && args.damping_reference > 0.0) {
+        return Err(usage(format!("--damping-reference must be positive, got {}", args.damping_reference)));
+    }
+    let rtol = args.rtol.unwrap_or(model.analysis.rtol);
+    let atol = args.atol.unwrap_or(model.analysis.atol);
+    if !(rtol > 0.0 && rtol < 1.0) || !(atol.is_finite() && atol > 0.0) {
+        return Err(usage(format!("--rtol must lie in (0, 1) and --atol be positive, got {rtol} and {atol}")));
+    }
+    let max_transient = args.max_transient.unwrap_or(2 * args.transient);
+    if max_transient < args.transient {
+        return Err(usage(format!("--max-transient {max_transient} is below --transient {}", args.transient)));
+    }
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if threads == 0 {
+        return Err(usage("--threads must be at least 1".into()));
+    }
+    let point = PointSettings {
+        transient_periods: args.transient,
+        record_periods: args.record,
+        max_transient_periods: max_transient,
+        rtol,
+        atol,
+        max_steps: args.max_steps,
+        period_tolerance: args.period_tolerance,
+        max_period: args.max_period,
+    };
+    let label = parameter.label(&model);
+    let settings = Settings { parameter: &label, range: &range, point: &point, damping_reference: args.damping_reference, sets: &args.sets };
+    let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;
+    let request = Request::new(
+        &model.to_toml_string(),
+        model.name.clone(),
+        settings_json,
+        model.meshes.iter().map(|m| m.name.clone()).collect(),
+        model.bearings.iter().filter(|b| matches!(b.model, gearvib::model::BearingModel::Rolling(_))).map(|b| b.name.clone()).collect(),
+        label.clone(),
+    );
+    let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
+    let chains = range.plan();
+    let total: usize = chains.iter().map(|c| c.len()).sum();
+    let done_before = store.points().len();
+    say!(
+        "sweep of {label} from {} to {} in {} steps ({} points in {} chains on {} threads{})",
+        args.from,
+        args.to,
+        args.steps,
+        total,
+        chains.len(),
+        threads.min(chains.len()),
+        if done_before > 0 { format!(", {done_before} finished before") } else { String::new() }
+    );
+    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
+    let gearboxes =
+        PointGearbox::new(&model, &parameter, options, args.damping_reference).map_err(|e| usage(e.to_string()))?;
+
+    let clock = std::time::Instant::now();
+    let progress = Progress::new(total, done_before);
+    let write_error = std::sync::Mutex::new(None::<String>);
+    let cancel = AtomicBool::new(false);
+    let sink = |p: &sweep::PlannedPoint, r: &sweep::PointResult| match store.record(p, r) {
+        Ok(done) => progress.point(done, p, r, &model),
+        Err(e) => {
+            *write_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e.to_string());
+            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    };
+    let resume = |c: usize| store.resume_point(&chains[c]);
+    sweep::run(&gearboxes, &chains, &point, threads, &resume, &sink, &cancel);
+    progress.finish();
+    if let Some(e) = write_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(usage(format!("writing the sweep failed: {e}; finished points are in {}", args.out.display())));
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    store.write_samples().map_err(|e| usage(e.to_string()))?;
+    let points = store.points();
+    bifurcation_figure(&points, &model, &parameter, &store)
+        .write_all(&args.out, "bifurcation")
+        .map_err(|e| usage(e.to_string()))?;
+    let computed = points.len() - done_before;
+    let results = Results {
+        points: points.len(),
+        failed: points.iter().filter(|p| !p.ok).count(),
+        not_settled: points.iter().filter(|p| p.ok && !p.settled).count(),
+        regimes: model
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(k, m)| {
+                let count = |name: &str| points.iter().filter(|p| p.meshes.get(k).is_some_and(|x| x.regime == name)).count();
+                (m.name.clone(), [count("constant"), count("interruption"), count("inverse")])
+            })
+            .collect(),
+        wall_seconds: wall,
+        points_per_minute: 60.0 * computed as f64 / wall.max(1e-9),
+    };
+    let summary_settings = serde_json::json!({
+        "model_hash": store.request().hash,
+        "sweep": &store.request().settings,
+        "threads": threads,
+    });
+    write_summary(
+        &args.out,
+        &super::summary::Summary::new("sweep", &model, Some(args.model.display().to_string()), summary_settings, &results),
+    )
+    .map_err(|e| usage(e.to_string()))?;
+    say!(
+        "{} points ({} failed, {} not settled) in {wall:.1} s ({:.1} points per minute); wrote {}",
+        results.points,
+        results.failed,
+        results.not_settled,
+        results.points_per_minute,
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Progress: a bar with rate and time left on a terminal, one line per point otherwise.
+struct Progress {
+    total: usize,
+    before: usize,
+    start: std::time::Instant,
+    terminal: bool,
+}
+
+impl Progress {
+    fn new(total: usize, before: usize) -> Self {
+        use std::io::IsTerminal;
+        Progress { total, before, start: std::time::Instant::now(), terminal: std::io::stderr().is_terminal() }
+    }
+
+    fn point(&self, done: usize, p: &sweep::PlannedPoint, r: &sweep::PointResult, model: &gearvib::model::Model) {
+        use std::io::Write;
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let new = (done - self.before).max(1) as f64;
+        let rate = new / elapsed.max(1e-9);
+        let left = (self.total - done) as f64 / rate;
+        let mut err = std::io::stderr();
+        if self.terminal {
+            let width = 30;
+            let filled = width * done / self.total.max(1);
+            let _ = write!(
+                err,
+                "\r  [{}{}] {done}/{} points, {:.1}/min, {} left   ",
+                "#".repeat(filled),
+                "-".repeat(width - filled),
+                self.total,
+                60.0 * rate,
+                clock(left)
+            );
+        } else {
+            let what: Vec<String> = if let Some(e) = &r.error {
+                vec![format!("failed: {}", e.chars().take(120).collect::<String>())]
+            } else {
+                model
+                    .meshes
+                    .iter()
+                    .zip(&r.meshes)
+                    .map(|(m, x)| {
+                        format!(
+                            "{} {} period {} GD [{:.3}, {:.3}] µm",
+                            m.name,
+                            gearvib::sweep::store::regime_name(x.regime),
+                            x.period.unwrap_or(0),
+                            x.gd_min * 1e6,
+                            x.gd_max * 1e6
+                        )
+                    })
+                    .collect()
+            };
+            let _ = writeln!(
+                err,
+                "point {done}/{} ({} {} = {}): {} ({:.1} s; {} left)",
+                self.total,
+                p.direction.name(),
+                p.step,
+                p.value,
+                what.join("; "),
+                r.wall_seconds,
+                clock(left)
+            );
+        }
+    }
+
+    fn finish(&self) {
+        if self.terminal {
+            eprintln!();
+        }
+    }
+}
+
+fn clock(seconds: f64) -> String {
+    let s = seconds.max(0.0).round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60)
+}
+
+/// The paper's bifurcation diagram: every GD maximum (grey) and minimum (black) versus the
+/// parameter, one panel per mesh, with GD = 0 and GD = −c; the down sweep in other colours
+/// where both directions ran; beneath, the mesh regime and the period of each point.
+fn bifurcation_figure(
+    points: &[StoredPoint],
+    model: &gearvib::model::Model,
+    parameter: &Parameter,
+    store: &Store,
+) -> Figure {
+    let scale = parameter.axis_scale();
+    let both = points.iter().any(|p| direction_of(p) == Direction::Down) && points.iter().any(|p| direction_of(p) == Direction::Up);
+    let (lo, hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.value), b.max(p.value)));
+    let (lo, hi) = if lo < hi { (lo * scale, hi * scale) } else { (lo * scale - 1.0, hi * scale + 1.0) };
+    let mut panels = Vec::new();
+    for (k, mesh) in model.meshes.iter().enumerate() {
+        let mut panel = Panel::new(format!("GD {} [µm]", mesh.name)).with_legend(Legend::Outside);
+        for (direction, colours, tag) in [
+            (Direction::Up, (Color::LightGrey, Color::Black), if both { " (up)" } else { "" }),
+            (Direction::Down, (Color::Rgb(0xf4, 0xa5, 0x82), Color::Rgb(0xb2, 0x18, 0x2b)), " (down)"),
+        ] {
+            let mut xs = [Vec::new(), Vec::new()];
+            let mut ys = [Vec::new(), Vec::new()];
+            for p in points.iter().filter(|p| direction_of(p) == direction) {
+                let Some(m) = p.meshes.get(k) else { continue };
+                for e in &m.extrema {
+                    let i = usize::from(e[2] < 0.0);
+                    xs[i].push(p.value * scale);
+                    ys[i].push(e[1] * 1e6);
+                }
+            }
+            if xs[0].is_empty() && xs[1].is_empty() {
+                continue;
+            }
+            let [x_max, x_min] = xs;
+            let [y_max, y_min] = ys;
+            panel = panel
+                .with_series(Series::markers(format!("maxima{tag}"), x_max, y_max, MarkerShape::Circle, 1.5, colours.0))
+                .with_series(Series::markers(format!("minima{tag}"), x_min, y_min, MarkerShape::Circle, 1.5, colours.1));
+        }
+        let c = mesh.backlash * 1e6;
+        panel = panel
+            .with_series(Series::dashed("GD = 0 (contact lost)", vec![lo, hi], vec![0.0, 0.0], Color::Blue))
+            .with_series(Series::dashed("GD = −c (back flanks)", vec![lo, hi], vec![-c, -c], Color::Red));
+        panels.push(panel);
+    }
+    let _ = store;
+    Figure::panels(
+        format!("Bifurcation diagram of the gearing deformation over {} (cf. the paper's Figs. 4–8)", parameter.label(model)),
+        parameter.axis_label(model),
+        panels,
+    )
+}
