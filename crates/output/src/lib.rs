@@ -37,6 +37,9 @@ pub mod table;
 
 pub use atomic::{ensure_dir, write_atomic, write_atomic_with};
 pub use error::OutputError;
-pub use plot::{Color, Figure, Legend, LineKind, Marker, MarkerShape, Panel, Series, Style};
+pub use plot::{
+    BandCategory, BandStrip, Color, Figure, FigureLayout, Legend, LineKind, Marker, MarkerShape, Panel, PixelRect,
+    RefLine, Series, Style,
+};
 pub use summary::{write_json, write_summary};
 pub use table::{read_npy_vector, write_npy_matrix, write_npy_vector, Column, ColumnData, Table};

@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use gearvib_output::plot::{Color, Figure, Legend, MarkerShape, Panel, Series};
+use gearvib_output::plot::{BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
 
 fn out_dir() -> PathBuf {
     let d = std::env::temp_dir().join("gearvib-plot-samples");
@@ -174,4 +174,112 @@ fn render_edge_case_samples() {
         .with_size(500, 350)
         .write_png(dir.join("edge_small.png"))
         .unwrap();
+}
+
+/// A bifurcation diagram as the paper draws them: one panel per mesh with the
+/// maxima (light grey) and minima (black) of the gearing deformation over the
+/// speed, the reference lines GD = 0 and GD = −c, an up- and a down-sweep, and
+/// band strips for the mesh regime and the period.
+fn bifurcation_with_bands(per: usize) -> Figure {
+    let speeds: Vec<f64> = (0..400).map(|i| 1000.0 + 10.0 * i as f64).collect();
+    let c = 1.2;
+    let period = |s: f64| -> usize {
+        match s {
+            s if s < 2000.0 => 1,
+            s if s < 2600.0 => 2,
+            s if s < 2900.0 => 4,
+            s if s < 3000.0 => 8,
+            s if s < 3800.0 => 0, // aperiodic
+            _ => 1,
+        }
+    };
+    let mut panels = Vec::new();
+    let mut regimes = Vec::new();
+    for mesh in 0..2 {
+        let (mut xs, mut hi, mut lo, mut xd, mut hid) = (vec![], vec![], vec![], vec![], vec![]);
+        let mut regime = Vec::new();
+        for &s in &speeds {
+            let p = period(s);
+            let base = 1.5 + (s / 700.0 + mesh as f64).sin();
+            let amp = 0.4 + 1.6 * ((s - 1000.0) / 3000.0);
+            let mut lowest = f64::INFINITY;
+            for k in 0..per {
+                let branch = if p == 0 {
+                    ((k as f64 * 12.9898 + s * 78.233).sin() * 43758.5453).fract().abs()
+                } else {
+                    (k % p) as f64 / p as f64
+                };
+                xs.push(s);
+                hi.push(base + amp * (0.5 + 0.5 * branch));
+                let m = base - amp * (1.0 + branch);
+                lowest = lowest.min(m);
+                lo.push(m);
+                // A down-sweep that stays on another branch around 3000 rpm.
+                if (2800.0..3300.0).contains(&s) {
+                    xd.push(s);
+                    hid.push(base + 0.8 * amp * (0.5 + 0.5 * branch) + 0.4);
+                }
+            }
+            regime.push(Some(if lowest > 0.0 {
+                0
+            } else if lowest > -c {
+                1
+            } else {
+                2
+            }));
+        }
+        regimes.push(regime);
+        panels.push(
+            Panel::new(format!("GD G{} [µm]", mesh + 1))
+                .with_series(Series::markers("maxima", xs.clone(), hi, MarkerShape::Circle, 0.8, Color::LightGrey))
+                .with_series(Series::markers("minima", xs, lo, MarkerShape::Circle, 0.8, Color::Black))
+                .with_series(Series::markers("maxima, down-sweep", xd, hid, MarkerShape::Circle, 0.8, Color::Orange))
+                .with_ref_line(RefLine::new(0.0, "GD = 0", Color::Black))
+                .with_ref_line(RefLine::new(-c, "GD = −c", Color::Red))
+                .with_legend(Legend::Outside),
+        );
+    }
+    let mut fig = Figure::panels("Bifurcation diagram", "input speed [rpm]", panels);
+    for (mesh, regime) in regimes.iter().enumerate() {
+        fig = fig.with_band(
+            BandStrip::new(format!("Mesh regime G{}", mesh + 1))
+                .with_category("constant", Color::Rgb(166, 206, 227))
+                .with_category("interruption", Color::Rgb(253, 191, 111))
+                .with_category("inverse", Color::Rgb(227, 26, 28))
+                .with_samples(&speeds, regime),
+        );
+    }
+    let periods: Vec<Option<usize>> = speeds
+        .iter()
+        .map(|&s| {
+            Some(match period(s) {
+                1 => 0,
+                2 => 1,
+                4 => 2,
+                8 => 3,
+                _ => 4,
+            })
+        })
+        .collect();
+    fig.with_band(
+        BandStrip::new("Period")
+            .with_category("1", Color::Rgb(199, 233, 192))
+            .with_category("2", Color::Rgb(116, 196, 118))
+            .with_category("4", Color::Rgb(35, 139, 69))
+            .with_category("8", Color::Rgb(0, 68, 27))
+            .with_category("aperiodic", Color::Purple)
+            .with_samples(&speeds, &periods),
+    )
+}
+
+#[test]
+fn render_bifurcation_with_bands() {
+    let dir = out_dir();
+    let fig = bifurcation_with_bands(50);
+    let files = fig.write_all(&dir, "bifurcation_bands").unwrap();
+    check_png(&files[0], fig.width, fig.height);
+    let svg = std::fs::read_to_string(&files[1]).unwrap();
+    for text in ["Mesh regime G1", "interruption", "aperiodic", "GD = −c"] {
+        assert!(svg.contains(text), "SVG lacks {text}");
+    }
 }

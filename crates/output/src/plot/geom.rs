@@ -28,6 +28,9 @@ impl Rect {
     pub fn contains(&self, (x, y): (f64, f64)) -> bool {
         x >= self.x0 && x <= self.x1 && y >= self.y0 && y <= self.y1
     }
+    pub fn overlaps(&self, o: &Rect) -> bool {
+        self.x0 < o.x1 && o.x0 < self.x1 && self.y0 < o.y1 && o.y0 < self.y1
+    }
     pub fn expanded(&self, d: f64) -> Rect {
         Rect { x0: self.x0 - d, y0: self.y0 - d, x1: self.x1 + d, y1: self.y1 + d }
     }
@@ -87,19 +90,20 @@ pub(crate) fn clip_segment(a: (f64, f64), b: (f64, f64), r: &Rect) -> Option<((f
 
 /// Turns a data polyline into clipped, decimated pixel polylines. Non-finite
 /// values break the line (gaps), and so does leaving the plotting area.
-pub(crate) fn polylines(x: &[f64], y: &[f64], map: &Mapping) -> Vec<Vec<(i32, i32)>> {
+///
+/// `col` is the width of a decimation column in pixels (1 for the bitmap;
+/// one output pixel for SVG). Within a column at most four points of a run are
+/// kept, so a run has at most `4 * (columns it spans)` points however many
+/// data points it had.
+pub(crate) fn polylines(x: &[f64], y: &[f64], map: &Mapping, col: f64) -> Vec<Vec<(f64, f64)>> {
     let rect = map.rect;
+    let col = if col.is_finite() && col > 0.0 { col } else { 1.0 };
     let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
-    let mut current: Vec<(f64, f64)> = Vec::new();
+    let mut current = M4::new(col);
     let mut prev: Option<(f64, f64)> = None;
-    let flush = |current: &mut Vec<(f64, f64)>, runs: &mut Vec<Vec<(f64, f64)>>| {
-        if !current.is_empty() {
-            runs.push(std::mem::take(current));
-        }
-    };
     for (&xi, &yi) in x.iter().zip(y) {
         let Some(p) = map.point(xi, yi) else {
-            flush(&mut current, &mut runs);
+            current.flush_into(&mut runs);
             prev = None;
             continue;
         };
@@ -109,75 +113,100 @@ pub(crate) fn polylines(x: &[f64], y: &[f64], map: &Mapping) -> Vec<Vec<(i32, i3
                     current.push(p);
                 }
             }
+            // Both ends inside (the common case): nothing to clip.
+            Some(q) if rect.contains(q) && rect.contains(p) => {
+                if current.last != Some(q) {
+                    current.flush_into(&mut runs);
+                    current.push(q);
+                }
+                current.push(p);
+            }
             Some(q) => match clip_segment(q, p, &rect) {
-                None => flush(&mut current, &mut runs),
+                None => current.flush_into(&mut runs),
                 Some((a, b)) => {
-                    if current.last() != Some(&a) {
-                        flush(&mut current, &mut runs);
+                    if current.last != Some(a) {
+                        current.flush_into(&mut runs);
                         current.push(a);
                     }
                     current.push(b);
                     if b != p {
                         // Left the area: the next visible piece starts a new run.
-                        flush(&mut current, &mut runs);
+                        current.flush_into(&mut runs);
                     }
                 }
             },
         }
         prev = Some(p);
     }
-    flush(&mut current, &mut runs);
-    runs.into_iter().map(|r| decimate(&r)).filter(|r| !r.is_empty()).collect()
+    current.flush_into(&mut runs);
+    runs
 }
 
-/// M4 decimation per pixel column followed by rounding and removal of
-/// consecutive duplicates. A single isolated point becomes a 1-point run, which
-/// the renderer draws as a dot so that it does not vanish.
-fn decimate(run: &[(f64, f64)]) -> Vec<(i32, i32)> {
-    let mut out: Vec<(i32, i32)> = Vec::with_capacity(run.len().min(4096));
-    let mut push = |p: (f64, f64)| {
-        let q = (p.0.round() as i32, p.1.round() as i32);
-        if out.last() != Some(&q) {
-            out.push(q);
-        }
-    };
-    let mut i = 0;
-    while i < run.len() {
-        let col = run[i].0.floor();
-        let mut j = i + 1;
-        while j < run.len() && run[j].0.floor() == col {
-            j += 1;
-        }
-        let group = &run[i..j];
-        if group.len() <= 4 {
-            group.iter().for_each(|&p| push(p));
-        } else {
-            let (mut imin, mut imax) = (0, 0);
-            for (k, p) in group.iter().enumerate() {
-                if p.1 < group[imin].1 {
-                    imin = k;
+/// A point of a run with its sequence number.
+type Numbered = (usize, (f64, f64));
+
+/// Streaming M4 decimation of one run: within a pixel column only the first,
+/// lowest, highest and last point (in their original order) are kept, which
+/// leaves the drawn envelope unchanged. A single isolated point stays a 1-point
+/// run, which the renderer draws as a dot so that it does not vanish.
+struct M4 {
+    col: f64,
+    out: Vec<(f64, f64)>,
+    /// The current column's index and its first, lowest, highest and last
+    /// point as (sequence number, point).
+    column: Option<(f64, [Numbered; 4])>,
+    seq: usize,
+    /// The last point pushed (before decimation).
+    last: Option<(f64, f64)>,
+}
+
+impl M4 {
+    fn new(col: f64) -> Self {
+        M4 { col, out: Vec::new(), column: None, seq: 0, last: None }
+    }
+
+    fn push(&mut self, p: (f64, f64)) {
+        self.last = Some(p);
+        self.seq += 1;
+        let c = (p.0 / self.col).floor();
+        let s = (self.seq, p);
+        match &mut self.column {
+            Some((cc, k)) if *cc == c => {
+                if p.1 < k[1].1 .1 {
+                    k[1] = s;
                 }
-                if p.1 > group[imax].1 {
-                    imax = k;
+                if p.1 > k[2].1 .1 {
+                    k[2] = s;
+                }
+                k[3] = s;
+            }
+            _ => {
+                self.close_column();
+                self.column = Some((c, [s; 4]));
+            }
+        }
+    }
+
+    fn close_column(&mut self) {
+        if let Some((_, mut k)) = self.column.take() {
+            k.sort_unstable_by_key(|&(n, _)| n);
+            let mut last_seq = 0;
+            for (n, p) in k {
+                if n != last_seq {
+                    self.out.push(p);
+                    last_seq = n;
                 }
             }
-            let mut keep = [0, imin.min(imax), imin.max(imax), group.len() - 1];
-            keep.sort_unstable();
-            let mut last = usize::MAX;
-            for k in keep {
-                if k != last {
-                    push(group[k]);
-                    last = k;
-                }
-            }
         }
-        i = j;
     }
-    if out.len() == 1 && run.len() > 1 {
-        // A run inside one pixel: keep it as a (degenerate) segment.
-        out.push(out[0]);
+
+    fn flush_into(&mut self, runs: &mut Vec<Vec<(f64, f64)>>) {
+        self.close_column();
+        self.last = None;
+        if !self.out.is_empty() {
+            runs.push(std::mem::take(&mut self.out));
+        }
     }
-    out
 }
 
 /// Pixel positions of markers inside the plotting area, at most one per square
@@ -210,9 +239,8 @@ pub(crate) fn marker_points(x: &[f64], y: &[f64], map: &Mapping, cell: f64) -> V
 }
 
 /// Whether segment `a-b` touches rectangle `r`.
-pub(crate) fn segment_hits(a: (i32, i32), b: (i32, i32), r: &Rect) -> bool {
-    let f = |p: (i32, i32)| (p.0 as f64, p.1 as f64);
-    clip_segment(f(a), f(b), r).is_some()
+pub(crate) fn segment_hits(a: (f64, f64), b: (f64, f64), r: &Rect) -> bool {
+    clip_segment(a, b, r).is_some()
 }
 
 #[cfg(test)]
@@ -223,24 +251,31 @@ mod tests {
         Mapping { rect: Rect { x0: 0.0, y0: 0.0, x1: 100.0, y1: 100.0 }, x: (0.0, 1.0), y: (0.0, 1.0) }
     }
 
+    fn rounded(l: &[Vec<(f64, f64)>]) -> Vec<Vec<(i32, i32)>> {
+        l.iter().map(|r| r.iter().map(|p| (p.0.round() as i32, p.1.round() as i32)).collect()).collect()
+    }
+
     #[test]
     fn nan_breaks_lines() {
         let x = [0.0, 0.5, f64::NAN, 0.6, 1.0];
         let y = [0.0, 0.5, 0.5, 0.6, 1.0];
-        let l = polylines(&x, &y, &map());
-        assert_eq!(l, vec![vec![(0, 100), (50, 50)], vec![(60, 40), (100, 0)]]);
+        let l = polylines(&x, &y, &map(), 1.0);
+        assert_eq!(rounded(&l), vec![vec![(0, 100), (50, 50)], vec![(60, 40), (100, 0)]]);
+        // An isolated point between gaps is a 1-point run.
+        let l = polylines(&[0.1, f64::NAN, 0.5, f64::NAN], &[0.1, 0.0, 0.5, 0.0], &map(), 1.0);
+        assert_eq!(rounded(&l), vec![vec![(10, 90)], vec![(50, 50)]]);
     }
 
     #[test]
     fn clipping_leaves_and_reenters() {
         let x = [0.0, 0.5, 1.0];
         let y = [0.5, 2.0, 0.5];
-        let l = polylines(&x, &y, &map());
+        let l = rounded(&polylines(&x, &y, &map(), 1.0));
         assert_eq!(l.len(), 2);
         assert_eq!(l[0], vec![(0, 50), (17, 0)]);
         assert_eq!(l[1], vec![(83, 0), (100, 50)]);
         // Entirely outside.
-        assert!(polylines(&[0.0, 1.0], &[2.0, 3.0], &map()).is_empty());
+        assert!(polylines(&[0.0, 1.0], &[2.0, 3.0], &map(), 1.0).is_empty());
     }
 
     #[test]
@@ -248,13 +283,30 @@ mod tests {
         let n = 100_000;
         let x: Vec<f64> = (0..n).map(|i| i as f64 / n as f64).collect();
         let y: Vec<f64> = (0..n).map(|i| 0.5 + 0.4 * (i as f64 * 0.37).sin()).collect();
-        let l = polylines(&x, &y, &map());
-        let total: usize = l.iter().map(|r| r.len()).sum();
-        assert!(total <= 4 * 101, "{total}");
-        // The envelope survives.
-        let ys: Vec<i32> = l.iter().flatten().map(|p| p.1).collect();
-        assert_eq!(*ys.iter().min().unwrap(), 10);
-        assert_eq!(*ys.iter().max().unwrap(), 90);
+        for col in [1.0, 4.0] {
+            let l = polylines(&x, &y, &map(), col);
+            let total: usize = l.iter().map(|r| r.len()).sum();
+            // 100 px wide: 101 columns of width 1 (x = 100 is the last), 26 of width 4.
+            let columns = (100.0 / col).floor() as usize + 1;
+            assert!(total <= 4 * columns, "{col}: {total}");
+            assert!(total >= 2 * columns, "{col}: {total}");
+            // The envelope survives.
+            let ys: Vec<f64> = l.iter().flatten().map(|p| p.1).collect();
+            assert!((ys.iter().copied().fold(f64::INFINITY, f64::min) - 10.0).abs() < 1e-3);
+            assert!((ys.iter().copied().fold(f64::NEG_INFINITY, f64::max) - 90.0).abs() < 1e-3);
+            // Points stay in their order along x.
+            assert!(l.iter().flatten().zip(l.iter().flatten().skip(1)).all(|(a, b)| a.0 <= b.0));
+        }
+    }
+
+    #[test]
+    fn decimation_keeps_the_order_within_a_column() {
+        // First, then the maximum (y up = pixel y down), then the minimum, then last.
+        let m = map();
+        let x = [0.501, 0.502, 0.503, 0.504, 0.505, 0.506];
+        let y = [0.5, 0.9, 0.6, 0.1, 0.4, 0.45];
+        let l = rounded(&polylines(&x, &y, &m, 1.0));
+        assert_eq!(l, vec![vec![(50, 50), (50, 10), (50, 90), (51, 55)]]);
     }
 
     #[test]

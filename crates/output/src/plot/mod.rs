@@ -13,9 +13,53 @@
 //! Robustness rules: non-finite values are skipped (they break lines into
 //! pieces), `x` and `y` of unequal length are truncated to the shorter one, data
 //! outside explicit ranges is clipped, and empty panels show "no data" instead of
-//! failing.
+//! failing. Series never leave their panel: in the PNG no pixel of a series lies
+//! outside its plotting rectangle ([`Figure::layout`] tells where that is).
+//!
+//! # Many points
+//!
+//! Time courses of long runs and bifurcation diagrams have 10⁵ to 10⁷ points.
+//! They are reduced to what the image can show before anything is drawn, without
+//! changing the picture: a line keeps at most four points (first, lowest,
+//! highest, last) per pixel column, so its envelope is exact, and markers of one
+//! series are kept once per pixel (once per output pixel in SVG). The PNG
+//! rasterises each series itself, as the union of its strokes and markers, so the
+//! drawing cost and the SVG size are bounded by the image size, not by the
+//! number of points.
+//!
+//! # Bifurcation diagrams
+//!
+//! One panel per gear mesh with every maximum of the gearing deformation as a
+//! small light-grey dot and every minimum as a black dot over the parameter,
+//! reference lines GD = 0 and GD = −c ([`RefLine`], labelled in place), further
+//! marker series for another sweep direction, and beneath the panels thin
+//! [`BandStrip`]s that colour the parameter axis by category (mesh regime,
+//! period), each with a caption that names the strip and its categories:
+//!
+//! ```no_run
+//! use gearvib_output::plot::{BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
+//! # let (speed, maxima, minima): (Vec<f64>, Vec<f64>, Vec<f64>) = (vec![], vec![], vec![]);
+//! # let (steps, regime): (Vec<f64>, Vec<Option<usize>>) = (vec![], vec![]); // one entry per speed step
+//! # let c = 0.1;
+//! let panel = Panel::new("GD G1 [µm]")
+//!     .with_series(Series::markers("maxima", speed.clone(), maxima, MarkerShape::Circle, 0.8, Color::LightGrey))
+//!     .with_series(Series::markers("minima", speed, minima, MarkerShape::Circle, 0.8, Color::Black))
+//!     .with_ref_line(RefLine::new(0.0, "GD = 0", Color::Black))
+//!     .with_ref_line(RefLine::new(-c, "GD = −c", Color::Red))
+//!     .with_legend(Legend::Outside);
+//! let regimes = BandStrip::new("Mesh regime G1")
+//!     .with_category("constant", Color::Rgb(166, 206, 227))
+//!     .with_category("interruption", Color::Rgb(253, 191, 111))
+//!     .with_category("inverse", Color::Rgb(227, 26, 28))
+//!     .with_samples(&steps, &regime); // category index per step, None: unknown
+//! Figure::panels("Bifurcation diagram", "input speed [rpm]", vec![panel])
+//!     .with_band(regimes)
+//!     .write_all("results", "bifurcation")?;
+//! # Ok::<(), gearvib_output::OutputError>(())
+//! ```
 
 mod geom;
+mod raster;
 mod render;
 mod ticks;
 
@@ -248,6 +292,168 @@ pub enum Legend {
     Hidden,
 }
 
+/// A horizontal reference line across the whole width of a panel, e.g.
+/// GD = 0 (contact lost) or GD = −c (inverse mesh) in a time course or a
+/// bifurcation diagram. It is labelled in place, at its right end (above the
+/// line, or below it when there is no room), on a translucent white box so the
+/// label stays readable over dense data; it has no legend entry. Its `y` counts
+/// towards an automatic y range, so the line is always in view.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefLine {
+    /// Ordinate in data units; a non-finite value draws nothing.
+    pub y: f64,
+    /// Label; empty for none.
+    pub label: String,
+    /// Colour of line and label.
+    pub color: Color,
+    /// Line kind ([`LineKind::None`] draws only the label).
+    pub line: LineKind,
+    /// Line width in pixels at 1200 px width.
+    pub width: f64,
+}
+
+impl RefLine {
+    /// A dashed, 1.5 px wide reference line.
+    pub fn new(y: f64, label: impl Into<String>, color: Color) -> Self {
+        RefLine { y, label: label.into(), color, line: LineKind::Dashed, width: 1.5 }
+    }
+
+    /// Sets the line kind (builder style).
+    pub fn with_line(mut self, line: LineKind) -> Self {
+        self.line = line;
+        self
+    }
+
+    /// Sets the line width in pixels at 1200 px width (builder style).
+    pub fn with_width(mut self, width: f64) -> Self {
+        self.width = width;
+        self
+    }
+}
+
+/// One category of a [`BandStrip`]: its legend label and colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BandCategory {
+    /// Legend text.
+    pub label: String,
+    /// Fill colour.
+    pub color: Color,
+}
+
+/// A thin strip beneath the panels that colours intervals of the shared x axis
+/// by category, e.g. the mesh regime (constant / interruption / inverse) or the
+/// period (1, 2, 4, 8, aperiodic) of every parameter value of a bifurcation
+/// diagram.
+///
+/// Above the strip a caption line shows `label` followed by a swatch and the
+/// label of every category, in table order. Intervals are drawn in order (a
+/// later one wins where they overlap), each at least one pixel wide, so that a
+/// narrow window (one parameter step) stays visible; x not covered by any
+/// interval stays white. An interval whose category is not in the table, or
+/// with a non-finite bound, is skipped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BandStrip {
+    /// Name of the strip, shown at the start of its caption.
+    pub label: String,
+    /// The category table; intervals refer to it by index.
+    pub categories: Vec<BandCategory>,
+    /// `(x_from, x_to, category index)`, in data units of the x axis.
+    pub intervals: Vec<(f64, f64, usize)>,
+}
+
+impl BandStrip {
+    /// An empty strip.
+    pub fn new(label: impl Into<String>) -> Self {
+        BandStrip { label: label.into(), categories: Vec::new(), intervals: Vec::new() }
+    }
+
+    /// Appends a category to the table (builder style); its index is the
+    /// number of categories before it.
+    pub fn with_category(mut self, label: impl Into<String>, color: Color) -> Self {
+        self.categories.push(BandCategory { label: label.into(), color });
+        self
+    }
+
+    /// Adds an interval `[from, to]` of category `category` (builder style).
+    pub fn with_interval(mut self, from: f64, to: f64, category: usize) -> Self {
+        self.intervals.push((from, to, category));
+        self
+    }
+
+    /// Adds the intervals of a sampled parameter sweep (builder style): sample
+    /// `i` at `x[i]` has category `category[i]` (`None`: unknown, left white)
+    /// and owns the x range half-way to its neighbours; runs of one category
+    /// become one interval. The samples are sorted by x first; non-finite x
+    /// are skipped and the longer slice is truncated.
+    pub fn with_samples(mut self, x: &[f64], category: &[Option<usize>]) -> Self {
+        let mut s: Vec<(f64, Option<usize>)> =
+            x.iter().zip(category).filter(|(x, _)| x.is_finite()).map(|(&x, &c)| (x, c)).collect();
+        s.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let n = s.len();
+        let bound = |i: usize| -> f64 {
+            // Boundary between sample i - 1 and sample i (0 < i < n).
+            0.5 * s[i - 1].0 + 0.5 * s[i].0
+        };
+        let mut i = 0;
+        while i < n {
+            let mut j = i + 1;
+            while j < n && s[j].1 == s[i].1 {
+                j += 1;
+            }
+            if let Some(c) = s[i].1 {
+                let from = if i == 0 { s[0].0 - if n > 1 { 0.5 * (s[1].0 - s[0].0) } else { 0.0 } } else { bound(i) };
+                let to = if j == n {
+                    s[n - 1].0 + if n > 1 { 0.5 * (s[n - 1].0 - s[n - 2].0) } else { 0.0 }
+                } else {
+                    bound(j)
+                };
+                self.intervals.push((from, to, c));
+            }
+            i = j;
+        }
+        self
+    }
+}
+
+/// A rectangle of the rendered image in output pixels: the edges of the
+/// pixels it covers, so pixel `(i, j)` (the unit square `[i, i+1) x [j, j+1)`)
+/// belongs to it when that square overlaps `[x0, x1) x [y0, y1)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelRect {
+    /// Left edge.
+    pub x0: f64,
+    /// Top edge.
+    pub y0: f64,
+    /// Right edge (exclusive).
+    pub x1: f64,
+    /// Bottom edge (exclusive).
+    pub y1: f64,
+}
+
+impl PixelRect {
+    /// Whether pixel `(i, j)` overlaps the rectangle.
+    pub fn contains_pixel(&self, i: u32, j: u32) -> bool {
+        let (x, y) = (f64::from(i), f64::from(j));
+        x + 1.0 > self.x0 && x < self.x1 && y + 1.0 > self.y0 && y < self.y1
+    }
+}
+
+/// Where [`Figure::write_png`] puts things, in pixels of the PNG.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureLayout {
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// Per panel, its plotting area including the frame. Series (lines and
+    /// markers) are clipped to it: no pixel of a series lies outside.
+    pub panels: Vec<PixelRect>,
+    /// Per panel, its legend box, if one is drawn.
+    pub legends: Vec<Option<PixelRect>>,
+    /// Per band strip, the coloured bar (without the caption line).
+    pub bands: Vec<PixelRect>,
+}
+
 /// One set of axes. A [`Figure`] stacks panels vertically; they share the x axis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panel {
@@ -257,6 +463,8 @@ pub struct Panel {
     pub y_range: Option<(f64, f64)>,
     /// The series, drawn in order (later ones on top).
     pub series: Vec<Series>,
+    /// Horizontal reference lines, drawn over the series.
+    pub ref_lines: Vec<RefLine>,
     /// Legend placement.
     pub legend: Legend,
 }
@@ -264,12 +472,24 @@ pub struct Panel {
 impl Panel {
     /// An empty panel with automatic range and legend.
     pub fn new(y_label: impl Into<String>) -> Self {
-        Panel { y_label: y_label.into(), y_range: None, series: Vec::new(), legend: Legend::Auto }
+        Panel {
+            y_label: y_label.into(),
+            y_range: None,
+            series: Vec::new(),
+            ref_lines: Vec::new(),
+            legend: Legend::Auto,
+        }
     }
 
     /// Adds a series (builder style).
     pub fn with_series(mut self, s: Series) -> Self {
         self.series.push(s);
+        self
+    }
+
+    /// Adds a horizontal reference line (builder style).
+    pub fn with_ref_line(mut self, line: RefLine) -> Self {
+        self.ref_lines.push(line);
         self
     }
 
@@ -316,6 +536,8 @@ pub struct Figure {
     pub x_range: Option<(f64, f64)>,
     /// The panels, top to bottom. An empty list renders like one empty panel.
     pub panels: Vec<Panel>,
+    /// Band strips beneath the panels, top to bottom (see [`BandStrip`]).
+    pub bands: Vec<BandStrip>,
     /// Draw grid lines at the major ticks.
     pub grid: bool,
     /// Image width in pixels (also the SVG canvas size).
@@ -332,6 +554,7 @@ impl Figure {
             x_label: x_label.into(),
             x_range: None,
             panels: vec![Panel::new(y_label)],
+            bands: Vec::new(),
             grid: true,
             width: 1200,
             height: 800,
@@ -347,6 +570,7 @@ impl Figure {
             x_label: x_label.into(),
             x_range: None,
             panels,
+            bands: Vec::new(),
             grid: true,
             width: 1200,
             height: (170 + 310 * n).min(4000),
@@ -366,6 +590,15 @@ impl Figure {
     /// Adds a series to the last panel (builder style).
     pub fn with_series(mut self, s: Series) -> Self {
         self.add_series(s);
+        self
+    }
+
+    /// Adds a band strip beneath the panels (builder style) and makes the
+    /// image [`BAND_HEIGHT`] pixels taller, so the panels keep their height.
+    /// (Pushing onto [`Figure::bands`] directly keeps the size.)
+    pub fn with_band(mut self, band: BandStrip) -> Self {
+        self.bands.push(band);
+        self.height = self.height.saturating_add(BAND_HEIGHT);
         self
     }
 
@@ -405,20 +638,22 @@ impl Figure {
 
     /// Renders the figure as PNG to `path` (atomically; the directory is created).
     ///
-    /// plotters rasterises lines without anti-aliasing, so figures of up to
+    /// plotters rasterises without anti-aliasing, so figures of up to
     /// 8 Mpixel are drawn at twice the size and averaged down 2 x 2, which gives
-    /// smooth lines and text at the final size for a few tens of milliseconds.
+    /// smooth lines and text at the final size. Series are rasterised by this
+    /// crate, not by plotters, clipped to their panel (see [`Figure::layout`]).
     pub fn write_png(&self, path: impl AsRef<Path>) -> Result<(), OutputError> {
         let path = path.as_ref();
         let plot_err = |message: String| OutputError::Plot { path: path.to_path_buf(), message };
         crate::font::ensure_font().map_err(plot_err)?;
         let (w, h) = self.size();
-        let ss: u32 = if u64::from(w) * u64::from(h) <= 8_000_000 { 2 } else { 1 };
+        let ss = png_oversample(w, h);
         let (bw, bh) = (w * ss, h * ss);
         let mut big = vec![255u8; 3 * bw as usize * bh as usize];
         {
             let root = BitMapBackend::with_buffer(&mut big, (bw, bh)).into_drawing_area();
-            render::draw(self, &root, render::Target::Bitmap, 1.0).map_err(plot_err)?;
+            let res = render::Res { target: render::Target::Bitmap, per_output_px: f64::from(ss) };
+            render::draw(self, &root, res).map_err(plot_err)?;
             root.present().map_err(|e| plot_err(e.to_string()))?;
         }
         let pixels = if ss == 1 { big } else { downsample(&big, bw as usize, bh as usize, ss as usize) };
@@ -427,6 +662,18 @@ impl Figure {
             backend.blit_bitmap((0, 0), (w, h), &pixels).map_err(|e| plot_err(e.to_string()))?;
             backend.present().map_err(|e| plot_err(e.to_string()))
         })
+    }
+
+    /// The pixel rectangles of panels, legends and band strips in the PNG that
+    /// [`Figure::write_png`] writes (the SVG's differ by rounding only), e.g.
+    /// to check a rendering or to annotate it. Computing them costs about as
+    /// much as the decimation of the data, not the drawing.
+    pub fn layout(&self) -> Result<FigureLayout, String> {
+        crate::font::ensure_font()?;
+        let (w, h) = self.size();
+        let ss = png_oversample(w, h);
+        let res = render::Res { target: render::Target::Bitmap, per_output_px: f64::from(ss) };
+        Ok(render::layout(self, f64::from(w * ss), f64::from(h * ss), res).pixel_layout(w, h))
     }
 
     /// Renders the figure as SVG to `path` (atomically; the directory is created).
@@ -441,7 +688,9 @@ impl Figure {
     /// plotters writes integer coordinates, which makes slanted lines visibly
     /// stair-stepped; the drawing is therefore made on a canvas
     /// [`SVG_OVERSAMPLE`] times larger and the `viewBox` maps it back to
-    /// `width x height`.
+    /// `width x height`. Lines are decimated to at most four points per output
+    /// pixel column and markers to one per output pixel, so the file size is
+    /// bounded by the image size, not by the number of points.
     pub fn to_svg_string(&self) -> Result<String, String> {
         crate::font::ensure_font()?;
         let (w, h) = self.size();
@@ -449,9 +698,8 @@ impl Figure {
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (bw, bh)).into_drawing_area();
-            // One marker per half output pixel is plenty for a vector file.
-            let cell = 0.5 * SVG_OVERSAMPLE as f64;
-            render::draw(self, &root, render::Target::Svg, cell)?;
+            let res = render::Res { target: render::Target::Svg, per_output_px: f64::from(SVG_OVERSAMPLE) };
+            render::draw(self, &root, res)?;
             root.present().map_err(|e| e.to_string())?;
         }
         let big = format!("width=\"{bw}\" height=\"{bh}\"");
@@ -473,6 +721,18 @@ impl Figure {
 
 /// Oversampling factor of the SVG canvas (see [`Figure::to_svg_string`]).
 pub const SVG_OVERSAMPLE: u32 = 4;
+
+/// Height in pixels that [`Figure::with_band`] adds for one band strip.
+pub const BAND_HEIGHT: u32 = 60;
+
+/// Oversampling factor of the PNG canvas: 2 up to 8 Mpixel, else 1.
+fn png_oversample(w: u32, h: u32) -> u32 {
+    if u64::from(w) * u64::from(h) <= 8_000_000 {
+        2
+    } else {
+        1
+    }
+}
 
 /// Box-filter an RGB image by an integer factor.
 fn downsample(src: &[u8], w: usize, h: usize, f: usize) -> Vec<u8> {

@@ -4,18 +4,21 @@
 //! rather than with its chart builder: that gives full control over the label
 //! area sizes (so long tick labels are never clipped), lets stacked panels share
 //! exactly the same plotting width, and lets legends be placed where they cover
-//! no data.
+//! no data. On the bitmap, series are not stroked by plotters at all but
+//! rasterised by [`super::raster`] into a mask of their panel (plotters' wide
+//! polylines leave the plot at acute turns).
 
 use plotters::coord::Shift;
 use plotters::drawing::DrawingArea;
-use plotters::element::{Circle, DashedPathElement, PathElement, Pixel, Polygon, Rectangle, Text};
+use plotters::element::{Circle, PathElement, Pixel, Polygon, Rectangle, Text};
 use plotters::prelude::DrawingBackend;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color as _, FontDesc, FontFamily, FontStyle, FontTransform, RGBColor, ShapeStyle, WHITE};
 
 use super::geom::{self, Mapping, Rect};
+use super::raster::{self, Mask, Stamp};
 use super::ticks::{self, Axis};
-use super::{Figure, Legend, LineKind, MarkerShape, Panel, Series};
+use super::{BandStrip, Figure, FigureLayout, Legend, LineKind, MarkerShape, Panel, PixelRect, RefLine, Series};
 use crate::font::FAMILY;
 
 /// Which backend is drawn on; text placement differs between them.
@@ -41,6 +44,7 @@ const SVG_SIZE: f64 = 0.859 * 1.24;
 const TEXT: RGBColor = RGBColor(25, 25, 25);
 const GRID: RGBColor = RGBColor(222, 222, 222);
 const NOTE: RGBColor = RGBColor(130, 130, 130);
+const SWATCH_EDGE: RGBColor = RGBColor(110, 110, 110);
 
 /// All sizes in pixels, derived from the figure width.
 struct Sizes {
@@ -52,6 +56,10 @@ struct Sizes {
     legend: f64,
     tick_len: f64,
     gap: f64,
+    ref_font: f64,
+    band_font: f64,
+    band_gap: f64,
+    band_bar: f64,
 }
 
 impl Sizes {
@@ -66,7 +74,15 @@ impl Sizes {
             legend: 23.0 * s,
             tick_len: 8.0 * s,
             gap: 20.0 * s,
+            ref_font: 20.0 * s,
+            band_font: 21.0 * s,
+            band_gap: 14.0 * s,
+            band_bar: 20.0 * s,
         }
+    }
+    /// Height of the caption line above a band strip.
+    fn band_caption_h(&self) -> f64 {
+        (ASC + DESC) * self.band_font + 6.0 * self.s
     }
     /// Line width in whole pixels (plotters strokes are integral).
     fn px(&self, w: f64) -> u32 {
@@ -84,14 +100,56 @@ fn text_width(text: &str, size: f64) -> f64 {
 
 /// Pixel geometry of one series.
 struct SeriesGeom {
-    lines: Vec<Vec<(i32, i32)>>,
+    lines: Vec<Vec<(f64, f64)>>,
     points: Vec<(i32, i32)>,
 }
 
-fn series_geom(s: &Series, map: &Mapping, cell: f64) -> SeriesGeom {
-    let lines = if s.style.line == LineKind::None { Vec::new() } else { geom::polylines(&s.x, &s.y, map) };
-    let points = if s.style.marker.is_some() { geom::marker_points(&s.x, &s.y, map, cell) } else { Vec::new() };
+/// What the canvas is and how fine its pixels are compared with the output.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Res {
+    pub target: Target,
+    /// Canvas pixels per output pixel (the oversampling factor).
+    pub per_output_px: f64,
+}
+
+impl Res {
+    /// Width of a decimation column of lines, in canvas pixels: the bitmap is
+    /// rasterised at canvas resolution, so its columns are canvas pixels; a
+    /// vector file needs no more than one column per output pixel.
+    fn line_col(&self) -> f64 {
+        match self.target {
+            Target::Bitmap => 1.0,
+            Target::Svg => self.per_output_px.max(1.0),
+        }
+    }
+    /// Size of the cell within which only one marker is kept: one canvas
+    /// pixel for the bitmap (lossless: markers are drawn at integer pixels);
+    /// one output pixel for SVG.
+    fn marker_cell(&self) -> f64 {
+        self.line_col()
+    }
+}
+
+fn series_geom(s: &Series, map: &Mapping, res: Res) -> SeriesGeom {
+    let lines =
+        if s.style.line == LineKind::None { Vec::new() } else { geom::polylines(&s.x, &s.y, map, res.line_col()) };
+    let points =
+        if s.style.marker.is_some() { geom::marker_points(&s.x, &s.y, map, res.marker_cell()) } else { Vec::new() };
     SeriesGeom { lines, points }
+}
+
+/// A reference line of a panel in pixels, with its label box.
+struct RefGeom<'a> {
+    line: &'a RefLine,
+    py: f64,
+    label: Option<(Rect, f64)>,
+}
+
+/// A band strip in pixels.
+struct BandLayout<'a> {
+    band: &'a BandStrip,
+    caption_baseline: f64,
+    bar: Rect,
 }
 
 /// Legend placement after resolution.
@@ -159,6 +217,21 @@ struct PanelLayout<'a> {
     place: Place,
     rect: Rect,
     geoms: Vec<SeriesGeom>,
+    refs: Vec<RefGeom<'a>>,
+}
+
+impl PanelLayout<'_> {
+    fn legend_rect(&self, z: &Sizes) -> Option<Rect> {
+        let lb = self.legend.as_ref()?;
+        match self.place {
+            Place::None => None,
+            Place::Inside(corner) => Some(lb.rect_at(corner, &self.rect, 10.0 * z.s)),
+            Place::Outside => {
+                let x0 = self.rect.x1 + 14.0 * z.s;
+                Some(Rect { x0, y0: self.rect.y0, x1: x0 + lb.w, y1: self.rect.y0 + lb.h })
+            }
+        }
+    }
 }
 
 /// Finite extent of `values`.
@@ -177,25 +250,32 @@ fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
-/// Draws `fig` on `root`.
-pub(crate) fn draw<DB: DrawingBackend>(
-    fig: &Figure,
-    root: &DrawingArea<DB, Shift>,
-    target: Target,
-    marker_cell: f64,
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(err)?;
-    let (w, h) = root.dim_in_pixel();
-    let (w, h) = (w as f64, h as f64);
-    let z = Sizes::new(w);
+/// A figure laid out on a canvas: everything needed to draw it.
+pub(crate) struct Scene<'a> {
+    z: Sizes,
+    res: Res,
+    layouts: Vec<PanelLayout<'a>>,
+    bands: Vec<BandLayout<'a>>,
+    x_axis: Axis,
+    /// From the top left of the first panel to the bottom right of the last
+    /// panel or band.
+    plot: Rect,
+    x_tick_block: f64,
+}
 
-    let empty_panel = Panel::new("");
-    let panels: Vec<&Panel> = if fig.panels.is_empty() { vec![&empty_panel] } else { fig.panels.iter().collect() };
+/// Lays `fig` out on a `w x h` canvas.
+pub(crate) fn layout(fig: &Figure, w: f64, h: f64, res: Res) -> Scene<'_> {
+    let z = Sizes::new(w);
+    static EMPTY: std::sync::OnceLock<Panel> = std::sync::OnceLock::new();
+    let panels: Vec<&Panel> =
+        if fig.panels.is_empty() { vec![EMPTY.get_or_init(|| Panel::new(""))] } else { fig.panels.iter().collect() };
     let n = panels.len() as f64;
 
     // ---- ranges -----------------------------------------------------------
+    let band_x =
+        fig.bands.iter().flat_map(|b| b.intervals.iter()).flat_map(|&(a, b, _)| [a, b]).filter(|x| x.is_finite());
     let x_data = extent(
-        panels.iter().flat_map(|p| p.series.iter()).flat_map(|s| finite_points(s).map(|(x, _)| x)).flat_map(|x| [x, x]),
+        panels.iter().flat_map(|p| p.series.iter()).flat_map(|s| finite_points(s).map(|(x, _)| x)).chain(band_x),
     );
     let x_range = ticks::resolve_range(fig.x_range, x_data, 0.02);
     let in_x = |x: f64| fig.x_range.is_none() || (x >= x_range.0 && x <= x_range.1);
@@ -204,12 +284,16 @@ pub(crate) fn draw<DB: DrawingBackend>(
     let top = z.pad + if fig.title.is_empty() { 0.5 * z.tick } else { (ASC + DESC) * z.title + 14.0 * z.s };
     let x_tick_block = z.tick_len + 7.0 * z.s + (CAP + DESC) * z.tick;
     let bottom = x_tick_block + if fig.x_label.is_empty() { 0.0 } else { 12.0 * z.s + (CAP + DESC) * z.label } + z.pad;
-    let panel_h = ((h - top - bottom - z.gap * (n - 1.0)) / n).max(10.0);
+    let band_h = z.band_gap + z.band_caption_h() + z.band_bar;
+    let bands_h = band_h * fig.bands.len() as f64;
+    let panel_h = ((h - top - bottom - bands_h - z.gap * (n - 1.0)) / n).max(10.0);
 
     let mut layouts: Vec<PanelLayout> = panels
         .iter()
         .map(|&p| {
-            let y_data = extent(p.series.iter().flat_map(finite_points).filter(|&(x, _)| in_x(x)).map(|(_, y)| y));
+            let refs = p.ref_lines.iter().map(|r| r.y).filter(|y| y.is_finite());
+            let y_data =
+                extent(p.series.iter().flat_map(finite_points).filter(|&(x, _)| in_x(x)).map(|(_, y)| y).chain(refs));
             let (lo, hi) = ticks::resolve_range(p.y_range, y_data, 0.05);
             let target = (panel_h / (80.0 * z.s)).round().clamp(2.0, 8.0) as usize;
             let entries: Vec<&Series> = p.series.iter().filter(|s| !s.label.is_empty()).collect();
@@ -223,6 +307,7 @@ pub(crate) fn draw<DB: DrawingBackend>(
                 place: Place::None,
                 rect: Rect { x0: 0.0, y0: 0.0, x1: 0.0, y1: 0.0 },
                 geoms: Vec::new(),
+                refs: Vec::new(),
             }
         })
         .collect();
@@ -233,7 +318,14 @@ pub(crate) fn draw<DB: DrawingBackend>(
     let left =
         z.pad + if any_y_label { (ASC + DESC) * z.label + 12.0 * z.s } else { 0.0 } + y_tick_w + 7.0 * z.s + z.tick_len;
 
-    let mut right_legend = 0.0;
+    // Legends placed outside explicitly need their room in any case; reserving
+    // it now saves a second layout pass (and decimation) in the common case.
+    let fixed_outside = layouts
+        .iter()
+        .filter(|l| l.panel.legend == Legend::Outside)
+        .filter_map(|l| l.legend.as_ref().map(|b| b.w))
+        .fold(0.0, f64::max);
+    let mut right_legend = if fixed_outside > 0.0 { fixed_outside + 14.0 * z.s + z.pad } else { 0.0 };
     let mut x_axis;
     let mut right;
     let mut pass = 0;
@@ -267,10 +359,11 @@ pub(crate) fn draw<DB: DrawingBackend>(
             let y0 = top + i as f64 * (panel_h + z.gap);
             l.rect = Rect { x0: left, y0, x1: left + plot_w, y1: y0 + panel_h };
             let map = Mapping { rect: l.rect, x: (x_axis.lo, x_axis.hi), y: (l.y.lo, l.y.hi) };
-            l.geoms = l.panel.series.iter().map(|s| series_geom(s, &map, marker_cell)).collect();
+            l.geoms = l.panel.series.iter().map(|s| series_geom(s, &map, res)).collect();
             // "No data" means nothing visible, e.g. also all points outside an
             // explicit range, but not a line that merely crosses the area.
             l.has_data = l.geoms.iter().any(|g| !g.lines.is_empty() || !g.points.is_empty());
+            l.refs = ref_geoms(l.panel, &map, &z);
         }
 
         // Legend placement; going outside changes the width, so redo once.
@@ -320,24 +413,130 @@ pub(crate) fn draw<DB: DrawingBackend>(
             + z.pad;
     }
 
-    // ---- drawing ------------------------------------------------------------
-    let c = Canvas { root, target };
-    let last = layouts.len() - 1;
-    for (i, l) in layouts.iter().enumerate() {
-        draw_panel(&c, fig, l, &x_axis, &z, i == last)?;
+    // ---- band strips ----------------------------------------------------------
+    let last = &layouts[layouts.len() - 1].rect;
+    let mut cursor = last.y1;
+    let bands = fig
+        .bands
+        .iter()
+        .map(|band| {
+            cursor += z.band_gap;
+            let caption_baseline = cursor + ASC * z.band_font;
+            cursor += z.band_caption_h();
+            let bar = Rect { x0: last.x0, y0: cursor, x1: last.x1, y1: cursor + z.band_bar };
+            cursor += z.band_bar;
+            BandLayout { band, caption_baseline, bar }
+        })
+        .collect();
+    let plot = Rect { x0: left, y0: top, x1: last.x1, y1: cursor };
+    Scene { z, res, layouts, bands, x_axis, plot, x_tick_block }
+}
+
+/// Reference lines of a panel in pixels, with label boxes that stay inside
+/// the plotting area and do not overlap each other.
+fn ref_geoms<'a>(p: &'a Panel, map: &Mapping, z: &Sizes) -> Vec<RefGeom<'a>> {
+    let r = map.rect;
+    let mut boxes: Vec<Rect> = Vec::new();
+    let mut out = Vec::new();
+    for line in &p.ref_lines {
+        let py = map.py(line.y);
+        if !(py.is_finite() && py >= r.y0 - 0.5 && py <= r.y1 + 0.5) {
+            continue;
+        }
+        let label = (!line.label.is_empty()).then(|| {
+            let f = z.ref_font;
+            let pad = 4.0 * z.s;
+            let (bw, bh) = (text_width(&line.label, f) + 2.0 * pad, (CAP + DESC) * f + 2.0 * pad);
+            let off = 0.5 * line.width.max(0.0) * z.s + 3.0 * z.s;
+            let x1 = r.x1 - 10.0 * z.s;
+            let above = Rect { x0: x1 - bw, y0: py - off - bh, x1, y1: py - off };
+            let below = Rect { x0: x1 - bw, y0: py + off, x1, y1: py + off + bh };
+            let inside = |b: &Rect| b.y0 >= r.y0 + 2.0 * z.s && b.y1 <= r.y1 - 2.0 * z.s;
+            let free = |b: &Rect| !boxes.iter().any(|o| o.overlaps(b));
+            let mut b = [above, below].into_iter().find(|b| inside(b) && free(b)).unwrap_or(if inside(&above) {
+                above
+            } else {
+                below
+            });
+            // Still on another label: move left of it.
+            for _ in 0..boxes.len() {
+                match boxes.iter().find(|o| o.overlaps(&b)) {
+                    Some(o) => {
+                        let dx = b.x1 - (o.x0 - 8.0 * z.s);
+                        b = Rect { x0: b.x0 - dx, x1: b.x1 - dx, ..b };
+                    }
+                    None => break,
+                }
+            }
+            boxes.push(b);
+            (b, b.y0 + pad + CAP * f)
+        });
+        out.push(RefGeom { line, py, label });
     }
-    let plot = Rect { x0: left, y0: top, x1: layouts[last].rect.x1, y1: layouts[last].rect.y1 };
-    let label = x_axis.decorate_label(&fig.x_label);
+    out
+}
+
+impl Scene<'_> {
+    /// The rectangles of the layout in output pixels (see [`FigureLayout`]).
+    pub(crate) fn pixel_layout(&self, width: u32, height: u32) -> FigureLayout {
+        let k = self.res.per_output_px.max(1.0);
+        let px = |r: &Rect| PixelRect {
+            x0: f64::from(ip(r.x0)) / k,
+            y0: f64::from(ip(r.y0)) / k,
+            x1: f64::from(ip(r.x1)) / k,
+            y1: f64::from(ip(r.y1)) / k,
+        };
+        FigureLayout {
+            width,
+            height,
+            panels: self.layouts.iter().map(|l| px(&l.rect)).collect(),
+            legends: self.layouts.iter().map(|l| l.legend_rect(&self.z).map(|r| px(&r))).collect(),
+            bands: self.bands.iter().map(|b| px(&b.bar)).collect(),
+        }
+    }
+
+    /// Number of drawing primitives for the data of panel `i`: points of all
+    /// line runs and markers kept after decimation.
+    #[cfg(test)]
+    pub(crate) fn data_primitives(&self, i: usize) -> (usize, usize) {
+        let g = &self.layouts[i].geoms;
+        (g.iter().flat_map(|g| &g.lines).map(Vec::len).sum(), g.iter().map(|g| g.points.len()).sum())
+    }
+
+    /// The plotting rectangle of panel `i` in canvas pixels.
+    #[cfg(test)]
+    pub(crate) fn panel_rect(&self, i: usize) -> Rect {
+        self.layouts[i].rect
+    }
+}
+
+/// Draws `fig` on `root`.
+pub(crate) fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shift>, res: Res) -> Result<(), String> {
+    root.fill(&WHITE).map_err(err)?;
+    let (w, h) = root.dim_in_pixel();
+    let scene = layout(fig, w as f64, h as f64, res);
+    let z = &scene.z;
+    let c = Canvas { root, target: res.target };
+    let last = scene.layouts.len() - 1;
+    for (i, l) in scene.layouts.iter().enumerate() {
+        draw_panel(&c, fig, l, &scene.x_axis, z, i == last && scene.bands.is_empty())?;
+    }
+    let min_cols = scene.res.per_output_px.round().max(1.0) as i64;
+    for (i, b) in scene.bands.iter().enumerate() {
+        draw_band(&c, b, &scene.x_axis, z, min_cols, i + 1 == scene.bands.len())?;
+    }
+    let plot = scene.plot;
+    let label = scene.x_axis.decorate_label(&fig.x_label);
     if !label.is_empty() {
-        let baseline = plot.y1 + x_tick_block + 12.0 * z.s + CAP * z.label;
+        let baseline = plot.y1 + scene.x_tick_block + 12.0 * z.s + CAP * z.label;
         c.text(&label, 0.5 * (plot.x0 + plot.x1), baseline, z.label, HPos::Center, TEXT)?;
     }
     if !fig.title.is_empty() {
         let baseline = z.pad + ASC * z.title;
         c.text(&fig.title, 0.5 * (plot.x0 + plot.x1), baseline, z.title, HPos::Center, TEXT)?;
     }
-    for l in &layouts {
-        draw_legend(&c, l, &z)?;
+    for l in &scene.layouts {
+        draw_legend(&c, l, z)?;
     }
     Ok(())
 }
@@ -359,17 +558,23 @@ fn x_ticks(range: (f64, f64), plot_w: f64, z: &Sizes) -> Axis {
 
 /// Whether anything drawn in panel `l` touches `r`.
 fn covers_data(r: &Rect, l: &PanelLayout, z: &Sizes) -> bool {
-    l.geoms.iter().zip(&l.panel.series).any(|(g, s)| {
+    let series = l.geoms.iter().zip(&l.panel.series).any(|(g, s)| {
         let rm = s.style.marker.map_or(0.0, |m| m.size * z.s * 1.4);
         let grown = r.expanded(rm);
         g.points.iter().any(|&(x, y)| grown.contains((x as f64, y as f64)))
             || g.lines.iter().any(|run| {
                 if run.len() == 1 {
-                    return r.contains((run[0].0 as f64, run[0].1 as f64));
+                    return r.contains(run[0]);
                 }
                 run.windows(2).any(|ab| geom::segment_hits(ab[0], ab[1], r))
             })
-    })
+    });
+    // Reference lines span the whole width.
+    series
+        || l.refs.iter().any(|g| {
+            (g.line.line != LineKind::None && g.py >= r.y0 && g.py <= r.y1)
+                || g.label.is_some_and(|(b, _)| b.overlaps(r))
+        })
 }
 
 struct Canvas<'a, DB: DrawingBackend> {
@@ -435,6 +640,10 @@ impl<DB: DrawingBackend> Canvas<'_, DB> {
         Ok(())
     }
 
+    fn fill(&self, a: (i32, i32), b: (i32, i32), color: RGBColor) -> Result<(), String> {
+        self.root.draw(&Rectangle::new([a, b], color.filled())).map_err(err)
+    }
+
     fn line(&self, pts: Vec<(i32, i32)>, style: ShapeStyle) -> Result<(), String> {
         self.root.draw(&PathElement::new(pts, style)).map_err(err)
     }
@@ -475,9 +684,28 @@ fn draw_panel<DB: DrawingBackend>(
         }
     }
 
-    // Data.
+    // Data, then the reference lines over it.
     for (s, g) in l.panel.series.iter().zip(&l.geoms) {
-        draw_series(c, s, g, z)?;
+        let ink = Ink {
+            color: s.style.color.to_plotters(),
+            kind: s.style.line,
+            width: s.style.width,
+            marker: s.style.marker.map(|m| (m.shape, m.size.max(0.0) * z.s)),
+        };
+        paint(c, &r, &ink, &g.lines, &g.points, z)?;
+    }
+    for g in &l.refs {
+        let ink = Ink { color: g.line.color.to_plotters(), kind: g.line.line, width: g.line.width, marker: None };
+        if g.line.line != LineKind::None {
+            paint(c, &r, &ink, &[vec![(r.x0, g.py), (r.x1, g.py)]], &[], z)?;
+        }
+        if let Some((b, baseline)) = g.label {
+            c.root
+                .draw(&Rectangle::new([(ip(b.x0), ip(b.y0)), (ip(b.x1), ip(b.y1))], WHITE.mix(0.85).filled()))
+                .map_err(err)?;
+            let pad = 4.0 * z.s;
+            c.text(&g.line.label, b.x1 - pad, baseline, z.ref_font, HPos::Right, ink.color)?;
+        }
     }
 
     // Frame, ticks and tick labels (over the data, so lines end cleanly).
@@ -489,14 +717,7 @@ fn draw_panel<DB: DrawingBackend>(
         let x = r.x0 - tl - 7.0 * z.s;
         c.text(label, x, py + 0.5 * CAP * z.tick, z.tick, HPos::Right, TEXT)?;
     }
-    for (&t, label) in x_axis.ticks.iter().zip(&x_axis.labels) {
-        let px = map.px(t);
-        c.line(vec![(ip(px), y1), (ip(px), ip(r.y1 + tl))], tick_style)?;
-        if is_bottom {
-            let baseline = r.y1 + tl + 7.0 * z.s + CAP * z.tick;
-            c.text(label, px, baseline, z.tick, HPos::Center, TEXT)?;
-        }
-    }
+    draw_x_ticks(c, &r, &map, x_axis, z, is_bottom)?;
     let y_label = l.y.decorate_label(&l.panel.y_label);
     if !y_label.is_empty() {
         c.text_up(&y_label, z.pad + ASC * z.label, 0.5 * (r.y0 + r.y1), z.label, TEXT)?;
@@ -508,38 +729,223 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-fn line_style(s: &Series, z: &Sizes) -> ShapeStyle {
-    ShapeStyle {
-        color: s.style.color.to_plotters().to_rgba(),
-        filled: false,
-        stroke_width: z.px(s.style.width.max(0.0)),
+/// Outward x ticks under `r`, with labels if `labels`.
+fn draw_x_ticks<DB: DrawingBackend>(
+    c: &Canvas<DB>,
+    r: &Rect,
+    map: &Mapping,
+    x_axis: &Axis,
+    z: &Sizes,
+    labels: bool,
+) -> Result<(), String> {
+    let tick_style = ShapeStyle { color: TEXT.to_rgba(), filled: false, stroke_width: z.px(1.3) };
+    let tl = z.tick_len;
+    for (&t, label) in x_axis.ticks.iter().zip(&x_axis.labels) {
+        let px = map.px(t);
+        c.line(vec![(ip(px), ip(r.y1)), (ip(px), ip(r.y1 + tl))], tick_style)?;
+        if labels {
+            let baseline = r.y1 + tl + 7.0 * z.s + CAP * z.tick;
+            c.text(label, px, baseline, z.tick, HPos::Center, TEXT)?;
+        }
+    }
+    Ok(())
+}
+
+/// A band strip: caption with the category legend, then the coloured bar.
+fn draw_band<DB: DrawingBackend>(
+    c: &Canvas<DB>,
+    b: &BandLayout,
+    x_axis: &Axis,
+    z: &Sizes,
+    min_cols: i64,
+    is_bottom: bool,
+) -> Result<(), String> {
+    let f = z.band_font;
+    let bar = b.bar;
+    let mut x = bar.x0;
+    if !b.band.label.is_empty() {
+        c.text(&b.band.label, x, b.caption_baseline, f, HPos::Left, TEXT)?;
+        x += text_width(&b.band.label, f) + 16.0 * z.s;
+    }
+    let sq = CAP * f;
+    for cat in &b.band.categories {
+        let (a, e) = ((ip(x), ip(b.caption_baseline - sq)), (ip(x + sq), ip(b.caption_baseline)));
+        c.fill(a, e, cat.color.to_plotters())?;
+        c.outline(a, e, z.px(1.0), SWATCH_EDGE)?;
+        x += sq + 6.0 * z.s;
+        c.text(&cat.label, x, b.caption_baseline, f, HPos::Left, TEXT)?;
+        x += text_width(&cat.label, f) + 18.0 * z.s;
+    }
+
+    // One category per pixel column (later intervals win), merged into runs:
+    // at most one rectangle per column however many intervals there are.
+    let map = Mapping { rect: bar, x: (x_axis.lo, x_axis.hi), y: (0.0, 1.0) };
+    let (x0, y0, x1, y1) = (ip(bar.x0), ip(bar.y0), ip(bar.x1), ip(bar.y1));
+    for (xa, xb, cat) in band_columns(b.band, &map, x0, x1, min_cols) {
+        c.fill((xa, y0), (xb, y1), b.band.categories[cat].color.to_plotters())?;
+    }
+    c.outline((x0, y0), (x1, y1), z.px(1.0), TEXT)?;
+    // Only the bottom strip carries the x axis.
+    if is_bottom {
+        draw_x_ticks(c, &bar, &map, x_axis, z, true)?;
+    }
+    Ok(())
+}
+
+/// The coloured runs of a band strip in pixel columns `x0..x1`, as
+/// `(first column, end column (exclusive), category)`; every interval in
+/// range covers at least `min_cols` columns (one output pixel).
+fn band_columns(band: &BandStrip, map: &Mapping, x0: i32, x1: i32, min_cols: i64) -> Vec<(i32, i32, usize)> {
+    let n = (x1 - x0).max(0) as usize;
+    let mut col: Vec<Option<usize>> = vec![None; n];
+    for &(from, to, cat) in &band.intervals {
+        if cat >= band.categories.len() || !(from.is_finite() && to.is_finite()) {
+            continue;
+        }
+        let (a, b) = (map.px(from.min(to)), map.px(from.max(to)));
+        if !(a.is_finite() && b.is_finite()) || b < map.rect.x0 - 0.5 || a > map.rect.x1 + 0.5 {
+            continue;
+        }
+        // Column i covers [i - 0.5, i + 0.5). A narrow interval becomes the
+        // output pixel (block of `min_cols` columns) that holds its centre.
+        let (lo, hi) = (i64::from(x0), i64::from(x1));
+        let (mut ca, mut cb) = (a.max(map.rect.x0 - 1.0).round() as i64, b.min(map.rect.x1 + 1.0).round() as i64);
+        if cb - ca < min_cols {
+            ca = ((0.5 * a + 0.5 * b).round() as i64).div_euclid(min_cols) * min_cols;
+            cb = ca + min_cols;
+        }
+        let (ca, cb) = (ca.clamp(lo, hi), cb.clamp(lo, hi));
+        for i in ca..cb {
+            col[(i - i64::from(x0)) as usize] = Some(cat);
+        }
+    }
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < n {
+        let Some(cat) = col[i] else {
+            i += 1;
+            continue;
+        };
+        let start = i;
+        while i < n && col[i] == Some(cat) {
+            i += 1;
+        }
+        out.push((x0 + start as i32, x0 + i as i32, cat));
+    }
+    out
+}
+
+/// How one series (or legend sample, or reference line) is drawn.
+struct Ink {
+    color: RGBColor,
+    kind: LineKind,
+    /// Line width in pixels at 1200 px width.
+    width: f64,
+    /// Marker shape and radius in canvas pixels.
+    marker: Option<(MarkerShape, f64)>,
+}
+
+/// Line width in canvas pixels; at least one pixel.
+fn width_px(width: f64, z: &Sizes) -> f64 {
+    (width.max(0.0) * z.s).max(1.0)
+}
+
+/// The pieces of a run as drawn with `kind` and width `sw` (canvas pixels).
+fn pieces(run: &[(f64, f64)], kind: LineKind, sw: f64, z: &Sizes) -> Vec<Vec<(f64, f64)>> {
+    match kind {
+        LineKind::None => Vec::new(),
+        LineKind::Solid => vec![run.to_vec()],
+        LineKind::Dashed => raster::dashes(run, (11.0 * z.s).max(2.0 * sw), (7.0 * z.s).max(1.5 * sw)),
+        LineKind::Dotted => raster::dashes(run, sw.max(1.0), (2.5 * sw).max(3.0 * z.s)),
     }
 }
 
-/// Draws one polyline run in the series' line kind.
-fn draw_run<DB: DrawingBackend>(
+/// Radius of the dot that stands for an isolated point of a line.
+fn dot_radius(sw: f64, z: &Sizes) -> f64 {
+    (0.9 * sw).max(2.0 * z.s).round().max(1.0)
+}
+
+/// Draws line runs and markers of one colour, nothing outside `clip`.
+///
+/// On the bitmap everything goes into one coverage mask of `clip` (see
+/// [`raster`]) drawn as pixel runs; on SVG lines become polylines and markers
+/// vector shapes (the decimation has already bounded their number).
+fn paint<DB: DrawingBackend>(
     c: &Canvas<DB>,
-    kind: LineKind,
-    run: &[(i32, i32)],
-    style: ShapeStyle,
+    clip: &Rect,
+    ink: &Ink,
+    lines: &[Vec<(f64, f64)>],
+    points: &[(i32, i32)],
     z: &Sizes,
 ) -> Result<(), String> {
-    let sw = style.stroke_width as f64;
-    if run.len() == 1 || run.iter().all(|&p| p == run[0]) {
-        // An isolated point between gaps: show it as a dot.
-        let r = (0.9 * sw).max(2.0 * z.s).round().max(1.0) as u32;
-        return c.root.draw(&Circle::new(run[0], r, style.filled())).map_err(err);
+    let sw = width_px(ink.width, z);
+    let is_dot = |run: &[(f64, f64)]| run.iter().all(|&p| p == run[0]);
+    match c.target {
+        Target::Bitmap => {
+            let mut mask = Mask::new(ip(clip.x0), ip(clip.y0), ip(clip.x1), ip(clip.y1));
+            for run in lines.iter().filter(|r| !r.is_empty()) {
+                if is_dot(run) {
+                    mask.disc(run[0], dot_radius(sw, z));
+                    continue;
+                }
+                for piece in pieces(run, ink.kind, sw, z) {
+                    raster::stroke(&mut mask, &piece, sw);
+                }
+            }
+            if let Some((shape, r)) = ink.marker {
+                let stamp = marker_stamp(shape, r);
+                for &p in points {
+                    mask.stamp(&stamp, p);
+                }
+            }
+            let style = ink.color.filled();
+            for (y, a, b) in mask.runs() {
+                c.root.draw(&Rectangle::new([(a, y), (b + 1, y + 1)], style)).map_err(err)?;
+            }
+        }
+        Target::Svg => {
+            let style =
+                ShapeStyle { color: ink.color.to_rgba(), filled: false, stroke_width: z.px(ink.width.max(0.0)) };
+            for run in lines.iter().filter(|r| !r.is_empty()) {
+                if is_dot(run) {
+                    let r = dot_radius(sw, z) as u32;
+                    c.root.draw(&Circle::new((ip(run[0].0), ip(run[0].1)), r, style.filled())).map_err(err)?;
+                    continue;
+                }
+                for piece in pieces(run, ink.kind, sw, z) {
+                    let mut pts: Vec<(i32, i32)> = piece.iter().map(|p| (ip(p.0), ip(p.1))).collect();
+                    pts.dedup();
+                    if pts.len() == 1 {
+                        pts.push(pts[0]);
+                    }
+                    c.line(pts, style)?;
+                }
+            }
+            if let Some((shape, r)) = ink.marker {
+                for &p in points {
+                    draw_marker(c, shape, p, r, style.filled())?;
+                }
+            }
+        }
     }
-    match kind {
-        LineKind::None => Ok(()),
-        LineKind::Solid => c.line(run.to_vec(), style),
-        LineKind::Dashed | LineKind::Dotted => {
-            let (dash, gap) = if kind == LineKind::Dashed {
-                ((11.0 * z.s).max(2.0 * sw), (7.0 * z.s).max(1.5 * sw))
-            } else {
-                (sw.max(1.0), (2.5 * sw).max(3.0 * z.s))
-            };
-            c.root.draw(&DashedPathElement::new(run.iter().copied(), dash as i32, gap as i32, style)).map_err(err)
+    Ok(())
+}
+
+/// The pixels of a marker (same shapes as [`draw_marker`]).
+fn marker_stamp(shape: MarkerShape, r: f64) -> Stamp {
+    if r < 0.75 {
+        return Stamp::pixel();
+    }
+    match shape {
+        MarkerShape::Circle => Stamp::disc(r),
+        MarkerShape::Square => {
+            let a = 0.85 * r;
+            Stamp::convex(&[(-a, -a), (a, -a), (a, a), (-a, a)])
+        }
+        MarkerShape::TriangleUp | MarkerShape::TriangleDown => {
+            let t = 1.3 * r;
+            let sign = if shape == MarkerShape::TriangleUp { 1.0 } else { -1.0 };
+            Stamp::convex(&[(0.0, -sign * t), (-0.866 * t, sign * 0.5 * t), (0.866 * t, sign * 0.5 * t)])
         }
     }
 }
@@ -576,31 +982,8 @@ fn draw_marker<DB: DrawingBackend>(
     }
 }
 
-fn draw_series<DB: DrawingBackend>(c: &Canvas<DB>, s: &Series, g: &SeriesGeom, z: &Sizes) -> Result<(), String> {
-    let style = line_style(s, z);
-    for run in &g.lines {
-        draw_run(c, s.style.line, run, style, z)?;
-    }
-    if let Some(m) = s.style.marker {
-        let fill = style.filled();
-        let r = m.size.max(0.0) * z.s;
-        for &p in &g.points {
-            draw_marker(c, m.shape, p, r, fill)?;
-        }
-    }
-    Ok(())
-}
-
 fn draw_legend<DB: DrawingBackend>(c: &Canvas<DB>, l: &PanelLayout, z: &Sizes) -> Result<(), String> {
-    let Some(lb) = &l.legend else { return Ok(()) };
-    let rect = match l.place {
-        Place::None => return Ok(()),
-        Place::Inside(corner) => lb.rect_at(corner, &l.rect, 10.0 * z.s),
-        Place::Outside => {
-            let x0 = l.rect.x1 + 14.0 * z.s;
-            Rect { x0, y0: l.rect.y0, x1: x0 + lb.w, y1: l.rect.y0 + lb.h }
-        }
-    };
+    let (Some(lb), Some(rect)) = (&l.legend, l.legend_rect(z)) else { return Ok(()) };
     let corners = [(ip(rect.x0), ip(rect.y0)), (ip(rect.x1), ip(rect.y1))];
     c.root.draw(&Rectangle::new(corners, WHITE.mix(0.92).filled())).map_err(err)?;
     c.outline(corners[0], corners[1], z.px(1.0), RGBColor(170, 170, 170))?;
@@ -608,16 +991,112 @@ fn draw_legend<DB: DrawingBackend>(c: &Canvas<DB>, l: &PanelLayout, z: &Sizes) -
         let cy = rect.y0 + lb.pad + i as f64 * lb.row + 0.5 * (CAP + DESC) * z.legend;
         let sx0 = rect.x0 + lb.pad;
         let sx1 = sx0 + lb.sample;
-        let style = line_style(s, z);
-        if s.style.line != LineKind::None {
-            draw_run(c, s.style.line, &[(ip(sx0), ip(cy)), (ip(sx1), ip(cy))], style, z)?;
-        }
-        if let Some(m) = s.style.marker {
-            // Legend markers are never smaller than readable.
-            let r = (m.size * z.s).max(3.5 * z.s);
-            draw_marker(c, m.shape, (ip(0.5 * (sx0 + sx1)), ip(cy)), r, style.filled())?;
-        }
-        c.text(&s.label, sx1 + lb.sample_gap, cy + 0.5 * CAP * z.legend, z.legend, HPos::Left, TEXT)?;
+        let (cx, cy) = (ip(0.5 * (sx0 + sx1)), ip(cy));
+        let sample =
+            if s.style.line == LineKind::None { Vec::new() } else { vec![vec![(sx0, cy as f64), (sx1, cy as f64)]] };
+        // Legend markers are never smaller than readable.
+        let marker = s.style.marker.map(|m| (m.shape, (m.size * z.s).max(3.5 * z.s)));
+        let ink = Ink { color: s.style.color.to_plotters(), kind: s.style.line, width: s.style.width, marker };
+        paint(c, &rect, &ink, &sample, &[(cx, cy)], z)?;
+        c.text(&s.label, sx1 + lb.sample_gap, cy as f64 + 0.5 * CAP * z.legend, z.legend, HPos::Left, TEXT)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::{Color, MarkerShape, Series, SVG_OVERSAMPLE};
+
+    /// Deterministic noise in [0, 1).
+    fn noise(state: &mut u64) -> f64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn targets() -> [Res; 2] {
+        [
+            Res { target: Target::Bitmap, per_output_px: 2.0 },
+            Res { target: Target::Svg, per_output_px: SVG_OVERSAMPLE as f64 },
+        ]
+    }
+
+    #[test]
+    fn decimated_lines_are_bounded_by_the_pixel_width() {
+        crate::font::ensure_font().unwrap();
+        let n = 1_000_000;
+        let mut st = 7;
+        let x: Vec<f64> = (0..n).map(|i| i as f64 * 1e-4).collect();
+        let y: Vec<f64> =
+            x.iter().map(|t| (2.0 * std::f64::consts::PI * 8.8 * t).sin() + 0.3 * noise(&mut st)).collect();
+        let fig = Figure::new("", "t", "y").with_series(Series::line("", x, y, Color::Blue));
+        for res in targets() {
+            let k = res.per_output_px;
+            let scene = layout(&fig, 1200.0 * k, 800.0 * k, res);
+            let columns = (scene.panel_rect(0).width() / res.line_col()).ceil() as usize + 1;
+            let (points, markers) = scene.data_primitives(0);
+            assert_eq!(markers, 0);
+            assert!(points <= 4 * columns, "{:?}: {points} points for {columns} columns", res.target);
+            // Dense data keeps its envelope: more than one point per column.
+            assert!(points >= 2 * columns, "{:?}: {points} points for {columns} columns", res.target);
+        }
+    }
+
+    #[test]
+    fn deduplicated_markers_are_bounded_by_the_pixel_area() {
+        crate::font::ensure_font().unwrap();
+        let n = 1_000_000;
+        let mut st = 11;
+        let x: Vec<f64> = (0..n).map(|_| noise(&mut st)).collect();
+        let y: Vec<f64> = (0..n).map(|_| noise(&mut st)).collect();
+        let fig = Figure::new("", "p", "y")
+            .with_series(Series::markers("", x, y, MarkerShape::Circle, 1.0, Color::Black))
+            .with_x_range(0.0, 1.0)
+            .with_y_range(0.0, 1.0);
+        for res in targets() {
+            let k = res.per_output_px;
+            let scene = layout(&fig, 1200.0 * k, 800.0 * k, res);
+            let r = scene.panel_rect(0);
+            let cells =
+                ((r.width() / res.marker_cell()).ceil() + 2.0) * ((r.height() / res.marker_cell()).ceil() + 2.0);
+            let (_, markers) = scene.data_primitives(0);
+            assert!((markers as f64) <= cells, "{:?}: {markers} markers for {cells} cells", res.target);
+        }
+        // And the SVG file: one circle per output pixel at most.
+        let svg = fig.to_svg_string().unwrap();
+        let r = layout(&fig, 4800.0, 3200.0, targets()[1]).panel_rect(0);
+        let out_px = (r.width() / 4.0 + 2.0) * (r.height() / 4.0 + 2.0);
+        let circles = svg.matches("<circle").count();
+        assert!((circles as f64) <= out_px, "{circles} circles for {out_px} output pixels");
+        assert!(circles > 100_000, "{circles}");
+    }
+
+    #[test]
+    fn band_columns_are_bounded_and_ordered() {
+        let mut band = BandStrip::new("b").with_category("a", Color::Red).with_category("b", Color::Blue);
+        // 100 000 alternating intervals over 100 px, one huge interval of an
+        // unknown category, a reversed one and one outside the range.
+        for i in 0..100_000 {
+            let x = i as f64 / 100_000.0;
+            band = band.with_interval(x, x + 1e-5, i % 2);
+        }
+        band = band.with_interval(0.0, 1.0, 7).with_interval(0.75, 0.25, 0).with_interval(2.0, 3.0, 1);
+        let map = Mapping { rect: Rect { x0: 10.0, y0: 0.0, x1: 110.0, y1: 5.0 }, x: (0.0, 1.0), y: (0.0, 1.0) };
+        let runs = band_columns(&band, &map, 10, 110, 1);
+        assert!(runs.len() <= 100, "{}", runs.len());
+        // Columns 35..=85 belong to the reversed interval drawn last (category 0).
+        let at = |col: i32| runs.iter().find(|r| r.0 <= col && col < r.1).map(|r| r.2);
+        assert!((35..85).all(|c| at(c) == Some(0)));
+        // Nothing of the interval beyond the range.
+        assert!(runs.iter().all(|r| r.0 >= 10 && r.1 <= 110));
+        // A single very narrow interval still gets its pixel column.
+        let thin = BandStrip::new("t").with_category("x", Color::Red).with_interval(0.5, 0.5 + 1e-9, 0);
+        assert_eq!(band_columns(&thin, &map, 10, 110, 1), [(60, 61, 0)]);
+        assert_eq!(band_columns(&thin, &map, 10, 110, 2), [(60, 62, 0)]);
+        assert_eq!(band_columns(&thin, &map, 10, 110, 4), [(60, 64, 0)]);
+        let thin = BandStrip::new("t").with_category("x", Color::Red).with_interval(0.513, 0.513, 0);
+        assert_eq!(band_columns(&thin, &map, 10, 110, 2), [(60, 62, 0)]);
+    }
 }
