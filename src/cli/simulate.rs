@@ -5,7 +5,7 @@ use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::condensed::CouplingRow;
 use gearvib::model::Model;
 use gearvib::simulate::{simulate_with_progress, ExtremumKind, Probe, ProbeQuantity, Simulation, SimulationOptions};
-use gearvib_output::{write_summary, Color, Figure, Legend, Panel, Series, Table};
+use gearvib_output::{write_summary, Color, Figure, Legend, Panel, RefLine, Series, Table};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -479,7 +479,6 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
     table.write_npy(out.join("extrema.npy"))?;
     gearvib_output::write_npy_vector(out.join("final_state.npy"), &sim.final_state)?;
     let t_ms: Vec<f64> = sim.t.iter().map(|t| 1e3 * t).collect();
-    let (t0, t1) = (t_ms.first().copied().unwrap_or(0.0), t_ms.last().copied().unwrap_or(1.0));
     // A drive without meshes (a rotor model) has no gearing deformation to draw.
     let panels: Vec<Panel> = gearbox
         .meshes
@@ -494,8 +493,8 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
                     gd.iter().map(|v| v * 1e6).collect(),
                     Color::Blue,
                 ))
-                .with_series(Series::dashed("GD = 0 (contact lost)", vec![t0, t1], vec![0.0, 0.0], Color::Black))
-                .with_series(Series::dashed("GD = −c (inverse mesh)", vec![t0, t1], vec![-c, -c], Color::Red))
+                .with_ref_line(RefLine::new(0.0, "GD = 0 (contact lost)", Color::Black))
+                .with_ref_line(RefLine::new(-c, "GD = −c (inverse mesh)", Color::Red))
                 .with_legend(Legend::Outside)
         })
         .collect();

@@ -5,7 +5,7 @@ use super::{load_model_with_sets, CliError};
 use gearvib::condensed::gearbox::GearboxOptions;
 use gearvib::sweep::store::{direction_of, Request, Store, StoredPoint};
 use gearvib::sweep::{self, Direction, Parameter, PointGearbox, PointSettings, Range};
-use gearvib_output::{write_summary, Color, Figure, Legend, MarkerShape, Panel, Series};
+use gearvib_output::{write_summary, BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -180,14 +180,25 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         max_period: args.max_period,
     };
     let label = parameter.label(&model);
-    let settings = Settings { parameter: &label, range: &range, point: &point, damping_reference: args.damping_reference, sets: &args.sets };
+    let settings = Settings {
+        parameter: &label,
+        range: &range,
+        point: &point,
+        damping_reference: args.damping_reference,
+        sets: &args.sets,
+    };
     let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;
     let request = Request::new(
         &model.to_toml_string(),
         model.name.clone(),
         settings_json,
         model.meshes.iter().map(|m| m.name.clone()).collect(),
-        model.bearings.iter().filter(|b| matches!(b.model, gearvib::model::BearingModel::Rolling(_))).map(|b| b.name.clone()).collect(),
+        model
+            .bearings
+            .iter()
+            .filter(|b| matches!(b.model, gearvib::model::BearingModel::Rolling(_)))
+            .map(|b| b.name.clone())
+            .collect(),
         label.clone(),
     );
     let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
@@ -228,7 +239,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let wall = clock.elapsed().as_secs_f64();
     store.write_samples().map_err(|e| usage(e.to_string()))?;
     let points = store.points();
-    bifurcation_figure(&points, &model, &parameter, &store)
+    bifurcation_figure(&points, &model, &parameter)
         .write_all(&args.out, "bifurcation")
         .map_err(|e| usage(e.to_string()))?;
     let computed = points.len() - done_before;
@@ -241,7 +252,8 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
             .iter()
             .enumerate()
             .map(|(k, m)| {
-                let count = |name: &str| points.iter().filter(|p| p.meshes.get(k).is_some_and(|x| x.regime == name)).count();
+                let count =
+                    |name: &str| points.iter().filter(|p| p.meshes.get(k).is_some_and(|x| x.regime == name)).count();
                 (m.name.clone(), [count("constant"), count("interruption"), count("inverse")])
             })
             .collect(),
@@ -255,7 +267,13 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     });
     write_summary(
         &args.out,
-        &super::summary::Summary::new("sweep", &model, Some(args.model.display().to_string()), summary_settings, &results),
+        &super::summary::Summary::new(
+            "sweep",
+            &model,
+            Some(args.model.display().to_string()),
+            summary_settings,
+            &results,
+        ),
     )
     .map_err(|e| usage(e.to_string()))?;
     say!(
@@ -351,16 +369,10 @@ fn clock(seconds: f64) -> String {
 /// The paper's bifurcation diagram: every GD maximum (grey) and minimum (black) versus the
 /// parameter, one panel per mesh, with GD = 0 and GD = −c; the down sweep in other colours
 /// where both directions ran; beneath, the mesh regime and the period of each point.
-fn bifurcation_figure(
-    points: &[StoredPoint],
-    model: &gearvib::model::Model,
-    parameter: &Parameter,
-    store: &Store,
-) -> Figure {
+fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, parameter: &Parameter) -> Figure {
     let scale = parameter.axis_scale();
-    let both = points.iter().any(|p| direction_of(p) == Direction::Down) && points.iter().any(|p| direction_of(p) == Direction::Up);
-    let (lo, hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.value), b.max(p.value)));
-    let (lo, hi) = if lo < hi { (lo * scale, hi * scale) } else { (lo * scale - 1.0, hi * scale + 1.0) };
+    let both = points.iter().any(|p| direction_of(p) == Direction::Down)
+        && points.iter().any(|p| direction_of(p) == Direction::Up);
     let mut panels = Vec::new();
     for (k, mesh) in model.meshes.iter().enumerate() {
         let mut panel = Panel::new(format!("GD {} [µm]", mesh.name)).with_legend(Legend::Outside);
@@ -385,18 +397,75 @@ fn bifurcation_figure(
             let [y_max, y_min] = ys;
             panel = panel
                 .with_series(Series::markers(format!("maxima{tag}"), x_max, y_max, MarkerShape::Circle, 1.5, colours.0))
-                .with_series(Series::markers(format!("minima{tag}"), x_min, y_min, MarkerShape::Circle, 1.5, colours.1));
+                .with_series(Series::markers(
+                    format!("minima{tag}"),
+                    x_min,
+                    y_min,
+                    MarkerShape::Circle,
+                    1.5,
+                    colours.1,
+                ));
         }
         let c = mesh.backlash * 1e6;
-        panel = panel
-            .with_series(Series::dashed("GD = 0 (contact lost)", vec![lo, hi], vec![0.0, 0.0], Color::Blue))
-            .with_series(Series::dashed("GD = −c (back flanks)", vec![lo, hi], vec![-c, -c], Color::Red));
+        panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue)).with_ref_line(RefLine::new(
+            -c,
+            "GD = −c",
+            Color::Red,
+        ));
         panels.push(panel);
     }
-    let _ = store;
-    Figure::panels(
-        format!("Bifurcation diagram of the gearing deformation over {} (cf. the paper's Figs. 4–8)", parameter.label(model)),
+    let mut figure = Figure::panels(
+        format!(
+            "Bifurcation diagram of the gearing deformation over {} (cf. the paper's Figs. 4–8)",
+            parameter.label(model)
+        ),
         parameter.axis_label(model),
         panels,
-    )
+    );
+    // Beneath: per mesh its regime and its period, from the up sweep (or the only one).
+    let shown = if points.iter().any(|p| direction_of(p) == Direction::Up) { Direction::Up } else { Direction::Down };
+    let chain: Vec<&StoredPoint> = points.iter().filter(|p| direction_of(p) == shown && p.ok).collect();
+    let x: Vec<f64> = chain.iter().map(|p| p.value * scale).collect();
+    let tag = if both { " (up)" } else { "" };
+    for (k, mesh) in model.meshes.iter().enumerate() {
+        let regime: Vec<Option<usize>> = chain
+            .iter()
+            .map(|p| {
+                p.meshes
+                    .get(k)
+                    .and_then(|m| ["constant", "interruption", "inverse"].iter().position(|r| *r == m.regime))
+            })
+            .collect();
+        figure = figure.with_band(
+            BandStrip::new(format!("mesh regime {}{tag}", mesh.name))
+                .with_category("constant mesh", Color::Rgb(166, 206, 227))
+                .with_category("interruption", Color::Rgb(253, 191, 111))
+                .with_category("inverse mesh", Color::Rgb(227, 26, 28))
+                .with_samples(&x, &regime),
+        );
+        let period: Vec<Option<usize>> = chain
+            .iter()
+            .map(|p| {
+                p.meshes.get(k).map(|m| match m.period {
+                    1 => 0,
+                    2 => 1,
+                    4 => 2,
+                    8 => 3,
+                    0 => 5,
+                    _ => 4,
+                })
+            })
+            .collect();
+        figure = figure.with_band(
+            BandStrip::new(format!("period {}{tag}", mesh.name))
+                .with_category("1", Color::Rgb(199, 233, 192))
+                .with_category("2", Color::Rgb(116, 196, 118))
+                .with_category("4", Color::Rgb(35, 139, 69))
+                .with_category("8", Color::Rgb(0, 68, 27))
+                .with_category("other", Color::Rgb(158, 154, 200))
+                .with_category("aperiodic", Color::Rgb(120, 120, 120))
+                .with_samples(&x, &period),
+        );
+    }
+    figure
 }
