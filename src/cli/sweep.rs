@@ -158,7 +158,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     }
     let rtol = args.rtol.unwrap_or(model.analysis.rtol);
     let atol = args.atol.unwrap_or(model.analysis.atol);
-    if !(rtol > 0.0 && rtol < 1.0) || !(atol.is_finite() && atol > 0.0) {
+    if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
         return Err(usage(format!("--rtol must lie in (0, 1) and --atol be positive, got {rtol} and {atol}")));
     }
     let max_transient = args.max_transient.unwrap_or(2 * args.transient);
