@@ -35,10 +35,10 @@ pub struct SweepArgs {
     #[arg(long)]
     pub param: String,
     /// First value of the range, in the parameter's unit.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub from: f64,
     /// Last value of the range (above --from).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub to: f64,
     /// Points per direction, equally spaced including both ends.
     #[arg(long)]
@@ -201,6 +201,10 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
             .collect(),
         label.clone(),
     );
+    // Condensed (and a key path checked) before the folder is touched.
+    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
+    let gearboxes =
+        PointGearbox::new(&model, &parameter, options, args.damping_reference).map_err(|e| usage(e.to_string()))?;
     let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
     let chains = range.plan();
     let total: usize = chains.iter().map(|c| c.len()).sum();
@@ -215,9 +219,6 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         threads.min(chains.len()),
         if done_before > 0 { format!(", {done_before} finished before") } else { String::new() }
     );
-    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
-    let gearboxes =
-        PointGearbox::new(&model, &parameter, options, args.damping_reference).map_err(|e| usage(e.to_string()))?;
 
     let clock = std::time::Instant::now();
     let progress = Progress::new(total, done_before);
