@@ -75,6 +75,9 @@ pub struct ModelFile {
     /// `[[coupling]]`
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub coupling: Vec<CouplingDef>,
+    /// `[[excitation]]`
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub excitation: Vec<ExcitationDef>,
     /// `[housing]`
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub housing: Option<Spanned<HousingDef>>,
@@ -98,6 +101,7 @@ pub(crate) const MODEL_FILE_FIELDS: &[&str] = &[
     "bearing",
     "mesh",
     "coupling",
+    "excitation",
     "housing",
     "operating",
     "analysis",
@@ -117,6 +121,7 @@ impl ModelFile {
             bearing: Vec::new(),
             mesh: Vec::new(),
             coupling: Vec::new(),
+            excitation: Vec::new(),
             housing: None,
             operating: None,
             analysis: None,
@@ -589,6 +594,32 @@ pub struct CouplingDef {
     /// N m s/rad, >= 0, default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub torsional_damping: Option<Num>,
+}
+
+/// `[[excitation]]`: a harmonic external force or torque `amplitude·cos(ω t + phase)` on one
+/// DOF of a node (f_E(t) of eq. (1)); ω from a fixed `frequency_hz` or an `order` of the
+/// driving shaft's speed (exactly one of the two).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ExcitationDef {
+    /// Optional, unique among excitations when given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<Str>,
+    /// Node reference `"<subsystem>:<node>"` (a shaft or body node, or a housing seat).
+    pub node: Str,
+    /// `"ux"`, `"uy"`, `"uz"` (force, N) or `"rx"`, `"ry"`, `"rz"` (torque, N m).
+    pub component: Str,
+    /// N or N m, >= 0.
+    pub amplitude: Num,
+    /// rad, default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phase: Option<Num>,
+    /// Fixed frequency in Hz, > 0 (exactly one of this and `order`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency_hz: Option<Num>,
+    /// Multiple of the driving shaft's speed, > 0: ω = order·|ω_driving|.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order: Option<Num>,
 }
 
 /// `[housing]`: the stator subsystem.

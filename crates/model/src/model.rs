@@ -45,6 +45,8 @@ pub struct Model {
     pub meshes: Vec<Mesh>,
     /// Torsional couplings to motor and brake.
     pub couplings: Vec<Coupling>,
+    /// Harmonic external forces and torques (f_E(t) of eq. (1)).
+    pub excitations: Vec<Excitation>,
     /// The housing: subsystem `shafts.len() + bodies.len()` when present.
     pub housing: Option<Housing>,
     /// Operating point.
@@ -449,6 +451,83 @@ pub struct Coupling {
     pub torsional_stiffness: f64,
     /// N m s/rad.
     pub torsional_damping: f64,
+}
+
+/// One of the 6 DOF of a node, in the order of SPEC §1: `[ux, uy, uz, rx, ry, rz]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum NodeDof {
+    /// Translation along x (force in N).
+    Ux,
+    /// Translation along y.
+    Uy,
+    /// Translation along z.
+    Uz,
+    /// Rotation about x (torque in N m).
+    Rx,
+    /// Rotation about y.
+    Ry,
+    /// Rotation about z (a shaft node's torsion).
+    Rz,
+}
+
+impl NodeDof {
+    /// All six, in DOF order.
+    pub const ALL: [NodeDof; 6] = [NodeDof::Ux, NodeDof::Uy, NodeDof::Uz, NodeDof::Rx, NodeDof::Ry, NodeDof::Rz];
+
+    /// Position in the node's DOF order, 0..6.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The name in a model file (`"ux"`, ..., `"rz"`).
+    pub fn name(self) -> &'static str {
+        ["ux", "uy", "uz", "rx", "ry", "rz"][self.index()]
+    }
+
+    /// The DOF called `name` in a model file.
+    pub fn from_name(name: &str) -> Option<NodeDof> {
+        NodeDof::ALL.into_iter().find(|d| d.name() == name)
+    }
+}
+
+/// How the angular frequency of an [`Excitation`] is set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ExcitationFrequency {
+    /// A fixed frequency, Hz.
+    Fixed(f64),
+    /// A multiple of the driving shaft's speed: ω = order·|ω_driving| (order = teeth of the
+    /// driving gear is that mesh's frequency).
+    Order(f64),
+}
+
+impl ExcitationFrequency {
+    /// The angular frequency ω in rad/s when the driving shaft turns at `driving_speed` rad/s
+    /// (its sign does not matter).
+    pub fn angular_frequency(self, driving_speed: f64) -> f64 {
+        match self {
+            ExcitationFrequency::Fixed(hz) => 2.0 * std::f64::consts::PI * hz,
+            ExcitationFrequency::Order(order) => order * driving_speed.abs(),
+        }
+    }
+}
+
+/// A harmonic external force or torque on one DOF of a node:
+/// `f(t) = amplitude·cos(ω t + phase)` (f_E(t) of eq. (1); zero-mean, so it does not enter
+/// the static state (16)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Excitation {
+    /// Optional name.
+    pub name: Option<String>,
+    /// The node (shaft or body node, or housing seat).
+    pub node: NodeRef,
+    /// Which of its DOF the force (ux, uy, uz) or torque (rx, ry, rz) acts on.
+    pub component: NodeDof,
+    /// N or N m.
+    pub amplitude: f64,
+    /// rad.
+    pub phase: f64,
+    /// ω: fixed or following the driving speed.
+    pub frequency: ExcitationFrequency,
 }
 
 /// The stator subsystem (SPEC §2).

@@ -66,6 +66,7 @@ fn collect_piecewise(doc: &Spanned<DeTable<'_>>, sink: &mut Vec<RawError>) {
             "bearing" => check_items::<BearingDef>(value, sink),
             "mesh" => check_items::<MeshDef>(value, sink),
             "coupling" => check_items::<CouplingDef>(value, sink),
+            "excitation" => check_items::<ExcitationDef>(value, sink),
             "housing" => check::<HousingDef>(value, sink),
             "operating" => check::<OperatingDef>(value, sink),
             "analysis" => check::<AnalysisDef>(value, sink),

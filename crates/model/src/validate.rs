@@ -504,6 +504,7 @@ impl Ctx<'_> {
         let meshes = self.meshes(&f.mesh, &shafts);
         let couplings = self.couplings(&f.coupling, &topo);
         let operating = self.operating(f.operating.as_ref(), &topo, &shaft_names);
+        let excitations = self.excitations(&f.excitation, &topo, shaft_names.is_empty());
         let analysis = self.analysis(f.analysis.as_ref());
 
         if topo.names.is_empty() {
@@ -526,6 +527,7 @@ impl Ctx<'_> {
             bearings,
             meshes,
             couplings,
+            excitations,
             housing,
             operating,
             analysis,
@@ -1700,6 +1702,81 @@ impl Ctx<'_> {
                 self.opt(&p, "torsional_damping", &c.torsional_damping, 0.0, Rule::NonNegative, "damping in N m s/rad");
             if let Some(node) = node {
                 out.push(Coupling { name, node, side: c.side, torsional_stiffness, torsional_damping });
+            }
+        }
+        out
+    }
+
+    fn excitations(&mut self, defs: &[ExcitationDef], topo: &Topology, no_shaft: bool) -> Vec<Excitation> {
+        let mut names = NameSet::new("excitation");
+        let mut out = Vec::new();
+        for (i, e) in defs.iter().enumerate() {
+            let p = ix("excitation", i);
+            if let Some(n) = &e.name {
+                self.name(&k(&p, "name"), n);
+                self.unique(&mut names, &k(&p, "name"), n);
+            }
+            let node = self.node_ref(topo, &k(&p, "node"), &e.node);
+            let component = NodeDof::from_name(e.component.get_ref());
+            if component.is_none() {
+                let all: Vec<String> = NodeDof::ALL.iter().map(|d| d.name().to_string()).collect();
+                self.at(
+                    &k(&p, "component"),
+                    &e.component,
+                    format!("unknown component `{}`", e.component.get_ref()),
+                    Some(format!("a node DOF, {}", one_of(&all))),
+                );
+            }
+            let amplitude =
+                self.num(&k(&p, "amplitude"), &e.amplitude, Rule::NonNegative, "force in N or torque in N m");
+            let phase = self.opt(&p, "phase", &e.phase, 0.0, Rule::Finite, "angle in rad");
+            let frequency = match (&e.frequency_hz, &e.order) {
+                (Some(f), None) => Some(ExcitationFrequency::Fixed(self.num(
+                    &k(&p, "frequency_hz"),
+                    f,
+                    Rule::Positive,
+                    "frequency in Hz",
+                ))),
+                (None, Some(o)) => {
+                    let order = self.num(&k(&p, "order"), o, Rule::Positive, "multiple of the driving speed");
+                    if no_shaft {
+                        self.at(
+                            &k(&p, "order"),
+                            o,
+                            "an excitation by order needs a driving shaft, and the model has no [[shaft]]",
+                            Some("frequency_hz, or a [[shaft]] to drive".into()),
+                        );
+                    }
+                    Some(ExcitationFrequency::Order(order))
+                }
+                (Some(_), Some(o)) => {
+                    self.at(
+                        &k(&p, "order"),
+                        o,
+                        "give either frequency_hz or order, not both",
+                        Some("exactly one of frequency_hz (fixed) or order (follows the speed)".into()),
+                    );
+                    None
+                }
+                (None, None) => {
+                    self.at(
+                        &p,
+                        &e.node,
+                        "excitation needs frequency_hz or order",
+                        Some("exactly one of frequency_hz (fixed) or order (follows the speed)".into()),
+                    );
+                    None
+                }
+            };
+            if let (Some(node), Some(component), Some(frequency)) = (node, component, frequency) {
+                out.push(Excitation {
+                    name: e.name.as_ref().map(|n| n.get_ref().clone()),
+                    node,
+                    component,
+                    amplitude,
+                    phase,
+                    frequency,
+                });
             }
         }
         out

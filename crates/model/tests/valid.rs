@@ -150,6 +150,19 @@ fn meshes_couplings_housing_operating_analysis() {
     assert_eq!(m.couplings[0].side, CouplingSide::Drive);
     assert_eq!(m.couplings[1].torsional_damping, 0.0);
 
+    let (e0, e1) = (&m.excitations[0], &m.excitations[1]);
+    assert_eq!(e0.name.as_deref(), Some("motor_ripple"));
+    assert_eq!((e0.node.clone(), e0.component), (NodeRef { subsystem: 0, node: NodeId::Index(0) }, NodeDof::Rz));
+    assert_eq!((e0.amplitude, e0.phase, e0.frequency), (2.5, 0.4, ExcitationFrequency::Order(6.0)));
+    // Order 6 of 3000 rpm is 300 Hz; a fixed frequency ignores the speed (and its sign).
+    let w = m.operating.driving_speed();
+    assert!(close(e0.frequency.angular_frequency(w), 6.0 * w));
+    assert!(close(e0.frequency.angular_frequency(-w), 2.0 * PI * 300.0));
+    assert_eq!(e1.name, None);
+    assert_eq!(e1.node, NodeRef { subsystem: 3, node: NodeId::Seat(3) });
+    assert_eq!((e1.component, e1.phase, e1.frequency), (NodeDof::Uy, 0.0, ExcitationFrequency::Fixed(120.0)));
+    assert!(close(e1.frequency.angular_frequency(w), 2.0 * PI * 120.0));
+
     let h = m.housing.as_ref().unwrap();
     assert_eq!(h.modes, 100);
     let HousingSource::Generated(g) = &h.source else { panic!("generated housing") };
@@ -309,4 +322,6 @@ fn the_example_of_the_reference_document_loads() {
     assert_eq!(m.subsystem_names(), ["input", "output", "housing"]);
     assert!(m.shafts[1].gears[1].free_rotating);
     assert_eq!(m.shafts[1].damping, Damping::ModalRatio(0.02));
+    assert_eq!(m.excitations[0].frequency, ExcitationFrequency::Order(23.0));
+    assert_eq!((m.excitations[1].component, m.excitations[1].phase), (NodeDof::Uy, 1.0));
 }
