@@ -29,7 +29,20 @@ static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 #[test]
 fn right_hand_side_does_not_allocate() {
     let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let (gearbox, state) = common::reference_gearbox();
+    let (mut gearbox, state) = common::reference_gearbox();
+    // With a harmonic excitation too (the reference gearbox has none): a torque of the mesh
+    // order on the motor coupling's node.
+    let e = gearbox.couplings[0].endpoint.clone();
+    gearbox.excitations.push(gearvib::condensed::excitation::HarmonicLoad::new(
+        "ripple".into(),
+        "driving:0".into(),
+        &e,
+        gearvib::model::NodeDof::Rz,
+        10.0,
+        0.2,
+        gearvib::model::ExcitationFrequency::Order(23.0),
+        gearbox.omega0,
+    ));
     let m = gearbox.size();
     let mut y = vec![0.0; 2 * m];
     y[..m].copy_from_slice(&state.x);

@@ -1,6 +1,7 @@
 //! `gearvib check MODEL`: validate and summarise a model file.
 
 use super::{load_model, CliError};
+use gearvib::model::ExcitationFrequency;
 use gearvib::subsystem::from_model::{build_subsystems, inter_subsystem_couplings};
 use std::path::PathBuf;
 
@@ -37,6 +38,29 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
     say!("  total {total} DOF in the rotating and lumped subsystems");
     let couplings = inter_subsystem_couplings(&model);
     say!("couplings: {}", if couplings.is_empty() { "none".to_string() } else { couplings.join(", ") });
+    if !model.excitations.is_empty() {
+        say!("excitations:");
+        for (i, e) in model.excitations.iter().enumerate() {
+            let name = e.name.clone().unwrap_or_else(|| format!("excitation[{i}]"));
+            let frequency = match e.frequency {
+                ExcitationFrequency::Fixed(hz) => format!("{hz} Hz"),
+                ExcitationFrequency::Order(order) => format!(
+                    "order {order} ({:.2} Hz at {} rpm)",
+                    e.frequency.angular_frequency(model.operating.driving_speed()) / (2.0 * std::f64::consts::PI),
+                    model.operating.speed_rpm
+                ),
+            };
+            let unit = if e.component.index() < 3 { "N" } else { "N m" };
+            say!(
+                "  {:<16} {} {} amplitude {} {unit}, phase {} rad, {frequency}",
+                name,
+                model.node_label(&e.node),
+                e.component.name(),
+                e.amplitude,
+                e.phase
+            );
+        }
+    }
     say!("speeds at {} rpm of the driving shaft:", model.operating.speed_rpm);
     let speeds = model.shaft_speeds();
     for (shaft, omega) in model.shafts.iter().zip(speeds) {

@@ -9,6 +9,7 @@
 //! full law and that linear part (eq. 6). `rhs` gets the same function by structure: the
 //! subsystem blocks without the couplings, then each coupling's full law (SPEC §5–6).
 
+use super::excitation::{harmonic_loads, HarmonicLoad};
 use super::{CondensedBuilder, CondensedLinear, CouplingRow, Endpoint, StructuredLinear};
 use crate::couplings::{build_meshes, MeshSetupError};
 use crate::housing::from_model::build_housing;
@@ -37,6 +38,8 @@ pub enum GearboxError {
     Mesh(#[from] MeshSetupError),
     #[error("bearing `{bearing}`: {message}")]
     Bearing { bearing: String, message: String },
+    #[error("excitation `{excitation}`: {message}")]
+    Excitation { excitation: String, message: String },
     #[error("the speed can move from {from} rad/s to a finite one of the same sense, not to {to} rad/s")]
     Speed { from: f64, to: f64 },
     #[error("the static state did not converge: residual {residual:e} N after {iterations} iterations")]
@@ -183,6 +186,9 @@ pub struct Gearbox {
     pub couplings: Vec<TorsionalCoupling>,
     /// Vᵀ f_E: the static torques of the couplings in condensed coordinates.
     pub static_load: Vec<f64>,
+    /// The harmonic part of f_E(t) (`[[excitation]]`), added to the static load in the
+    /// right-hand side.
+    pub excitations: Vec<HarmonicLoad>,
     /// Every housing seat as an endpoint (its RBE3 motion in condensed coordinates), by name:
     /// for recording a seat's motion.
     pub seats: Vec<(String, Endpoint)>,
@@ -386,6 +392,7 @@ impl Gearbox {
         }
 
         let omega0 = model.operating.driving_speed();
+        let excitations = harmonic_loads(model, &subsystems, housing.as_ref(), omega0, |r| endpoint(&builder, r))?;
         let structured = builder.structured(omega0);
         let seats = match (&housing, housing_block) {
             (Some(h), Some(block)) => {
@@ -416,6 +423,7 @@ impl Gearbox {
                 })
                 .collect(),
             static_load: vec![0.0; m],
+            excitations,
         };
         let state = gearbox.set_load(model.operating.load_twist)?;
         Ok((gearbox, state))
@@ -474,9 +482,10 @@ impl Gearbox {
 
     /// Moves the drive to another speed ω₀ (rad/s, signed like the model's) without condensing
     /// again: the speed enters only through the gyroscopic term ω₀G, the mesh periods (Cai's
-    /// stiffness, transmission error) and the cage speeds; modes, couplings and the static
-    /// state (16) do not depend on it. What a speed sweep changes per step. The sense of
-    /// rotation must stay (it decides which flanks carry the load).
+    /// stiffness, transmission error), the cage speeds and the frequencies of excitations by
+    /// order; modes, couplings and the static state (16) do not depend on it. What a speed
+    /// sweep changes per step. The sense of rotation must stay (it decides which flanks carry
+    /// the load).
     pub fn set_driving_speed(&mut self, omega0: f64) -> Result<(), GearboxError> {
         if !(omega0.is_finite() && omega0 != 0.0 && omega0.signum() == self.omega0.signum()) {
             return Err(GearboxError::Speed { from: self.omega0, to: omega0 });
@@ -488,6 +497,9 @@ impl Gearbox {
         }
         for b in &mut self.bearings {
             b.bearing.set_shaft_speed(b.speed_ratio * omega0);
+        }
+        for e in &mut self.excitations {
+            e.set_driving_speed(omega0);
         }
         self.structured.set_speed(omega0);
         self.omega0 = omega0;
@@ -503,14 +515,15 @@ impl Gearbox {
     }
 
     /// The right-hand side of eq. (14) in first-order form, `y = [x; ẋ]`, `dy = [ẋ; ẍ]`:
-    /// `ẍ = Vᵀf_E − K x − (D + ω₀G) ẋ + f_couplings(t, x, ẋ)`.
+    /// `ẍ = Vᵀf_E(t) − K x − (D + ω₀G) ẋ + f_couplings(t, x, ẋ)`, f_E(t) the couplings' static
+    /// torques plus the harmonic excitations.
     ///
     /// Evaluated by structure, not with the dense K and D: the subsystem blocks and linear
     /// springs through [`StructuredLinear`], then every mesh and rolling bearing adds its full
     /// force law at its endpoints (the linearised part k̄, b, K_B, B_B and the correction of
     /// eq. (6) cancel exactly, so neither is formed). Allocation-free.
     pub fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let (x, v, acc) = self.structured_part(y, dy);
+        let (x, v, acc) = self.structured_part(t, y, dy);
         for mc in &self.meshes {
             let e = mc.mesh.evaluate(t, mc.row.value(x), mc.row.value(v));
             mc.add_force(-e.force, acc);
@@ -521,7 +534,7 @@ impl Gearbox {
     /// [`Gearbox::rhs`] with each mesh held on a fixed branch (regime and Cai pair set), as the
     /// integrator requires between located switches (SPEC §8).
     pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(MeshRegime, PairSet)]) {
-        let (x, v, acc) = self.structured_part(y, dy);
+        let (x, v, acc) = self.structured_part(t, y, dy);
         for (mc, &(regime, pairs)) in self.meshes.iter().zip(branch) {
             let e = mc.mesh.evaluate_branch(regime, pairs, t, mc.row.value(x), mc.row.value(v));
             mc.add_force(-e.force, acc);
@@ -529,14 +542,15 @@ impl Gearbox {
         self.add_bearing_laws(t, x, v, acc);
     }
 
-    /// `dy = [ẋ; Vᵀf_E − K_s x − D_s ẋ]` by structure; returns x, ẋ and the acceleration part
-    /// of `dy` for the couplings to add to.
-    fn structured_part<'a>(&self, y: &'a [f64], dy: &'a mut [f64]) -> (&'a [f64], &'a [f64], &'a mut [f64]) {
+    /// `dy = [ẋ; Vᵀf_E(t) − K_s x − D_s ẋ]` by structure; returns x, ẋ and the acceleration
+    /// part of `dy` for the couplings to add to.
+    fn structured_part<'a>(&self, t: f64, y: &'a [f64], dy: &'a mut [f64]) -> (&'a [f64], &'a [f64], &'a mut [f64]) {
         let m = self.size();
         let (x, v) = y.split_at(m);
         let (dx, acc) = dy.split_at_mut(m);
         dx.copy_from_slice(v);
         acc.copy_from_slice(&self.static_load);
+        self.excitations.iter().for_each(|e| e.add_load(t, acc));
         self.structured.subtract(x, v, acc);
         (x, v, acc)
     }
@@ -553,13 +567,13 @@ impl Gearbox {
     /// tested against and as the benchmark's floor.
     pub fn rhs_dense(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         let m = self.size();
-        self.linear_part(y, dy);
+        self.linear_part(t, y, dy);
         self.add_coupling_forces(t, &y[..m], &y[m..], &mut dy[m..]);
     }
 
-    /// `dy = [ẋ; Vᵀf_E − K x − (D + ω₀G) ẋ]`: the linear part, by two dense products straight
-    /// into `dy`.
-    fn linear_part(&self, y: &[f64], dy: &mut [f64]) {
+    /// `dy = [ẋ; Vᵀf_E(t) − K x − (D + ω₀G) ẋ]`: the linear part, by two dense products
+    /// straight into `dy`.
+    fn linear_part(&self, t: f64, y: &[f64], dy: &mut [f64]) {
         use faer::linalg::matmul::matmul;
         use faer::{Accum, MatMut, MatRef, Par};
         let m = self.size();
@@ -567,6 +581,7 @@ impl Gearbox {
         let (dx, acc) = dy.split_at_mut(m);
         dx.copy_from_slice(v);
         acc.copy_from_slice(&self.static_load);
+        self.excitations.iter().for_each(|e| e.add_load(t, acc));
         let mut out = MatMut::from_column_major_slice_mut(acc, m, 1);
         matmul(
             out.as_mut(),

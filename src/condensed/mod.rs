@@ -11,6 +11,7 @@
 //! Architecture invariant: nothing here knows what a gear or a bearing is; couplings arrive as
 //! endpoint pairs with 6×6 stiffness/damping, or as scalar coupling rows (a mesh's `c_z`).
 
+pub mod excitation;
 pub mod gearbox;
 
 use crate::housing::seat::SeatLink;
