@@ -33,6 +33,17 @@ fn check_accepts_the_shipped_example_and_prints_a_summary() {
 }
 
 #[test]
+fn check_lists_the_excitations_with_their_frequency_at_the_operating_speed() {
+    let out = gearvib(&["check", &example("kahraman-singh.toml")]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    // Order 30 (the pinion's teeth) at 800 rpm: 30 · 800/60 = 400 Hz.
+    assert!(stdout.contains("excitations:"), "{stdout}");
+    assert!(stdout.contains("mesh-order-torque pinion-shaft:1 rz amplitude 17.505022711282887 N m"), "{stdout}");
+    assert!(stdout.contains("order 30 (400.00 Hz at 800 rpm)"), "{stdout}");
+}
+
+#[test]
 fn modes_writes_frequencies_per_subsystem_to_summary_json() {
     let dir = scratch("modes");
     let out = gearvib(&["modes", &example("friswell-5.9.1.toml"), "--count", "10", "--out", dir.to_str().unwrap()]);

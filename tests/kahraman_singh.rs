@@ -8,7 +8,7 @@
 //! is swept in mesh frequency up and down, each step continuing from the last state, and compared
 //! with an independent reference: the exact piecewise solution of the oscillator (closed form in
 //! each of the three regions, switches found by bracketing and bisection on that closed form, no
-//! Runge–Kutta anywhere).
+//! Runge–Kutta anywhere; tests/common/kahraman_singh.rs, shared with the example's test).
 //!
 //! Why the reduction is exact up to ~1e-4: each shaft keeps one mode, its rigid rotation, so the
 //! condensed model is the two-inertia torsional pair; the transmission error Δ = A sin(Ωt) with
@@ -17,201 +17,13 @@
 //! oscillator are the motor and brake springs (they make the load); they are tuned 10⁴ times
 //! softer than the mesh (ω_t = ω_n/100), which perturbs the relative coordinate by ~(ω_t/ω_n)².
 
-mod reference {
-    //! The exact piecewise solution of x'' + 2ζx' + f(x) = F_m + F_a sin(Ωτ).
-
-    #[derive(Debug, Clone, Copy, PartialEq)]
-    pub enum Region {
-        /// x > 1: tooth contact on the drive flank.
-        Front,
-        /// |x| ≤ 1: inside the backlash, no force.
-        Gap,
-        /// x < −1: contact on the back flank (inverse mesh).
-        Back,
-    }
-
-    #[derive(Debug, Clone, Copy)]
-    pub struct Oscillator {
-        pub zeta: f64,
-        pub fm: f64,
-        pub fa: f64,
-        pub omega: f64,
-    }
-
-    /// The closed-form solution in one region from (τ₀, x₀, v₀).
-    struct Piece {
-        region: Region,
-        tau0: f64,
-        /// Particular solution x_p = p0 + p1 (τ − τ₀) + X sin Ωτ + Y cos Ωτ.
-        p0: f64,
-        p1: f64,
-        px: f64,
-        py: f64,
-        /// Homogeneous coefficients (see `eval`; for the undamped gap `b` is ½F_m).
-        a: f64,
-        b: f64,
-    }
-
-    impl Oscillator {
-        fn piece(&self, region: Region, tau0: f64, x0: f64, v0: f64) -> Piece {
-            let (z, w, fa) = (self.zeta, self.omega, self.fa);
-            let (s, c) = (w * tau0).sin_cos();
-            let (p0, p1, px, py) = match region {
-                Region::Gap => {
-                    // x'' + 2ζx' = F_m + F_a sin: ramp F_m/(2ζ) plus a harmonic part.
-                    let px = -fa / (w * w + 4.0 * z * z);
-                    let ramp = if z > 0.0 { self.fm / (2.0 * z) } else { 0.0 };
-                    (0.0, ramp, px, 2.0 * z * px / w)
-                }
-                Region::Front | Region::Back => {
-                    let offset = if region == Region::Front { 1.0 } else { -1.0 };
-                    let d = (1.0 - w * w).powi(2) + (2.0 * z * w).powi(2);
-                    (self.fm + offset, 0.0, fa * (1.0 - w * w) / d, -2.0 * z * w * fa / d)
-                }
-            };
-            // Particular value and slope at τ₀ (p0 is fixed later for the gap).
-            let xp = px * s + py * c;
-            let vp = p1 + w * (px * c - py * s);
-            match region {
-                Region::Gap if z == 0.0 => {
-                    // Undamped: x = C1 + C2 u + ½F_m u² + harmonic part.
-                    Piece { region, tau0, p0: x0 - xp, p1: 0.0, px, py, a: v0 - vp, b: 0.5 * self.fm }
-                }
-                Region::Gap => {
-                    // h = C1 + C2 e^{−2ζu}; the ramp's constant is absorbed into p0 = C1.
-                    let c2 = -(v0 - vp) / (2.0 * z);
-                    let c1 = x0 - xp - c2;
-                    Piece { region, tau0, p0: c1, p1, px, py, a: c2, b: 0.0 }
-                }
-                _ => {
-                    let wd = (1.0 - z * z).sqrt();
-                    let a = x0 - p0 - xp;
-                    let b = (v0 - vp + z * a) / wd;
-                    Piece { region, tau0, p0, p1, px, py, a, b }
-                }
-            }
-        }
-
-        fn eval(&self, p: &Piece, tau: f64) -> (f64, f64) {
-            let (z, w) = (self.zeta, self.omega);
-            let u = tau - p.tau0;
-            let (s, c) = (w * tau).sin_cos();
-            let x = p.p0 + p.p1 * u + p.px * s + p.py * c;
-            let v = p.p1 + w * (p.px * c - p.py * s);
-            match p.region {
-                Region::Gap if z == 0.0 => (x + p.a * u + p.b * u * u, v + p.a + 2.0 * p.b * u),
-                Region::Gap => {
-                    let e = (-2.0 * z * u).exp();
-                    (x + p.a * e, v - 2.0 * z * p.a * e)
-                }
-                _ => {
-                    let wd = (1.0 - z * z).sqrt();
-                    let e = (-z * u).exp();
-                    let (sd, cd) = (wd * u).sin_cos();
-                    let h = e * (p.a * cd + p.b * sd);
-                    let hv = e * (-z * (p.a * cd + p.b * sd) + wd * (-p.a * sd + p.b * cd));
-                    (x + h, v + hv)
-                }
-            }
-        }
-
-        /// The switching function of a region: its sign changes where the region is left.
-        fn boundary(region: Region, x: f64) -> f64 {
-            match region {
-                Region::Front => x - 1.0,
-                Region::Back => -1.0 - x,
-                Region::Gap => (1.0 - x).min(x + 1.0),
-            }
-        }
-
-        pub fn region_of(x: f64, v: f64) -> Region {
-            if x > 1.0 || (x == 1.0 && v > 0.0) {
-                Region::Front
-            } else if x < -1.0 || (x == -1.0 && v < 0.0) {
-                Region::Back
-            } else {
-                Region::Gap
-            }
-        }
-
-        /// Integrates from (x₀, v₀) at τ = 0 to `tau_end`, returning x at the (increasing)
-        /// `samples` and the final (x, v). Switches: the boundary function is scanned on a grid
-        /// of 1/64 of the shorter of the forcing and natural periods; a sign change, or an
-        /// extremum inside an interval that crosses the boundary (found by bisection on the
-        /// slope), is refined by bisection to the last bit.
-        pub fn run(&self, x0: f64, v0: f64, tau_end: f64, samples: &[f64]) -> (Vec<f64>, (f64, f64), usize) {
-            let h = (2.0 * std::f64::consts::PI / self.omega.max(1.0)) / 64.0;
-            let mut region = Self::region_of(x0, v0);
-            let mut piece = self.piece(region, 0.0, x0, v0);
-            let mut out = Vec::with_capacity(samples.len());
-            let mut next_sample = 0;
-            let mut tau = 0.0;
-            let mut switches = 0;
-            while tau < tau_end {
-                let t1 = (tau + h).min(tau_end);
-                let g = |t: f64| Self::boundary(region, self.eval(&piece, t).0);
-                let (g0, g1) = (g(tau), g(t1));
-                // Where does this interval leave the region, if at all?
-                let mut exit = None;
-                if g1 < 0.0 {
-                    exit = Some(bisect(tau, t1, |t| g(t) >= 0.0));
-                } else {
-                    let v0 = self.eval(&piece, tau).1;
-                    let v1 = self.eval(&piece, t1).1;
-                    if v0 * v1 < 0.0 {
-                        let tm = bisect(tau, t1, |t| self.eval(&piece, t).1 * v0 > 0.0);
-                        if g(tm) < 0.0 && g0 >= 0.0 {
-                            exit = Some(bisect(tau, tm, |t| g(t) >= 0.0));
-                        }
-                    }
-                }
-                let t_stop = exit.unwrap_or(t1);
-                while next_sample < samples.len() && samples[next_sample] <= t_stop {
-                    out.push(self.eval(&piece, samples[next_sample]).0);
-                    next_sample += 1;
-                }
-                tau = t_stop;
-                if exit.is_some() {
-                    let (x, v) = self.eval(&piece, tau);
-                    // Leaving contact always enters the gap; leaving the gap enters the flank
-                    // that was reached.
-                    region = match region {
-                        Region::Front | Region::Back => Region::Gap,
-                        Region::Gap if x > 0.0 => Region::Front,
-                        Region::Gap => Region::Back,
-                    };
-                    piece = self.piece(region, tau, x, v);
-                    switches += 1;
-                }
-            }
-            (out, self.eval(&piece, tau), switches)
-        }
-    }
-
-    /// The last τ in [a, b] for which `inside` holds (inside(a) is assumed), to the last bit.
-    fn bisect(mut a: f64, mut b: f64, inside: impl Fn(f64) -> bool) -> f64 {
-        for _ in 0..200 {
-            let m = 0.5 * (a + b);
-            if m <= a || m >= b {
-                break;
-            }
-            if inside(m) {
-                a = m;
-            } else {
-                b = m;
-            }
-        }
-        b
-    }
-}
-
 mod common;
 
+use common::kahraman_singh::{Oscillator, Response};
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::model::Model;
 use gearvib::simulate::{simulate, SimulationOptions};
 use gearvib_output::{Color, Figure, Legend, MarkerShape, Series};
-use reference::Oscillator;
 use std::f64::consts::PI;
 
 /// Damping ratio and mean load of Kahraman & Singh's frequency-response study; the forcing
@@ -294,42 +106,6 @@ modes = 1
     Model::from_toml_str(&text, "kahraman-singh.toml").unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Steady-state extremes of x over the recorded periods, and the period of the motion.
-#[derive(Debug, Clone, Copy)]
-struct Response {
-    min: f64,
-    max: f64,
-    /// The least k ≤ 4 with x(t + kT) = x(t) to 1e-6 over the record (T the forcing period),
-    /// `None` for irregular motion.
-    period: Option<usize>,
-}
-
-impl Response {
-    /// From x sampled `POINTS` times per forcing period.
-    fn of(x: &[f64]) -> Self {
-        let (min, max) = x.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-        let period = (1..=4).find(|k| {
-            let lag = k * POINTS;
-            (lag..x.len()).all(|i| (x[i] - x[i - lag]).abs() < 1e-6)
-        });
-        Response { min, max, period }
-    }
-    fn amplitude(&self) -> f64 {
-        0.5 * (self.max - self.min)
-    }
-    /// 0: no impact (always in contact), 1: single-sided impacts (contact lost, the back flank
-    /// never reached), 2: double-sided impacts (back-flank contact).
-    fn impacts(&self) -> u8 {
-        if self.min < -1.0 {
-            2
-        } else if self.min < 1.0 {
-            1
-        } else {
-            0
-        }
-    }
-}
-
 /// Forcing periods to settle at each frequency (ζ = 0.05: the free response decays by e^{−2πζ}
 /// = 0.73 per period near resonance, to 1e-20 in 150) and to record.
 const SETTLE: usize = 150;
@@ -341,13 +117,13 @@ fn reference_sweep(grid: &[f64], fa: f64) -> Vec<Response> {
     let (mut x, mut v) = (1.0 + FM, 0.0);
     grid.iter()
         .map(|&w| {
-            let osc = Oscillator { zeta: ZETA, fm: FM, fa, omega: w };
+            let osc = Oscillator { zeta: ZETA, fm: FM, fa, omega: w, phase: 0.0 };
             let period = 2.0 * PI / w;
             let n = (SETTLE + RECORD) * POINTS;
             let samples: Vec<f64> = (SETTLE * POINTS..=n).map(|i| i as f64 * period / POINTS as f64).collect();
             let (xs, end, _) = osc.run(x, v, (SETTLE + RECORD) as f64 * period, &samples);
             (x, v) = end;
-            Response::of(&xs)
+            Response::of(&xs, POINTS)
         })
         .collect()
 }
@@ -382,7 +158,7 @@ fn gearvib_sweep(grid: &[f64], fa: f64) -> Vec<Response> {
                 .iter()
                 .map(|gd| (gd + HALF_BACKLASH) / HALF_BACKLASH)
                 .collect();
-            Response::of(&xs)
+            Response::of(&xs, POINTS)
         })
         .collect()
 }
@@ -488,11 +264,11 @@ fn reference_solution_matches_the_linear_steady_state_in_permanent_contact() {
     // steady state must be the linear oscillator's F_a / √((1 − Ω²)² + (2ζΩ)²) about 1 + F_m.
     let fa = 0.02;
     for w in [0.3, 2.5] {
-        let osc = Oscillator { zeta: ZETA, fm: FM, fa, omega: w };
+        let osc = Oscillator { zeta: ZETA, fm: FM, fa, omega: w, phase: 0.0 };
         let period = 2.0 * PI / w;
         let samples: Vec<f64> = (0..=2000).map(|i| 200.0 * period + i as f64 * period / 2000.0).collect();
         let (xs, _, switches) = osc.run(1.0 + FM, 0.0, 201.0 * period, &samples);
-        let r = Response::of(&xs);
+        let r = Response::of(&xs, 2000);
         let exact = fa / ((1.0 - w * w).powi(2) + (2.0 * ZETA * w).powi(2)).sqrt();
         assert_eq!(switches, 0);
         // 2000 samples per period resolve the peak to (π/2000)²/2 ≈ 1.2e-6.
@@ -505,7 +281,7 @@ fn reference_solution_matches_the_linear_steady_state_in_permanent_contact() {
 fn reference_solution_conserves_energy_in_free_flight_and_impacts() {
     // Undamped and unforced the piecewise solution conserves ½v² + V(x), V = ½(|x| − 1)² outside
     // the gap, through many impacts on both flanks.
-    let osc = Oscillator { zeta: 0.0, fm: 0.0, fa: 0.0, omega: 0.7 };
+    let osc = Oscillator { zeta: 0.0, fm: 0.0, fa: 0.0, omega: 0.7, phase: 0.0 };
     let energy = |x: f64, v: f64| 0.5 * v * v + 0.5 * (x.abs() - 1.0).max(0.0).powi(2);
     let (x0, v0) = (0.0, 1.0);
     let (_, (x, v), switches) = osc.run(x0, v0, 1000.0, &[]);

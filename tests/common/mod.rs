@@ -6,6 +6,8 @@ use gearvib::modal::cache::ModeCache;
 use gearvib::model::Model;
 use std::path::Path;
 
+pub mod kahraman_singh;
+
 /// The shipped reference gearbox (examples/reference-gearbox.toml).
 pub fn reference_model() -> Model {
     Model::from_path(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap()
