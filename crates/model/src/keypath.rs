@@ -283,6 +283,7 @@ static TOP: Schema = Schema {
         ("bearing", Tables(&BEARING, Select::Name)),
         ("mesh", Tables(&MESH, Select::Name)),
         ("coupling", Tables(&COUPLING, Select::Name)),
+        ("excitation", Tables(&EXCITATION, Select::Name)),
         ("housing", Sub(&HOUSING)),
         ("operating", Sub(&OPERATING)),
         ("analysis", Sub(&ANALYSIS)),
@@ -447,6 +448,19 @@ static COUPLING: Schema = Schema {
         ("side", Text("a coupling side (\"drive\" or \"brake\")")),
         ("torsional_stiffness", Float),
         ("torsional_damping", Float),
+    ],
+    variants: None,
+};
+
+static EXCITATION: Schema = Schema {
+    fields: &[
+        ("name", NAME),
+        ("node", NODE_REF),
+        ("component", Text("a component (ux, uy, uz, rx, ry or rz)")),
+        ("amplitude", Float),
+        ("phase", Float),
+        ("frequency_hz", Float),
+        ("order", Float),
     ],
     variants: None,
 };
@@ -1200,6 +1214,7 @@ mod tests {
             ("MeshDef", &MESH, probe::<MeshDef>),
             ("TransmissionErrorDef", &TRANSMISSION_ERROR, probe::<TransmissionErrorDef>),
             ("CouplingDef", &COUPLING, probe::<CouplingDef>),
+            ("ExcitationDef", &EXCITATION, probe::<ExcitationDef>),
             ("HousingDef", &HOUSING, probe::<HousingDef>),
             ("GeneratedHousingDef", &GENERATED, probe::<GeneratedHousingDef>),
             ("ImportedHousingDef", &IMPORTED, probe::<ImportedHousingDef>),
