@@ -255,7 +255,7 @@ fn each_error_names_the_path_and_what_would_do() {
         (
             "meshes.G1.backlash",
             "`meshes.G1.backlash`: a model file has no table `meshes`; the tables with numeric keys are \
-             `material`, `shaft`, `body`, `spring`, `mass`, `bearing`, `mesh`, `coupling`, `housing`, \
+             `material`, `shaft`, `body`, `spring`, `mass`, `bearing`, `mesh`, `coupling`, `excitation`, `housing`, \
              `operating`, `analysis`",
         ),
         ("mesh.G3.backlash", "`mesh.G3.backlash`: `mesh` has no element `G3`; the elements are `G1`, `G2`"),
