@@ -416,10 +416,7 @@ fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, par
         panels.push(panel);
     }
     let mut figure = Figure::panels(
-        format!(
-            "Bifurcation diagram of the gearing deformation over {} (cf. the paper's Figs. 4–8)",
-            parameter.label(model)
-        ),
+        format!("GD bifurcation diagram over {} (cf. the paper's Figs. 4–8)", parameter.label(model)),
         parameter.axis_label(model),
         panels,
     );
