@@ -242,10 +242,10 @@ pub fn run(
                     };
                     match start {
                         Ok(start) => run_point(&g, &start, settings),
-                        Err(e) => failed_point(e.to_string()),
+                        Err(e) => PointResult::failed(e.to_string()),
                     }
                 }
-                Err(e) => failed_point(e),
+                Err(e) => PointResult::failed(e),
             };
             state = result.end.clone();
             sink(p, &result);
@@ -271,21 +271,6 @@ pub fn run(
             });
         }
     });
-}
-
-fn failed_point(error: String) -> PointResult {
-    PointResult {
-        error: Some(error),
-        meshes: Vec::new(),
-        bearing_min_loaded: Vec::new(),
-        transient_periods: 0,
-        settled: false,
-        steps: 0,
-        rhs_evaluations: 0,
-        rejected_steps: 0,
-        wall_seconds: 0.0,
-        end: None,
-    }
 }
 
 /// `[x; 0]`: a static displacement at rest.

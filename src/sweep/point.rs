@@ -73,6 +73,24 @@ pub struct PointResult {
     pub end: Option<ChainState>,
 }
 
+impl PointResult {
+    /// A point that did not integrate, with nothing computed (counters zero).
+    pub fn failed(error: String) -> Self {
+        PointResult {
+            error: Some(error),
+            meshes: Vec::new(),
+            bearing_min_loaded: Vec::new(),
+            transient_periods: 0,
+            settled: false,
+            steps: 0,
+            rhs_evaluations: 0,
+            rejected_steps: 0,
+            wall_seconds: 0.0,
+            end: None,
+        }
+    }
+}
+
 /// Runs one point of `gearbox` from `start`.
 pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings) -> PointResult {
     let clock = std::time::Instant::now();
@@ -101,16 +119,12 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
         sim
     };
     let failed = |sim: &Simulation, counters: [u64; 3], transient| PointResult {
-        error: Some(sim.failure_report(gearbox).unwrap_or_default()),
-        meshes: Vec::new(),
-        bearing_min_loaded: Vec::new(),
         transient_periods: transient,
-        settled: false,
         steps: counters[0],
         rhs_evaluations: counters[1],
         rejected_steps: counters[2],
         wall_seconds: clock.elapsed().as_secs_f64(),
-        end: None,
+        ..PointResult::failed(sim.failure_report(gearbox).unwrap_or_default())
     };
 
     let mut at = start.periods;
