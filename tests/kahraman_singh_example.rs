@@ -338,3 +338,106 @@ fn keeping_every_shaft_mode_moves_the_mesh_resonance_by_the_lateral_compliance()
     // 10 % of the shift covers it; the estimate then pins the effect to ±0.17 % of ω_n.
     assert!((shift - series).abs() < 0.1 * series.abs(), "shift {shift:e}, series estimate {series:e}");
 }
+
+/// The exact solution's extremes over each speed's record window, stepped like a sweep chain:
+/// `SETTLE + RECORD` forcing periods per speed from the previous end state, τ from 0 at each
+/// (a whole number of periods, so the forcing's phase continues). The extremes come from 4000
+/// samples per period of the closed-form pieces: a sampled extreme misses the true one by
+/// ≤ ½|x''|Δτ² ≤ ½·1.5·(2π/4000)² = 2e-6, far below the 1e-3 of the comparison.
+fn exact_chain(rpms: &[f64]) -> Vec<Response> {
+    const FINE: usize = 4000;
+    let (mut x, mut v) = (1.0 + FM, 0.0);
+    rpms.iter()
+        .map(|&rpm| {
+            let w = rpm / 1000.0;
+            let osc = Oscillator { zeta: ZETA, fm: FM, fa: FA, omega: w, phase: PI / 2.0 };
+            let period = 2.0 * PI / w;
+            let n = (SETTLE + RECORD) * FINE;
+            let samples: Vec<f64> = (SETTLE * FINE..=n).map(|i| i as f64 * period / FINE as f64).collect();
+            let (xs, end, _) = osc.run(x, v, (SETTLE + RECORD) as f64 * period, &samples);
+            (x, v) = end;
+            Response::of(&xs, FINE)
+        })
+        .collect()
+}
+
+/// Issue "Analysis I" §3: `gearvib sweep --param rpm --direction both` on the example, as a user
+/// runs it, against the exact piecewise solution of the oscillator: each direction is a
+/// warm-started chain from the static state at its first speed, exactly as `exact_chain` steps
+/// the closed form. The table must give the extremes (located, not sampled), the impact regime
+/// and period 1 at every speed, and the jumps and the hysteresis loop where the exact solution
+/// has them.
+#[test]
+fn the_sweep_command_shows_the_exact_jumps_hysteresis_and_impact_regions() {
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("kahraman-singh-sweep");
+    let _ = std::fs::remove_dir_all(&out);
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/kahraman-singh.toml");
+    let (settle, record) = (SETTLE.to_string(), RECORD.to_string());
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_gearvib"))
+        .args(["sweep", model.to_str().unwrap(), "--param", "rpm", "--from", "400", "--to", "1300", "--steps", "46"])
+        .args(["--direction", "both", "--transient", &settle, "--max-transient", &settle, "--record", &record])
+        .args(["--max-period", "10", "--rtol", "1e-10", "--atol", "1e-16", "--out", out.to_str().unwrap()])
+        .output()
+        .expect("run gearvib sweep");
+    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    let table = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let b = 20e-6;
+    let up: Vec<f64> = (0..=45).map(|i| 400.0 + 20.0 * i as f64).collect();
+    let down: Vec<f64> = up.iter().rev().copied().collect();
+    let mut sweeps = Vec::new();
+    for (direction, rpms) in [("up", &up), ("down", &down)] {
+        let exact = exact_chain(rpms);
+        let mine: Vec<&Vec<&str>> = rows.iter().filter(|r| r[col("direction")] == direction).collect();
+        assert_eq!(mine.len(), rpms.len(), "{direction}: one row per speed");
+        let mut worst: f64 = 0.0;
+        let mut responses = Vec::new();
+        for ((rpm, e), r) in rpms.iter().zip(&exact).zip(&mine) {
+            let value = |name: &str| r[col(name)].parse::<f64>().unwrap();
+            assert_eq!(value("param"), *rpm);
+            assert_eq!(r[col("ok")], "1", "{direction} {rpm} rpm failed: {}", r[col("error")]);
+            // x = (GD + b)/b, the scaling of docs/kahraman-singh.md.
+            let (min, max) = ((value("gd_min_G_m") + b) / b, (value("gd_max_G_m") + b) / b);
+            let regime = match r[col("regime_G")] {
+                "constant" => 0,
+                "interruption" => 1,
+                "inverse" => 2,
+                other => panic!("regime {other}"),
+            };
+            eprintln!(
+                "{direction} {rpm:6.0} rpm: exact [{:.5}, {:.5}] impacts {}   sweep [{min:.5}, {max:.5}] {} period {}",
+                e.min,
+                e.max,
+                e.impacts(),
+                r[col("regime_G")],
+                r[col("period_G")]
+            );
+            assert_eq!(e.period, Some(1), "{rpm} rpm: the exact response is period-1 here");
+            assert_eq!(r[col("period_G")], "1", "{direction} {rpm} rpm: period");
+            assert_eq!(regime, e.impacts(), "{direction} {rpm} rpm: impact regime");
+            worst = worst.max((e.min - min).abs()).max((e.max - max).abs());
+            responses.push(Response { min, max, period: Some(1) });
+        }
+        eprintln!("{direction}: largest difference of the extremes of x {worst:e}");
+        // As in the test above: the motor and brake springs' ε² term, amplified ≤ 1/(2ζ), stays
+        // below 7e-4; the located extrema add nothing measurable (the sampled reference < 2e-6).
+        assert!(worst < 1e-3, "{direction}: extremes differ by {worst:e}");
+        sweeps.push((jumps(&exact), jumps(&responses), responses));
+    }
+    let [(ju_exact, ju, up_r), (jd_exact, jd, down_r)] = [sweeps.remove(0), sweeps.remove(0)];
+    assert_eq!((ju_exact.len(), jd_exact.len()), (1, 1), "one jump each way: {ju_exact:?} {jd_exact:?}");
+    assert_eq!((ju, jd.clone()), (ju_exact.clone(), jd_exact), "jump speeds");
+    // Hysteresis: between the two jumps the sweeps are on different branches.
+    let (rpm_up, rpm_down) = (up[ju_exact[0]], down[jd[0]]);
+    assert!(rpm_up > rpm_down + 100.0, "hysteresis loop {rpm_down}–{rpm_up} rpm");
+    let n = up.len();
+    for i in (0..n).filter(|&i| up[i] > rpm_down && up[i] <= rpm_up) {
+        assert!(down_r[n - 1 - i].min < up_r[i].min - 0.3, "{} rpm: one branch", up[i]);
+    }
+    // The plot of the same run exists and is an image.
+    let png = std::fs::read(out.join("bifurcation.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}

@@ -51,10 +51,10 @@ pub struct SweepArgs {
     /// Excitation periods (mesh periods of the first mesh) integrated before each point's
     /// record window. The settling test then lengthens it, a record window at a time, while
     /// some mesh's Poincaré samples show no period, up to --max-transient.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = sweep::point::DEFAULT_TRANSIENT_PERIODS)]
     pub transient: u64,
     /// Excitation periods recorded at each point.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = sweep::point::DEFAULT_RECORD_PERIODS)]
     pub record: u64,
     /// Longest transient of the settling test, periods [default: 2 × --transient]; a point that
     /// still shows no period there is recorded as aperiodic with settled = 0.
@@ -62,11 +62,11 @@ pub struct SweepArgs {
     pub max_transient: Option<u64>,
     /// Largest period detected (distinct Poincaré points); longer cycles count as aperiodic
     /// (period 0). At most --record / 2.
-    #[arg(long, default_value_t = 32)]
+    #[arg(long, default_value_t = sweep::point::DEFAULT_MAX_PERIOD)]
     pub max_period: usize,
     /// Poincaré points closer than this, relative to the size of the motion (GD range plus
     /// backlash, and that times the mesh frequency for dGD/dt), are one point.
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = sweep::point::DEFAULT_PERIOD_TOLERANCE)]
     pub period_tolerance: f64,
     /// Split each direction into this many contiguous chains (each from its own static state)
     /// so that a single direction can use several cores.
@@ -369,7 +369,8 @@ fn clock(seconds: f64) -> String {
 
 /// The paper's bifurcation diagram: every GD maximum (grey) and minimum (black) versus the
 /// parameter, one panel per mesh, with GD = 0 and GD = −c; the down sweep in other colours
-/// where both directions ran; beneath, the mesh regime and the period of each point.
+/// and markers where both directions ran; beneath, the mesh regime and the period of each
+/// point, per direction.
 fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, parameter: &Parameter) -> Figure {
     let scale = parameter.axis_scale();
     let both = points.iter().any(|p| direction_of(p) == Direction::Down)
@@ -377,9 +378,16 @@ fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, par
     let mut panels = Vec::new();
     for (k, mesh) in model.meshes.iter().enumerate() {
         let mut panel = Panel::new(format!("GD {} [µm]", mesh.name)).with_legend(Legend::Outside);
-        for (direction, colours, tag) in [
-            (Direction::Up, (Color::LightGrey, Color::Black), if both { " (up)" } else { "" }),
-            (Direction::Down, (Color::Rgb(0xf4, 0xa5, 0x82), Color::Rgb(0xb2, 0x18, 0x2b)), " (down)"),
+        // Where both directions ran, up points are triangles pointing up and down points
+        // triangles pointing down, so that where the branches coincide both stay visible.
+        let (up_shape, down_shape, size) = if both {
+            (MarkerShape::TriangleUp, MarkerShape::TriangleDown, 2.0)
+        } else {
+            (MarkerShape::Circle, MarkerShape::Circle, 1.5)
+        };
+        for (direction, colours, tag, shape) in [
+            (Direction::Up, (Color::LightGrey, Color::Black), if both { " (up)" } else { "" }, up_shape),
+            (Direction::Down, (Color::Rgb(0xf4, 0xa5, 0x82), Color::Rgb(0xb2, 0x18, 0x2b)), " (down)", down_shape),
         ] {
             let mut xs = [Vec::new(), Vec::new()];
             let mut ys = [Vec::new(), Vec::new()];
@@ -397,15 +405,8 @@ fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, par
             let [x_max, x_min] = xs;
             let [y_max, y_min] = ys;
             panel = panel
-                .with_series(Series::markers(format!("maxima{tag}"), x_max, y_max, MarkerShape::Circle, 1.5, colours.0))
-                .with_series(Series::markers(
-                    format!("minima{tag}"),
-                    x_min,
-                    y_min,
-                    MarkerShape::Circle,
-                    1.5,
-                    colours.1,
-                ));
+                .with_series(Series::markers(format!("maxima{tag}"), x_max, y_max, shape, size, colours.0))
+                .with_series(Series::markers(format!("minima{tag}"), x_min, y_min, shape, size, colours.1));
         }
         let c = mesh.backlash * 1e6;
         panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue)).with_ref_line(RefLine::new(
@@ -420,50 +421,54 @@ fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, par
         parameter.axis_label(model),
         panels,
     );
-    // Beneath: per mesh its regime and its period, from the up sweep (or the only one).
-    let shown = if points.iter().any(|p| direction_of(p) == Direction::Up) { Direction::Up } else { Direction::Down };
-    let chain: Vec<&StoredPoint> = points.iter().filter(|p| direction_of(p) == shown && p.ok).collect();
-    let x: Vec<f64> = chain.iter().map(|p| p.value * scale).collect();
-    let tag = if both { " (up)" } else { "" };
+    // Beneath: per mesh its regime and then its period, for each direction that ran (the
+    // hysteresis shows as bands that differ between up and down).
+    let directions: Vec<Direction> =
+        [Direction::Up, Direction::Down].into_iter().filter(|d| points.iter().any(|p| direction_of(p) == *d)).collect();
     for (k, mesh) in model.meshes.iter().enumerate() {
-        let regime: Vec<Option<usize>> = chain
-            .iter()
-            .map(|p| {
-                p.meshes
-                    .get(k)
-                    .and_then(|m| ["constant", "interruption", "inverse"].iter().position(|r| *r == m.regime))
-            })
-            .collect();
-        figure = figure.with_band(
-            BandStrip::new(format!("mesh regime {}{tag}", mesh.name))
-                .with_category("constant mesh", Color::Rgb(166, 206, 227))
-                .with_category("interruption", Color::Rgb(253, 191, 111))
-                .with_category("inverse mesh", Color::Rgb(227, 26, 28))
-                .with_samples(&x, &regime),
-        );
-        let period: Vec<Option<usize>> = chain
-            .iter()
-            .map(|p| {
-                p.meshes.get(k).map(|m| match m.period {
-                    1 => 0,
-                    2 => 1,
-                    4 => 2,
-                    8 => 3,
-                    0 => 5,
-                    _ => 4,
-                })
-            })
-            .collect();
-        figure = figure.with_band(
-            BandStrip::new(format!("period {}{tag}", mesh.name))
-                .with_category("1", Color::Rgb(199, 233, 192))
-                .with_category("2", Color::Rgb(116, 196, 118))
-                .with_category("4", Color::Rgb(35, 139, 69))
-                .with_category("8", Color::Rgb(0, 68, 27))
-                .with_category("other", Color::Rgb(158, 154, 200))
-                .with_category("aperiodic", Color::Rgb(120, 120, 120))
-                .with_samples(&x, &period),
-        );
+        for quantity in ["mesh regime", "period"] {
+            for &direction in &directions {
+                let chain: Vec<&StoredPoint> = points.iter().filter(|p| direction_of(p) == direction && p.ok).collect();
+                let x: Vec<f64> = chain.iter().map(|p| p.value * scale).collect();
+                let tag = if both { format!(" ({})", direction.name()) } else { String::new() };
+                let band = BandStrip::new(format!("{quantity} {}{tag}", mesh.name));
+                figure = figure.with_band(if quantity == "mesh regime" {
+                    let regime: Vec<Option<usize>> = chain
+                        .iter()
+                        .map(|p| {
+                            p.meshes.get(k).and_then(|m| {
+                                ["constant", "interruption", "inverse"].iter().position(|r| *r == m.regime)
+                            })
+                        })
+                        .collect();
+                    band.with_category("constant mesh", Color::Rgb(166, 206, 227))
+                        .with_category("interruption", Color::Rgb(253, 191, 111))
+                        .with_category("inverse mesh", Color::Rgb(227, 26, 28))
+                        .with_samples(&x, &regime)
+                } else {
+                    let period: Vec<Option<usize>> = chain
+                        .iter()
+                        .map(|p| {
+                            p.meshes.get(k).map(|m| match m.period {
+                                1 => 0,
+                                2 => 1,
+                                4 => 2,
+                                8 => 3,
+                                0 => 5,
+                                _ => 4,
+                            })
+                        })
+                        .collect();
+                    band.with_category("1", Color::Rgb(199, 233, 192))
+                        .with_category("2", Color::Rgb(116, 196, 118))
+                        .with_category("4", Color::Rgb(35, 139, 69))
+                        .with_category("8", Color::Rgb(0, 68, 27))
+                        .with_category("other", Color::Rgb(158, 154, 200))
+                        .with_category("aperiodic", Color::Rgb(120, 120, 120))
+                        .with_samples(&x, &period)
+                });
+            }
+        }
     }
     figure
 }

@@ -718,9 +718,13 @@ impl Gearbox {
         // (whose residual is round-off of the internal forces, ~1e-13 N).
         let scale = self.static_load.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
         let (target, accept) = ((1e-13 * scale).max(1e-12), (1e-6 * scale).max(1e-9));
-        // First guess: K x = f_E with a little regularisation for rigid directions.
-        let k_max = (0..m).map(|i| self.stiffness[(i, i)].abs()).fold(0.0f64, f64::max).max(1.0);
-        let reg = Mat::from_fn(m, m, |i, j| self.stiffness[(i, j)] + if i == j { 1e-9 * k_max } else { 0.0 });
+        // First guess: K x = f_E with a little regularisation for rigid directions. K is the
+        // operator without the bearings' tangent stiffness, whatever the current linearisation:
+        // the residual is the same function either way, but a guess from a tangent K_B taken at
+        // another load (a load sweep's chain start) left Newton stuck at 10 N on the reference
+        // gearbox at Δφ = 0.001.
+        let k_max = (0..m).map(|i| self.base_stiffness[(i, i)].abs()).fold(0.0f64, f64::max).max(1.0);
+        let reg = Mat::from_fn(m, m, |i, j| self.base_stiffness[(i, j)] + if i == j { 1e-9 * k_max } else { 0.0 });
         let rhs = Mat::from_fn(m, 1, |i, _| self.static_load[i]);
         let mut x: Vec<f64> = {
             let lu = reg.partial_piv_lu();

@@ -17,6 +17,16 @@ pub struct ChainState {
     pub state: Vec<f64>,
 }
 
+/// The sweep's default lengths and period test, shared by the CLI and the benchmark so that
+/// "at the default transient and record lengths" means one thing. The transient is counted in
+/// mesh periods of the first mesh and lengthened by the settling test where the Poincaré
+/// samples show no period (up to twice the default); 64 recorded periods show a period of up
+/// to 32 twice.
+pub const DEFAULT_TRANSIENT_PERIODS: u64 = 100;
+pub const DEFAULT_RECORD_PERIODS: u64 = 64;
+pub const DEFAULT_MAX_PERIOD: usize = 32;
+pub const DEFAULT_PERIOD_TOLERANCE: f64 = 1e-4;
+
 /// How long and how accurately each point is integrated, and how its period is judged.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct PointSettings {
@@ -34,6 +44,22 @@ pub struct PointSettings {
     pub period_tolerance: f64,
     /// Largest period detected; longer cycles count as aperiodic.
     pub max_period: usize,
+}
+
+impl PointSettings {
+    /// The CLI's defaults (`--max-transient` = 2 × `--transient`) at the given tolerances.
+    pub fn defaults(rtol: f64, atol: f64) -> Self {
+        PointSettings {
+            transient_periods: DEFAULT_TRANSIENT_PERIODS,
+            record_periods: DEFAULT_RECORD_PERIODS,
+            max_transient_periods: 2 * DEFAULT_TRANSIENT_PERIODS,
+            rtol,
+            atol,
+            max_steps: None,
+            period_tolerance: DEFAULT_PERIOD_TOLERANCE,
+            max_period: DEFAULT_MAX_PERIOD,
+        }
+    }
 }
 
 /// What one point records per mesh.
