@@ -190,3 +190,47 @@ fn bad_sweep_requests_are_refused_before_any_work() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("another model or other settings"));
 }
+
+/// `damping:<mesh>` sweeps the ratio b/b_ref with b_ref from the mesh's `damping_reference`:
+/// the ratio 0.5 of b_ref = 300 N s/m must be the same point as the key sweep of
+/// `mesh.G.damping` at 150 N s/m (the paper's default b_ref = 1630 would give 815).
+#[test]
+fn a_damping_sweep_refers_to_the_models_damping_reference() {
+    let dir = scratch("sweep-damping-reference");
+    let text = std::fs::read_to_string(model_file(&dir)).unwrap();
+    assert!(text.contains("damping = 150.0\n"));
+    let path = dir.join("pair-bref.toml");
+    std::fs::write(&path, text.replace("damping = 150.0\n", "damping = 150.0\ndamping_reference = 300.0\n")).unwrap();
+    let model = path.to_str().unwrap();
+    let run = |name: &str, param: &str, value: &str| -> Vec<String> {
+        let out = dir.join(name);
+        let mut args = sweep_args(model, out.to_str().unwrap(), &[]);
+        for (key, v) in
+            [("--param", param), ("--from", value), ("--to", value), ("--steps", "1"), ("--direction", "up")]
+        {
+            let i = args.iter().position(|x| *x == key).unwrap();
+            args[i + 1] = v;
+        }
+        let o = gearvib(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let table = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        table.lines().nth(1).unwrap().split(',').map(str::to_string).collect()
+    };
+    let ratio = run("ratio", "damping:G", "0.5");
+    let key = run("key", "mesh.G.damping", "150");
+    // gd_max_G_m, gd_min_G_m (columns 4 and 5): the same motion. The two paths build the same
+    // damping matrix by different sums (an update of the condensed operator against a fresh
+    // condensation), so the digits agree to round-off amplified over the transient, not bit
+    // for bit (measured: identical); 1e-9 relative is far below the change from another b (1 % more
+    // damping moves gd_max by 5e-4 relative; the default b_ref, 815 N s/m, removes the impacts).
+    for c in [4, 5] {
+        let (a, b): (f64, f64) = (ratio[c].parse().unwrap(), key[c].parse().unwrap());
+        assert!((a - b).abs() <= 1e-9 * b.abs(), "column {c}: {a} vs {b}");
+    }
+    // A non-positive reference is refused where it is written.
+    let zero = std::fs::read_to_string(&path).unwrap().replace("damping_reference = 300.0", "damping_reference = 0.0");
+    std::fs::write(&path, zero).unwrap();
+    let o = gearvib(&["check", model]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("damping_reference"), "{err}");
+}

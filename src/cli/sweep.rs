@@ -75,9 +75,10 @@ pub struct SweepArgs {
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// b_ref of `damping:<mesh>`, N s/m (the paper's b₁^ref).
-    #[arg(long, default_value_t = sweep::PAPER_DAMPING_REFERENCE)]
-    pub damping_reference: f64,
+    /// b_ref of `damping:<mesh>`, N s/m [default: the mesh's `damping_reference` in the model,
+    /// else the paper's b₁^ref = 1.63e3].
+    #[arg(long)]
+    pub damping_reference: Option<f64>,
     /// Relative tolerance of the integrator [default: analysis.rtol].
     #[arg(long)]
     pub rtol: Option<f64>,
@@ -153,9 +154,16 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     if !(args.period_tolerance > 0.0 && args.period_tolerance < 1.0) {
         return Err(usage(format!("--period-tolerance must lie in (0, 1), got {}", args.period_tolerance)));
     }
-    if !(args.damping_reference.is_finite() && args.damping_reference > 0.0) {
-        return Err(usage(format!("--damping-reference must be positive, got {}", args.damping_reference)));
-    }
+    let damping_reference = match (args.damping_reference, &parameter) {
+        (Some(b), _) if !(b.is_finite() && b > 0.0) => {
+            return Err(usage(format!("--damping-reference must be positive, got {b}")));
+        }
+        (Some(b), _) => b,
+        (None, Parameter::Damping { mesh }) => {
+            model.meshes[*mesh].damping_reference.unwrap_or(sweep::PAPER_DAMPING_REFERENCE)
+        }
+        (None, _) => sweep::PAPER_DAMPING_REFERENCE,
+    };
     let rtol = args.rtol.unwrap_or(model.analysis.rtol);
     let atol = args.atol.unwrap_or(model.analysis.atol);
     if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
@@ -180,13 +188,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         max_period: args.max_period,
     };
     let label = parameter.label(&model);
-    let settings = Settings {
-        parameter: &label,
-        range: &range,
-        point: &point,
-        damping_reference: args.damping_reference,
-        sets: &args.sets,
-    };
+    let settings = Settings { parameter: &label, range: &range, point: &point, damping_reference, sets: &args.sets };
     let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;
     let request = Request::new(
         &model.to_toml_string(),
@@ -204,7 +206,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     // Condensed (and a key path checked) before the folder is touched.
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
     let gearboxes =
-        PointGearbox::new(&model, &parameter, options, args.damping_reference).map_err(|e| usage(e.to_string()))?;
+        PointGearbox::new(&model, &parameter, options, damping_reference).map_err(|e| usage(e.to_string()))?;
     let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
     let chains = range.plan();
     let total: usize = chains.iter().map(|c| c.len()).sum();
@@ -347,7 +349,7 @@ impl Progress {
                 self.total,
                 p.direction.name(),
                 p.step,
-                p.value,
+                readable(p.value),
                 what.join("; "),
                 r.wall_seconds,
                 clock(left)
@@ -360,6 +362,13 @@ impl Progress {
             eprintln!();
         }
     }
+}
+
+/// A parameter value for people: 12 significant digits, so that 0.001 + 15·0.003 reads 0.046
+/// and not 0.046000000000000006 (the table keeps every digit).
+fn readable(value: f64) -> String {
+    let text = format!("{value:.11e}");
+    text.parse::<f64>().map_or(text, |v| v.to_string())
 }
 
 fn clock(seconds: f64) -> String {
@@ -471,4 +480,19 @@ fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, par
         }
     }
     figure
+}
+
+#[cfg(test)]
+mod tests {
+    use super::readable;
+
+    #[test]
+    fn parameter_values_are_shown_without_round_off_noise() {
+        assert_eq!(readable(0.001 + 15.0 * 0.003), "0.046");
+        assert_eq!(readable(0.04000000000000001), "0.04");
+        assert_eq!(readable(2300.0), "2300");
+        assert_eq!(readable(1.63e3 * 0.123456789012345), "201.23456609");
+        assert_eq!(readable(-1e-12), "-0.000000000001");
+        assert_eq!(readable(1e300), (1e300f64).to_string());
+    }
 }

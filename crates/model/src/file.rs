@@ -552,6 +552,10 @@ pub struct MeshDef {
     /// Default always.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_mode: Option<DampingMode>,
+    /// b_ref in N s/m, > 0: the damping that a damping sweep's ratio b/b_ref refers to
+    /// (`--param damping:<mesh>`); default the paper's 1.63e3.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_reference: Option<Num>,
     /// Kinematic transmission error harmonics.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub transmission_error: Option<TransmissionErrorDef>,

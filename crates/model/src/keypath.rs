@@ -434,6 +434,7 @@ static MESH: Schema = Schema {
         ("stiffness_phase", Float),
         ("damping", Float),
         ("damping_mode", Text("a damping mode (\"always\" or \"contact\")")),
+        ("damping_reference", Float),
         ("transmission_error", Sub(&TRANSMISSION_ERROR)),
     ],
     variants: None,

@@ -434,6 +434,9 @@ pub struct Mesh {
     pub damping: f64,
     /// When the damping acts.
     pub damping_mode: DampingMode,
+    /// b_ref, N s/m: what a damping sweep's ratio b/b_ref refers to; `None` leaves it to the
+    /// sweep (the paper's 1.63e3 unless given there).
+    pub damping_reference: Option<f64>,
     /// TE harmonics: `(amplitude m, phase rad)` of harmonic k = 1, 2, ... (SPEC §5, eq. (10)).
     pub transmission_error: Vec<(f64, f64)>,
 }

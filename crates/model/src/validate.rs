@@ -1563,6 +1563,10 @@ impl Ctx<'_> {
             let stiffness_phase =
                 self.opt(&p, "stiffness_phase", &m.stiffness_phase, 0.0, Rule::Finite, "angle in rad");
             let damping = self.opt(&p, "damping", &m.damping, 0.0, Rule::NonNegative, "damping in N s/m");
+            let damping_reference = m
+                .damping_reference
+                .as_ref()
+                .map(|v| self.num(&k(&p, "damping_reference"), v, Rule::Positive, "damping in N s/m"));
             let transmission_error = match &m.transmission_error {
                 Some(te) => self.transmission_error(&k(&p, "transmission_error"), te),
                 None => Vec::new(),
@@ -1595,6 +1599,7 @@ impl Ctx<'_> {
                 stiffness_phase,
                 damping,
                 damping_mode: m.damping_mode.unwrap_or_default(),
+                damping_reference,
                 transmission_error,
             });
         }
