@@ -212,8 +212,18 @@ fn keyed_model(model: &Model, path: &str, value: Option<f64>) -> Result<Model, S
     }
     let Some(value) = value else { return Ok(model.clone()) };
     let text = crate::model::keypath::set_number(&text, path, value).map_err(|e| SweepError::Model(e.to_string()))?;
-    Model::from_toml_str(&text, &format!("<model with {path} = {value}>"))
-        .map_err(|e| SweepError::Model(format!("{path} = {value}: {e}")))
+    let mut keyed = Model::from_toml_str(&text, &format!("<model with {path} = {value}>"))
+        .map_err(|e| SweepError::Model(format!("{path} = {value}: {e}")))?;
+    // The text holds an imported housing's file names as written, relative to the model file,
+    // which this text no longer has; the loaded model resolved them already, and no numeric key
+    // changes them.
+    use crate::model::HousingSource::Imported;
+    if let (Some(h), Some(original)) = (keyed.housing.as_mut(), model.housing.as_ref()) {
+        if let (Imported(files), Imported(resolved)) = (&mut h.source, &original.source) {
+            files.clone_from(resolved);
+        }
+    }
+    Ok(keyed)
 }
 
 /// Runs `chains` on up to `threads` threads. `resume(chain)` gives the chain's finished
@@ -278,4 +288,29 @@ pub fn at_rest(x: &[f64]) -> Vec<f64> {
     let mut y = vec![0.0; 2 * x.len()];
     y[..x.len()].copy_from_slice(x);
     y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::keyed_model;
+    use crate::model::{HousingSource, Model};
+    use std::path::Path;
+
+    /// A key sweep re-validates the model from its text, which has lost the file's directory:
+    /// an imported housing's relative file names must still point next to the model file.
+    #[test]
+    fn a_keyed_model_keeps_the_imported_housing_files_of_the_original() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(root.join("examples/kahraman-singh.toml")).unwrap()
+            + "\n[housing]\nimported = { mass = \"m.mtx\", stiffness = \"k.mtx\", nodes = \"nodes.csv\" }\n";
+        let model = Model::from_toml_str_at(&text, Path::new("/data/drive/model.toml")).unwrap();
+        let keyed = keyed_model(&model, "mesh.G.backlash", Some(3e-5)).unwrap();
+        assert_eq!(keyed.meshes[0].backlash, 3e-5);
+        let Some(HousingSource::Imported(files)) = keyed.housing.as_ref().map(|h| &h.source) else {
+            panic!("no imported housing")
+        };
+        assert_eq!(files.mass, Path::new("/data/drive/m.mtx"));
+        assert_eq!(files.stiffness, Path::new("/data/drive/k.mtx"));
+        assert_eq!(files.nodes, Path::new("/data/drive/nodes.csv"));
+    }
 }
