@@ -74,10 +74,7 @@ impl GearboxSystem<'_> {
     /// Rolling elements of bearing `b` in contact (deflection > 0) in state y at t.
     pub fn loaded_elements(&mut self, b: usize, t: f64, y: &[f64]) -> usize {
         let m = self.gearbox.size();
-        let bearing = &self.gearbox.bearings[b];
-        let n = bearing.bearing.element_count();
-        bearing.bearing.deflections(t, &bearing.relative_displacement(&y[..m]), &mut self.deflections[..n]);
-        self.deflections[..n].iter().filter(|&&d| d > 0.0).count()
+        self.gearbox.bearings[b].loaded_elements(t, &y[..m], &mut self.deflections)
     }
 
     /// What switching function `index` is, in the gearbox's terms.
@@ -529,10 +526,8 @@ impl<'a> Recorder<'a> {
         }
         let x = &y[..self.m];
         for (b, count) in self.gearbox.bearings.iter().zip(&mut self.loaded_at_start) {
-            let n = b.bearing.element_count();
-            self.deflections.resize(n, 0.0);
-            b.bearing.deflections(t, &b.relative_displacement(x), &mut self.deflections[..n]);
-            *count = Some(self.deflections[..n].iter().filter(|&&d| d > 0.0).count());
+            self.deflections.resize(self.deflections.len().max(b.bearing.element_count()), 0.0);
+            *count = Some(b.loaded_elements(t, x, &mut self.deflections));
         }
     }
 

@@ -173,6 +173,14 @@ impl BearingCoupling {
         [ui[0] - uo[0], ui[1] - uo[1], ui[2] - uo[2]]
     }
 
+    /// Rolling elements in contact (deflection > 0) at displacement x and time t; `scratch`
+    /// holds at least one value per element (no allocation here).
+    pub fn loaded_elements(&self, t: f64, x: &[f64], scratch: &mut [f64]) -> usize {
+        let n = self.bearing.element_count();
+        self.bearing.deflections(t, &self.relative_displacement(x), &mut scratch[..n]);
+        scratch[..n].iter().filter(|&&d| d > 0.0).count()
+    }
+
     /// The full law on the inner race: Hertz contact of every element plus the damping
     /// B_B Δ̇ (eq. 4), N.
     pub fn force(&self, t: f64, x: &[f64], v: &[f64]) -> [f64; 3] {

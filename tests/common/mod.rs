@@ -22,11 +22,7 @@ pub fn reference_gearbox() -> (Gearbox, StaticState) {
 }
 
 /// `[x; 0]`: a state at rest at the displacement x.
-pub fn at_rest(x: &[f64]) -> Vec<f64> {
-    let mut y = vec![0.0; 2 * x.len()];
-    y[..x.len()].copy_from_slice(x);
-    y
-}
+pub use gearvib::sweep::at_rest;
 
 /// TOML of a model's head and a 1:2 spur pair on short shafts: `name`, steel, the shaft
 /// `pinion-shaft` with gear `pinion` (z₁ teeth, polar inertia j₁) and `wheel-shaft` with gear
