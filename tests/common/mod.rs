@@ -22,6 +22,7 @@ pub fn reference_gearbox() -> (Gearbox, StaticState) {
 }
 
 /// `[x; 0]`: a state at rest at the displacement x.
+#[allow(unused_imports)] // not every test binary that shares this module uses it
 pub use gearvib::sweep::at_rest;
 
 /// TOML of a model's head and a 1:2 spur pair on short shafts: `name`, steel, the shaft
