@@ -11,10 +11,13 @@ ix = json.load(open(f"{d}/index.json"))
 K = np.load(f"{d}/stiffness.npy"); f = np.load(f"{d}/static_load.npy"); x = np.load(f"{d}/static_state.npy")
 r = f - K @ x
 for m in ix["meshes"]:
-    c = np.load(f"{d}/{m['row']}"); dd = c @ x; gd = dd  # TE(0)=0 for phase 0
+    # The static residual has no transmission error (gearvib's static state, eq. 16).
+    c = np.load(f"{d}/{m['row']}"); dd = c @ x; gd = dd
+    cb = np.load(f"{d}/{m['back_row']}"); gdb = cb @ x
     k = m["mean_stiffness"]; cl = m["backlash"]
-    F = k*gd if gd > 0 else (k*(gd+cl) if gd <= -cl else 0.0)
-    r -= c * (F - k*dd)
+    F = k*gd if gd > 0 else 0.0
+    Fb = k*(gdb - cl) if gdb > cl else 0.0
+    r -= c * (F - k*dd) + cb * Fb
 for b in ix["bearings"]:
     Ri = np.load(f"{d}/{b['inner_rows']}"); Ro = np.load(f"{d}/{b['outer_rows']}") if b["outer_rows"] else 0*Ri
     D = Ri @ x - Ro @ x

@@ -51,6 +51,15 @@ class CondensedGearbox:
         self.x0 = ld("static_state.npy")
         self.meshes = ix["meshes"]
         self.C = np.array([ld(me["row"]) for me in self.meshes]).reshape(-1, m)
+        # Back flanks (SPEC §5): their own row c_b; exports from before it had the torsional
+        # back law only, c_b = −c.
+        self.Cb = np.array([ld(me["back_row"]) if "back_row" in me else -ld(me["row"])
+                            for me in self.meshes]).reshape(-1, m)
+        # External harmonic excitations: row · A cos(ω t + φ).
+        ex = ix.get("excitations", [])
+        self.E = np.array([ld(e["row"]) * e["amplitude"] for e in ex]).reshape(-1, m)
+        self.ex_w = np.array([TWO_PI * e["frequency_hz"] for e in ex])
+        self.ex_phase = np.array([e["phase"] for e in ex])
         self.kbar = np.array([me["mean_stiffness"] for me in self.meshes])
         self.b = np.array([me["damping"] for me in self.meshes])
         self.backlash = np.array([me["backlash"] for me in self.meshes])
@@ -115,20 +124,26 @@ class CondensedGearbox:
         te, te_rate = self.te(t)
         return d, dd, d - te, dd - te_rate
 
-    def mesh_force(self, t, gd, rate):
-        """Normal force of the backlash law, regime from GD (no branch held)."""
+    def mesh_forces(self, t, gd, rate, gdb, rateb):
+        """Front and back normal forces of the backlash law (SPEC §5), contacts from GD and
+        GD_b (no branch held): front while GD > 0, back while GD_b > c."""
         k, c = self.stiffness(t), self.backlash
-        damp = self.b * rate
-        return np.where(gd > 0.0, k * gd + damp,
-                        np.where(gd > -c, np.where(self.always, damp, 0.0), k * (gd + c) + damp))
+        front, back = gd > 0.0, gdb > c
+        f = np.where(front, k * gd + self.b * rate, np.where(~back & self.always, self.b * rate, 0.0))
+        fb = np.where(back, k * (gdb - c) + self.b * rateb, 0.0)
+        return f, fb
 
     def rhs(self, t, y):
         m = self.m
         x, v = y[:m], y[m:]
         acc = self.f - self.K @ x - self.D @ v
+        if len(self.E):
+            acc += self.E.T @ np.cos(self.ex_w * t + self.ex_phase)
         if len(self.meshes):
-            d, dd, gd, rate = self.gd(t, x, v)
-            acc += self.C.T @ (self.kbar * d + self.b * dd - self.mesh_force(t, gd, rate))
+            d, dd = self.C @ x, self.C @ v
+            te, te_rate = self.te(t)
+            f, fb = self.mesh_forces(t, d - te, dd - te_rate, self.Cb @ x + te, self.Cb @ v + te_rate)
+            acc += self.C.T @ (self.kbar * d + self.b * dd - f) - self.Cb.T @ fb
         if self.nb:
             e = self.el
             delta = (self.R @ x).reshape(self.nb, 3)

@@ -23,6 +23,9 @@ struct MeshIndex {
     name: String,
     /// File with the row c (d = c·x), length m.
     row: String,
+    /// File with the back-flank row c_b (d_b = c_b·x, SPEC §5): the back contact closes at
+    /// GD_b = d_b + Δ_TE = c and pushes along c_b; in pure torsion c_b = −c.
+    back_row: String,
     mean_stiffness: f64,
     single_pair_stiffness: f64,
     contact_ratio: f64,
@@ -54,6 +57,18 @@ struct BearingIndex {
     initial_angle: f64,
 }
 
+/// An `[[excitation]]`: the generalised force `row · A cos(ω t + φ)`.
+#[derive(Debug, Serialize)]
+struct ExcitationIndex {
+    name: String,
+    /// File with the load direction Vᵀ e_c, length m.
+    row: String,
+    amplitude: f64,
+    phase: f64,
+    /// ω/2π at the exported driving speed, Hz.
+    frequency_hz: f64,
+}
+
 #[derive(Debug, Serialize)]
 struct Index {
     command: &'static str,
@@ -67,6 +82,7 @@ struct Index {
     blocks: Vec<(String, usize, usize, f64)>,
     meshes: Vec<MeshIndex>,
     bearings: Vec<BearingIndex>,
+    excitations: Vec<ExcitationIndex>,
 }
 
 fn write_matrix(
@@ -130,18 +146,25 @@ pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
     write_npy_vector(dir.join("static_state.npy"), &state.x)?;
     files.push(("Vᵀ f_E, the couplings' static torques", "static_load.npy".into()));
     files.push(("x of the static state (16)", "static_state.npy".into()));
+    let write_row = |row: &gearvib::condensed::CouplingRow, file: String| -> Result<String, CliError> {
+        let mut dense = vec![0.0; m];
+        for (o, c) in &row.pieces {
+            for (d, v) in dense[*o..*o + c.len()].iter_mut().zip(c) {
+                *d += v;
+            }
+        }
+        write_npy_vector(dir.join(&file), &dense)?;
+        Ok(file)
+    };
     let mut meshes = Vec::new();
     for mc in &g.meshes {
-        let mut row = vec![0.0; m];
-        for (o, c) in &mc.row.pieces {
-            row[*o..*o + c.len()].copy_from_slice(c);
-        }
-        let file = format!("mesh_{}_row.npy", mc.name);
-        write_npy_vector(dir.join(&file), &row)?;
+        let file = write_row(&mc.row, format!("mesh_{}_row.npy", mc.name))?;
+        let back_row = write_row(&mc.back_row, format!("mesh_{}_back_row.npy", mc.name))?;
         let s = mc.mesh.stiffness();
         meshes.push(MeshIndex {
             name: mc.name.clone(),
             row: file,
+            back_row,
             mean_stiffness: s.mean_stiffness(),
             single_pair_stiffness: s.single_pair_stiffness(),
             contact_ratio: mc.mesh.geometry().total_contact_ratio(),
@@ -188,11 +211,25 @@ pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
             initial_angle: d.initial_angle,
         });
     }
+    let excitations = g
+        .excitations
+        .iter()
+        .enumerate()
+        .map(|(i, e)| {
+            Ok(ExcitationIndex {
+                name: e.name.clone(),
+                row: write_row(&e.row, format!("excitation_{i}_row.npy"))?,
+                amplitude: e.amplitude,
+                phase: e.phase,
+                frequency_hz: e.frequency_hz(),
+            })
+        })
+        .collect::<Result<Vec<_>, CliError>>()?;
     let index = Index {
         command: "condense",
         gearvib_version: env!("CARGO_PKG_VERSION"),
         model: model.name.clone(),
-        equation: "ẍ = f_E − K x − (D + ω₀ G) ẋ − Σ_meshes c (F_z(GD, ĠD) − k̄ d − b ḋ) + Σ_bearings R_inᵀ r − R_outᵀ r, d = c·x, r = F_Hertz(Δ) + K_B Δ, Δ = R_in x − R_out x",
+        equation: "ẍ = f_E + Σ_excitations e A cos(ω t + φ) − K x − (D + ω₀ G) ẋ − Σ_meshes [c (F_front − k̄ d − b ḋ) + c_b F_back] + Σ_bearings R_inᵀ r − R_outᵀ r, d = c·x, GD = d − Δ_TE, GD_b = c_b·x + Δ_TE, F_front = k GD + b ĠD if GD > 0 (b ĠD in the gap with damping_mode always), F_back = k (GD_b − c) + b ĠD_b if GD_b > c, r = F_Hertz(Δ) + K_B Δ, Δ = R_in x − R_out x",
         size: m,
         driving_speed_rad_s: g.omega0,
         static_residual: state.residual,
@@ -200,6 +237,7 @@ pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
         blocks: g.linear.blocks.iter().map(|b| (b.name.clone(), b.offset, b.count(), b.highest_frequency_hz())).collect(),
         meshes,
         bearings,
+        excitations,
     };
     let path = dir.join("index.json");
     gearvib_output::write_json(&path, &index)?;
