@@ -83,6 +83,20 @@ impl CampbellDiagram {
 /// the eigenvalue round-off relative to the lowest modes drops from ε·λ_max/λ₁ to
 /// ε·√(λ_max/λ₁): the difference between 3 and 11 correct digits for shafts with light,
 /// stiff elements.
+///
+/// Rigid-body modes are deflated, not filtered. Their number comes from the undamped modal
+/// basis (|λ| ≈ ε·λ₁ after the shift-inverted solve, ten orders of magnitude apart from
+/// the elastic ones, see [`super::eigen`]). A rigid mode j has λ_j = 0, so unless a circulatory
+/// stiffness acts on it the column of its displacement `z₁ⱼ` in A is zero: A is block
+/// triangular with a 1×1 zero block, one exact root 0, and the displacement is removed from the
+/// state (and recovered in mode shapes from `ẋⱼ = z₂ⱼ` as `xⱼ = z₂ⱼ/λ`). If in addition neither
+/// damping nor the gyroscopic matrix acts on the rigid mode (axial translation and torsion of a
+/// rotor on lateral bearings), its velocity is decoupled too and gives a second exact root 0;
+/// it is removed as well. Left in, the two zeros form a Jordan block whose computed roots
+/// scatter as √(ε‖A‖·ω₁) — 1e-4 rad/s for ordinary shafts — and came out as a spurious "mode"
+/// at 0.00003–0.0001 Hz that no cut-off relative to ω₁ could separate reliably from the
+/// physics. Whatever rigid velocities remain coupled (rigid damping, the nutation of a
+/// free rotor's tilts) give genuine roots.
 pub fn campbell_diagram(
     subsystem: &Subsystem,
     speeds_rpm: &[f64],
@@ -93,27 +107,51 @@ pub fn campbell_diagram(
     let label = &subsystem.name;
     let eig = generalized_symmetric_eigen(subsystem.stiffness.as_ref(), subsystem.mass.as_ref(), label)?;
     let v = &eig.vectors;
-    let lambda: Vec<f64> = eig.eigenvalues.iter().map(|l| l.max(0.0)).collect();
-    let lowest_elastic = lambda.get(eig.rigid_body_count).copied().unwrap_or(1.0).max(f64::MIN_POSITIVE);
-    // Any positive scale works for rigid-body modes (their Λ is zero); use the lowest elastic one.
-    let scale: Vec<f64> =
-        (0..n).map(|i| if i < eig.rigid_body_count { lowest_elastic.sqrt() } else { lambda[i].sqrt() }).collect();
+    let rigid = eig.rigid_body_count;
+    // Rigid-body eigenvalues are round-off around zero: they are zero.
+    let lambda: Vec<f64> =
+        eig.eigenvalues.iter().enumerate().map(|(i, l)| if i < rigid { 0.0 } else { l.max(0.0) }).collect();
+    let lowest_elastic = lambda.get(rigid).copied().unwrap_or(1.0).max(f64::MIN_POSITIVE);
+    // Any positive scale works for rigid-body modes that are kept (their Λ is zero); use the
+    // lowest elastic one.
+    let scale: Vec<f64> = (0..n).map(|i| if i < rigid { lowest_elastic.sqrt() } else { lambda[i].sqrt() }).collect();
 
     let modal_damping = v.transpose() * &subsystem.damping * v;
     let modal_gyroscopic = v.transpose() * &subsystem.gyroscopic * v;
-    let mut modal_stiffness = Mat::<f64>::zeros(n, n);
-    if let Some(c) = &subsystem.circulatory {
-        modal_stiffness = v.transpose() * c * v;
-    }
+    let modal_circulatory = subsystem.circulatory.as_ref().map(|c| v.transpose() * c * v);
+    let mut modal_stiffness = modal_circulatory.clone().unwrap_or_else(|| Mat::<f64>::zeros(n, n));
     for i in 0..n {
         modal_stiffness[(i, i)] += lambda[i];
     }
     let mut base_damping = modal_damping;
     if let Some(ratios) = subsystem.modal_damping_ratios.as_ref().filter(|r| !r.is_empty()) {
-        for i in eig.rigid_body_count..n {
-            let zeta = ratios[(i - eig.rigid_body_count).min(ratios.len() - 1)];
+        for i in rigid..n {
+            let zeta = ratios[(i - rigid).min(ratios.len() - 1)];
             base_damping[(i, i)] += 2.0 * zeta * lambda[i].sqrt();
         }
+    }
+
+    // Which rigid modes act on nothing. A matrix that does not act on a rigid mode still shows
+    // round-off in its column, ε times the products summed (≲ 1e-13 of its largest entry for
+    // the sizes met here); 1e-10 of the largest entry is a thousand times above that and, for
+    // a genuine action, far below anything that would move a root by a measurable amount.
+    let negligible_column = |a: &Mat<f64>, j: usize| {
+        let tolerance = 1e-10 * a.norm_max();
+        (0..n).all(|r| a[(r, j)].abs() <= tolerance && a[(j, r)].abs() <= tolerance)
+    };
+    let displacement_free: Vec<bool> =
+        (0..n).map(|j| j < rigid && modal_circulatory.as_ref().is_none_or(|c| negligible_column(c, j))).collect();
+    let velocity_free: Vec<bool> = (0..n)
+        .map(|j| displacement_free[j] && negligible_column(&base_damping, j) && negligible_column(&modal_gyroscopic, j))
+        .collect();
+    // State layout after deflation: kept displacements, then kept velocities.
+    let disp: Vec<usize> = (0..n).filter(|&j| !displacement_free[j]).collect();
+    let vel: Vec<usize> = (0..n).filter(|&j| !velocity_free[j]).collect();
+    let (nd, size) = (disp.len(), disp.len() + vel.len());
+    // Position of mode j's velocity in the reduced state (every kept displacement has one).
+    let mut vel_pos = vec![usize::MAX; n];
+    for (p, &j) in vel.iter().enumerate() {
+        vel_pos[j] = nd + p;
     }
 
     let rotor_sense = (spin * subsystem.speed_ratio).signum();
@@ -126,34 +164,56 @@ pub fn campbell_diagram(
     let mut all = Vec::with_capacity(speeds_rpm.len());
     for &rpm in speeds_rpm {
         let omega0 = spin * rpm * 2.0 * PI / 60.0;
-        let mut a = Mat::<f64>::zeros(2 * n, 2 * n);
-        for i in 0..n {
-            a[(i, n + i)] = scale[i];
-            for j in 0..n {
-                a[(n + i, j)] = -modal_stiffness[(i, j)] / scale[j];
-                a[(n + i, n + j)] = -(base_damping[(i, j)] + omega0 * modal_gyroscopic[(i, j)]);
+        let mut a = Mat::<f64>::zeros(size, size);
+        for (p, &i) in disp.iter().enumerate() {
+            a[(p, vel_pos[i])] = scale[i];
+        }
+        for (p, &i) in vel.iter().enumerate() {
+            for (q, &j) in disp.iter().enumerate() {
+                a[(nd + p, q)] = -modal_stiffness[(i, j)] / scale[j];
+            }
+            for (q, &j) in vel.iter().enumerate() {
+                a[(nd + p, nd + q)] = -(base_damping[(i, j)] + omega0 * modal_gyroscopic[(i, j)]);
             }
         }
+        // Roots that are real in exact arithmetic (overdamped modes, the zero of a rigid mode
+        // with damping) come out of the real Schur form exactly real, unless two coincide; then
+        // they may split into a complex pair, to first order in round-off: |Im| ≲ ε‖A‖ times the
+        // conditioning of the pair. 1e3·ε·‖A‖_F (about 1e-7–1e-5 rad/s for shafts) keeps every
+        // physical frequency (the lowest elastic one is ten orders of magnitude higher).
+        let round_off = 1e3 * f64::EPSILON * a.norm_l2();
         let evd = a.eigen().map_err(|_| EigenError::NoConvergence(label.clone()))?;
         let s = evd.S().column_vector();
         let u = evd.U();
         let mut modes: Vec<(f64, DampedMode)> = Vec::new();
         let mut physical = vec![c64::new(0.0, 0.0); n];
-        for k in 0..2 * n {
+        let mut modal = vec![c64::new(0.0, 0.0); n];
+        for k in 0..size {
             let root: c64 = s[k];
-            // One member of each complex pair; real (overdamped or rigid) roots carry no
-            // frequency. Undamped rigid-body modes form Jordan blocks (a double root at 0), whose
-            // computed roots scatter by √ε·√λ₁ ≈ 1e-8·√λ₁; anything below 1e-6·√λ₁ is one of them.
-            if root.im <= 1e-6 * lowest_elastic.sqrt() {
+            // One member of each complex pair; real roots carry no frequency.
+            if root.im <= round_off {
                 continue;
             }
-            // Back to physical coordinates: q = V S⁻¹ z₁.
-            for (r, p) in physical.iter_mut().enumerate() {
-                let mut acc = c64::new(0.0, 0.0);
-                for j in 0..n {
-                    acc += u[(j, k)] * (v[(r, j)] / scale[j]);
+            // Back to physical coordinates: x_j = z₁ⱼ/s_j, or z₂ⱼ/λ for a deflated rigid
+            // displacement (ẋⱼ = z₂ⱼ), zero for a decoupled rigid mode; q = V x.
+            for (j, x) in modal.iter_mut().enumerate() {
+                *x = c64::new(0.0, 0.0);
+                if !displacement_free[j] {
+                    continue;
                 }
-                *p = acc;
+                if !velocity_free[j] {
+                    *x = u[(vel_pos[j], k)] / root;
+                }
+            }
+            for (p, &j) in disp.iter().enumerate() {
+                modal[j] = u[(p, k)] / scale[j];
+            }
+            for (r, q) in physical.iter_mut().enumerate() {
+                let mut acc = c64::new(0.0, 0.0);
+                for (j, x) in modal.iter().enumerate() {
+                    acc += *x * v[(r, j)];
+                }
+                *q = acc;
             }
             let whirl = whirl_of(|i| physical[i], &lateral_pairs, &tilt_pairs, n, rotor_sense);
             let mode =
@@ -198,5 +258,36 @@ fn whirl_of(shape: impl Fn(usize) -> c64, lateral: &[DofPair], tilt: &[DofPair],
         Whirl::Forward
     } else {
         Whirl::Backward
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::subsystem::disc::DiscInertia;
+    use crate::subsystem::SubsystemBuilder;
+
+    /// A free rigid disc: all six modes are rigid, so every displacement is deflated. The tilt
+    /// velocities stay coupled through the gyroscopic matrix and give the nutation root
+    /// λ = ±iΩ I_p/I_d (forward), exactly; the axial velocity, coupled only by a damper to the
+    /// ground, gives the real root −c/m (no frequency); lateral translation and torsion act on
+    /// nothing and are removed. At standstill nothing oscillates.
+    #[test]
+    fn rigid_modes_that_stay_coupled_keep_their_genuine_roots() {
+        let disc = DiscInertia { mass: 20.0, polar_inertia: 0.4, diametral_inertia: 0.25 };
+        let mut b = SubsystemBuilder::shaft("disc", [0.0, 0.0], &[0.0], 1.0);
+        b.add_disc(0, &disc);
+        b.add_ground_spring(0, [0.0; 6], [0.0, 0.0, 50.0, 0.0, 0.0, 0.0]);
+        let s = b.build();
+        let diagram = campbell_diagram(&s, &[0.0, 3000.0], 1.0, 6).unwrap();
+        assert!(diagram.modes[0].is_empty(), "{:?}", diagram.modes[0]);
+        let omega = 3000.0 * 2.0 * PI / 60.0;
+        let nutation_hz = omega * disc.polar_inertia / disc.diametral_inertia / (2.0 * PI);
+        let modes = &diagram.modes[1];
+        assert_eq!(modes.len(), 1, "{modes:?}");
+        // A 4×4 eigenproblem with entries of order Ω I_p/I_d: round-off 1e-15 relative.
+        assert!((modes[0].frequency_hz - nutation_hz).abs() < 1e-12 * nutation_hz, "{modes:?} vs {nutation_hz}");
+        assert!(modes[0].log_decrement.abs() < 1e-12);
+        assert_eq!(modes[0].whirl, Whirl::Forward);
     }
 }
