@@ -220,3 +220,43 @@ fn the_unloaded_drive_has_a_static_state() {
     let g1 = &gearbox.meshes[0];
     assert!(g1.row.value(&state.x).abs() < 1e-9, "G1 deformation {:e} m", g1.row.value(&state.x));
 }
+
+/// The cage speed follows both races (ω_c = ½[ω_i(1 − γ) + ω_o(1 + γ)], γ = D cos α/d_m): on
+/// a loaded 20/40 pair, an intershaft bearing with its inner race on the pinion shaft and its
+/// outer race on the wheel shaft (turning at −ω₀/2; the bearing's place is immaterial here,
+/// only the race speeds are checked) and one from the wheel shaft to the ground (ω_o = 0), at
+/// the model's speed and after `set_driving_speed`. A few products of numbers of order 100:
+/// 1e-12 relative is round-off.
+#[test]
+fn cage_speeds_follow_the_speeds_of_both_races() {
+    let pair = common::gear_pair("intershaft", 20.0, 0.003, 2e-3, 16e-3, 1e9);
+    let rolling = |name: &str, inner: &str, outer: &str| {
+        format!(
+            "[[bearing]]\nname = \"{name}\"\ninner = \"{inner}\"\nouter = \"{outer}\"\nkind = \"rolling\"\n\
+             elements = 12\nelement = \"ball\"\ncontact_stiffness = 1e9\nclearance = 5e-6\ncontact_angle = 0.25\n\
+             pitch_diameter = 0.05\nelement_diameter = 0.008\ndamping_factor = 1e-5\n"
+        )
+    };
+    let text = format!(
+        "{pair}\n{}\n{}\n[[mesh]]\nname = \"G\"\ndriving = \"pinion\"\ndriven = \"wheel\"\nbacklash = 20e-6\n\
+         mean_stiffness = 2e8\ndamping = 500.0\n[[coupling]]\nname = \"motor\"\nnode = \"pinion-shaft:0\"\n\
+         side = \"drive\"\ntorsional_stiffness = 800.0\n[[coupling]]\nname = \"brake\"\nnode = \"wheel-shaft:0\"\n\
+         side = \"brake\"\ntorsional_stiffness = 1600.0\n[operating]\nspeed_rpm = 1500.0\nload_twist = 0.02\n",
+        rolling("intershaft", "pinion-shaft:1", "wheel-shaft:1"),
+        rolling("wheel-to-ground", "wheel-shaft:1", "ground"),
+    );
+    let model = gearvib::model::Model::from_toml_str(&text, "intershaft.toml").unwrap_or_else(|e| panic!("{e}"));
+    let options = gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: None };
+    let (mut gearbox, _) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    let gamma = 0.008 * 0.25f64.cos() / 0.05;
+    let cage = |wi: f64, wo: f64| 0.5 * (wi * (1.0 - gamma) + wo * (1.0 + gamma));
+    for omega0 in [model.operating.driving_speed(), 2.0 * model.operating.driving_speed()] {
+        gearbox.set_driving_speed(omega0).unwrap();
+        let (wp, ww) = (omega0, -0.5 * omega0);
+        let [inter, ground] = [&gearbox.bearings[0], &gearbox.bearings[1]];
+        assert_eq!((inter.name.as_str(), ground.name.as_str()), ("intershaft", "wheel-to-ground"));
+        assert!((inter.bearing.cage_speed() - cage(wp, ww)).abs() < 1e-12 * omega0.abs());
+        assert!((ground.bearing.cage_speed() - cage(ww, 0.0)).abs() < 1e-12 * omega0.abs());
+        assert_eq!(inter.bearing.race_speeds(), [wp, ww]);
+    }
+}

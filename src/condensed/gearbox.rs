@@ -161,8 +161,12 @@ pub struct BearingCoupling {
     pub linear_stiffness: [[f64; 3]; 3],
     /// B_B = β_B K_B, N s/m: the bearing's damping (eq. 4), part of its force law.
     pub linear_damping: [[f64; 3]; 3],
-    /// Speed of the inner race's shaft per unit driving-shaft speed ω₀ (sets the cage speed).
+    /// Speed of the inner race per unit driving-shaft speed ω₀ (with the outer race's, it sets
+    /// the cage speed).
     pub speed_ratio: f64,
+    /// Speed of the outer race per unit ω₀: that of the shaft (or spinning body) it sits on,
+    /// 0 in the housing, on the ground or on a non-rotating body.
+    pub outer_speed_ratio: f64,
 }
 
 impl BearingCoupling {
@@ -265,6 +269,27 @@ pub struct StaticState {
     /// ‖residual‖ of the generalised forces.
     pub residual: f64,
     pub iterations: usize,
+}
+
+/// The node of a model endpoint (`None` for the ground).
+fn node_of(e: &ModelEndpoint) -> Option<&NodeRef> {
+    match e {
+        ModelEndpoint::Ground => None,
+        ModelEndpoint::Node(r) => Some(r),
+    }
+}
+
+/// Speed per unit driving speed of a bearing race on `node`: the shaft's, or that of the shaft a
+/// body spins with; 0 for the ground, the housing and bodies that do not spin.
+fn race_speed_ratio(model: &Model, node: Option<&NodeRef>) -> f64 {
+    let Some(r) = node else { return 0.0 };
+    let shafts = model.shafts.len();
+    let shaft = if r.subsystem < shafts {
+        Some(r.subsystem)
+    } else {
+        model.bodies.get(r.subsystem - shafts).and_then(|body| body.speed_of)
+    };
+    shaft.map_or(0.0, |s| model.shaft_speed_ratios()[s])
 }
 
 fn bearing_data(b: &crate::model::RollingBearing) -> RollingBearingData {
@@ -402,10 +427,13 @@ impl Gearbox {
                     }
                 }
                 BearingModel::Rolling(r) => {
-                    let on_shaft = b.inner.subsystem < model.shafts.len();
-                    let speed = if on_shaft { shaft_speeds[b.inner.subsystem] } else { 0.0 };
-                    let speed_ratio = if on_shaft { model.shaft_speed_ratios()[b.inner.subsystem] } else { 0.0 };
-                    let bearing = RollingBearing::new(&bearing_data(r), speed).map_err(|e| err(e.to_string()))?;
+                    // Both races turn with what they sit on: the cage speed needs both.
+                    let speed_ratio = race_speed_ratio(model, Some(&b.inner));
+                    let outer_speed_ratio = race_speed_ratio(model, node_of(&b.outer));
+                    let omega0 = model.operating.driving_speed();
+                    let bearing =
+                        RollingBearing::new(&bearing_data(r), speed_ratio * omega0, outer_speed_ratio * omega0)
+                            .map_err(|e| err(e.to_string()))?;
                     bearings.push(BearingCoupling {
                         name: b.name.clone(),
                         bearing,
@@ -414,6 +442,7 @@ impl Gearbox {
                         linear_stiffness: [[0.0; 3]; 3],
                         linear_damping: [[0.0; 3]; 3],
                         speed_ratio,
+                        outer_speed_ratio,
                     });
                 }
             }
@@ -565,7 +594,7 @@ impl Gearbox {
                 .map_err(|source| MeshSetupError { mesh: mc.name.clone(), source })?;
         }
         for b in &mut self.bearings {
-            b.bearing.set_shaft_speed(b.speed_ratio * omega0);
+            b.bearing.set_race_speeds(b.speed_ratio * omega0, b.outer_speed_ratio * omega0);
         }
         for e in &mut self.excitations {
             e.set_driving_speed(omega0);

@@ -1,7 +1,14 @@
 //! Rolling-element bearing coupling (SPEC §6; seed eq. (3), (4)).
 //!
-//! N rolling elements sit at `θ_j(t) = θ₀ + 2πj/N + ω_cage t`, with the cage speed
-//! `ω_cage = ω_shaft (1 − D cos α / d_m)/2` for a stationary outer race. For the relative
+//! N rolling elements sit at `θ_j(t) = θ₀ + 2πj/N + ω_cage t` (angles in the fixed frame), with
+//! the cage speed of rolling without slip on both races,
+//!
+//! ```text
+//! ω_cage = ½ [ω_i (1 − D cos α / d_m) + ω_o (1 + D cos α / d_m)]
+//! ```
+//!
+//! for inner and outer race speeds ω_i, ω_o (signed, fixed frame; ω_o = 0 for an outer race in
+//! the housing, and ω_i = ω_o turns the whole bearing rigidly, ω_cage = ω_i). For the relative
 //! displacement of the races `Δ = u_inner − u_outer` (translations), element j is compressed by
 //!
 //! ```text
@@ -25,9 +32,19 @@
 //!
 //! The Hertz force is continuous at every contact switch, and so is its tangent stiffness
 //! (`e k_c δ^{e−1} → 0`); the switching functions δ_j ([`RollingBearing::deflections`]) are for
-//! event location and bookkeeping, not for holding a branch. The cage rotation makes the
-//! stiffness vary with the element passing frequency N ω_cage
-//! ([`RollingBearing::varying_compliance_frequency`]).
+//! event location and bookkeeping, not for holding a branch.
+//!
+//! # Which element-passing frequency
+//!
+//! δ_j depends only on where the elements are in the fixed frame (the races are perfect rings,
+//! their own rotation changes no contact geometry), so the force law above is right for any
+//! race speeds once ω_cage is. The stiffness then varies with the passing of elements over a
+//! *load direction*: for a load fixed in space (gravity, the mesh force) that is N |ω_cage|, the
+//! absolute cage speed ([`RollingBearing::varying_compliance_frequency`]), whichever race turns.
+//! Over a point of a race (a load or a defect turning with that race) elements pass at
+//! N |ω_cage − ω_race| ([`RollingBearing::race_passing_frequencies`], BPFI and BPFO for a
+//! stationary outer race); the model has no race-fixed loads, so these are for orders and
+//! diagnostics only.
 //!
 //! Evaluation is allocation-free: the element pattern `(cos 2πj/N, sin 2πj/N)` is stored once
 //! and rotated by the cage angle with one `sin_cos` per call.
@@ -105,13 +122,16 @@ pub struct RollingBearing {
     cos_alpha: f64,
     sin_alpha: f64,
     cage_speed: f64,
+    /// ω_i and ω_o, rad/s.
+    race_speeds: [f64; 2],
     /// `(cos 2πj/N, sin 2πj/N)`.
     pattern: Vec<(f64, f64)>,
 }
 
 impl RollingBearing {
-    /// Builds the bearing for the speed `shaft_speed` (rad/s, signed) of the inner race.
-    pub fn new(data: &RollingBearingData, shaft_speed: f64) -> Result<Self, CouplingError> {
+    /// Builds the bearing for the speeds (rad/s, signed about +z, fixed frame) of its inner and
+    /// its outer race (0 for an outer race in the housing or on any non-rotating part).
+    pub fn new(data: &RollingBearingData, inner_speed: f64, outer_speed: f64) -> Result<Self, CouplingError> {
         if data.elements < 3 {
             return Err(CouplingError::InvalidParameter {
                 name: "elements",
@@ -140,7 +160,8 @@ impl RollingBearing {
         }
         non_negative("damping_factor", data.damping_factor)?;
         finite("initial_angle", data.initial_angle)?;
-        finite("shaft_speed", shaft_speed)?;
+        finite("inner_speed", inner_speed)?;
+        finite("outer_speed", outer_speed)?;
         let n = data.elements;
         let pattern = (0..n)
             .map(|j| {
@@ -154,15 +175,18 @@ impl RollingBearing {
             cos_alpha: alpha.cos(),
             sin_alpha: alpha.sin(),
             cage_speed: 0.0,
+            race_speeds: [0.0; 2],
             pattern,
         };
-        bearing.set_shaft_speed(shaft_speed);
+        bearing.set_race_speeds(inner_speed, outer_speed);
         Ok(bearing)
     }
 
-    /// Sets the inner race's speed (rad/s, signed); the cage follows.
-    pub fn set_shaft_speed(&mut self, shaft_speed: f64) {
-        self.cage_speed = shaft_speed * self.cage_speed_ratio();
+    /// Sets the speeds of the inner and the outer race (rad/s, signed); the cage follows.
+    pub fn set_race_speeds(&mut self, inner_speed: f64, outer_speed: f64) {
+        let [ri, ro] = self.cage_speed_ratios();
+        self.cage_speed = ri * inner_speed + ro * outer_speed;
+        self.race_speeds = [inner_speed, outer_speed];
     }
 
     /// The input this bearing was built from.
@@ -180,19 +204,35 @@ impl RollingBearing {
         self.exponent
     }
 
-    /// `ω_cage / ω_shaft = (1 − D cos α / d_m)/2` (stationary outer race).
-    pub fn cage_speed_ratio(&self) -> f64 {
-        0.5 * (1.0 - self.data.element_diameter * self.cos_alpha / self.data.pitch_diameter)
+    /// `∂ω_cage/∂ω_i = (1 − D cos α / d_m)/2` and `∂ω_cage/∂ω_o = (1 + D cos α / d_m)/2`
+    /// (they add up to 1: a rigidly turning bearing takes its cage along).
+    pub fn cage_speed_ratios(&self) -> [f64; 2] {
+        let gamma = self.data.element_diameter * self.cos_alpha / self.data.pitch_diameter;
+        [0.5 * (1.0 - gamma), 0.5 * (1.0 + gamma)]
     }
 
-    /// ω_cage, rad/s (signed like the shaft speed).
+    /// ω_cage, rad/s (signed, fixed frame).
     pub fn cage_speed(&self) -> f64 {
         self.cage_speed
     }
 
-    /// Element passing angular frequency N |ω_cage| of the varying-compliance excitation, rad/s.
+    /// The races' speeds `[ω_i, ω_o]`, rad/s.
+    pub fn race_speeds(&self) -> [f64; 2] {
+        self.race_speeds
+    }
+
+    /// Element passing angular frequency N |ω_cage| over a direction fixed in space, rad/s: the
+    /// varying-compliance excitation under a load fixed in space (see the module docs).
     pub fn varying_compliance_frequency(&self) -> f64 {
         self.pattern.len() as f64 * self.cage_speed.abs()
+    }
+
+    /// Element passing angular frequencies over a point of the inner and of the outer race,
+    /// `[N |ω_i − ω_cage|, N |ω_o − ω_cage|]`, rad/s (BPFI and BPFO).
+    pub fn race_passing_frequencies(&self) -> [f64; 2] {
+        let n = self.pattern.len() as f64;
+        let [wi, wo] = self.race_speeds;
+        [n * (wi - self.cage_speed).abs(), n * (wo - self.cage_speed).abs()]
     }
 
     /// θ_j(t) = θ₀ + 2πj/N + ω_cage t, rad.
@@ -520,7 +560,7 @@ mod tests {
 
     #[test]
     fn cage_speed_and_element_angles() {
-        let b = RollingBearing::new(&ball(0.0, 0.0), -150.0).unwrap();
+        let b = RollingBearing::new(&ball(0.0, 0.0), -150.0, 0.0).unwrap();
         let ratio = 0.5 * (1.0 - 0.011 / 0.07);
         assert!((b.cage_speed() + 150.0 * ratio).abs() < 1e-12);
         assert!((b.varying_compliance_frequency() - 20.0 * 150.0 * ratio).abs() < 1e-10);
@@ -534,12 +574,52 @@ mod tests {
         assert!((out[3] - (delta[0] * theta.cos() + delta[1] * theta.sin())).abs() < 1e-20);
     }
 
+    /// Rolling without slip on both races: the contact points on the races move at
+    /// ω_i (d_m − D cos α)/2 and ω_o (d_m + D cos α)/2, the element centre at their mean, so
+    /// ω_cage = [ω_i (d_m − D cos α) + ω_o (d_m + D cos α)]/(2 d_m). Checked here from the
+    /// contact velocities directly, and for the rigid rotation ω_i = ω_o (ω_cage = ω_i, no
+    /// element passes over either race).
+    #[test]
+    fn cage_speed_with_a_rotating_outer_race() {
+        let alpha = 0.3;
+        let (wi, wo) = (150.0, -40.0);
+        let mut b = RollingBearing::new(&ball(0.0, alpha), wi, wo).unwrap();
+        let (d_m, d) = (0.07, 0.011 * f64::cos(alpha));
+        let inner_contact = wi * (d_m - d) / 2.0;
+        let outer_contact = wo * (d_m + d) / 2.0;
+        let expected = 0.5 * (inner_contact + outer_contact) / (d_m / 2.0);
+        // A few operations on numbers of order 100: round-off 1e-13.
+        assert!((b.cage_speed() - expected).abs() < 1e-12, "{} vs {expected}", b.cage_speed());
+        assert_eq!(b.race_speeds(), [wi, wo]);
+        assert!((b.varying_compliance_frequency() - 20.0 * expected.abs()).abs() < 1e-10);
+        let [bpfi, bpfo] = b.race_passing_frequencies();
+        assert!((bpfi - 20.0 * (wi - expected).abs()).abs() < 1e-10);
+        assert!((bpfo - 20.0 * (wo - expected).abs()).abs() < 1e-10);
+        // Element angles advance with the cage speed in the fixed frame.
+        let t = 0.02;
+        assert!((b.element_angle(0, t) - (0.1 + expected * t)).abs() < 1e-14);
+
+        for w in [150.0, -37.5] {
+            b.set_race_speeds(w, w);
+            assert!((b.cage_speed() - w).abs() < 1e-12 * w.abs(), "rigid rotation: {} vs {w}", b.cage_speed());
+            let [bpfi, bpfo] = b.race_passing_frequencies();
+            assert!(bpfi < 1e-10 && bpfo < 1e-10);
+        }
+        // An outer race at rest gives back the classical ω_cage = ω_i (1 − D cos α/d_m)/2.
+        b.set_race_speeds(wi, 0.0);
+        assert!((b.cage_speed() - wi * 0.5 * (1.0 - d / d_m)).abs() < 1e-12);
+        // Only the outer race turning: ω_cage = ω_o (1 + D cos α/d_m)/2.
+        b.set_race_speeds(0.0, wo);
+        assert!((b.cage_speed() - wo * 0.5 * (1.0 + d / d_m)).abs() < 1e-12);
+        assert!(RollingBearing::new(&ball(0.0, alpha), wi, f64::NAN).is_err());
+    }
+
     #[test]
     fn tangent_stiffness_is_the_derivative_of_the_force() {
         for kind in [RollingElementKind::Ball, RollingElementKind::Roller] {
             for &alpha in &[0.0, 0.4] {
                 let data = RollingBearingData { element_kind: kind, ..ball(2e-6, alpha) };
-                let b = RollingBearing::new(&data, 100.0).unwrap();
+                let b = RollingBearing::new(&data, 100.0, 0.0).unwrap();
                 let t = 0.003;
                 let delta = [9e-6, -4e-6, if alpha > 0.0 { 6e-6 } else { 0.0 }];
                 let (_, k) = b.force_and_tangent_stiffness(t, &delta);
@@ -568,7 +648,7 @@ mod tests {
 
     #[test]
     fn remainder_plus_linear_force_is_the_hertz_force() {
-        let b = RollingBearing::new(&ball(1e-6, 0.0), 100.0).unwrap();
+        let b = RollingBearing::new(&ball(1e-6, 0.0), 100.0, 0.0).unwrap();
         let k_b = b.static_equilibrium(0.0, [3000.0, -1000.0, 0.0]).unwrap().tangent_stiffness;
         let delta = [3e-6, 2e-6, 0.0];
         let rem = b.remainder(0.01, &delta, &k_b);
@@ -583,7 +663,7 @@ mod tests {
 
     #[test]
     fn no_contact_inside_the_clearance() {
-        let b = RollingBearing::new(&ball(5e-6, 0.0), 100.0).unwrap();
+        let b = RollingBearing::new(&ball(5e-6, 0.0), 100.0, 0.0).unwrap();
         assert_eq!(b.force(0.2, &[3e-6, -3e-6, 0.0]), [0.0; 3]);
         let eq = b.static_equilibrium(0.0, [0.0; 3]).unwrap();
         assert_eq!((eq.loaded_elements, eq.deflection), (0, [0.0; 3]));
@@ -592,7 +672,7 @@ mod tests {
     #[test]
     fn equilibrium_balances_the_load_in_any_direction() {
         for &(alpha, load) in &[(0.0, [1500.0, 2600.0, 0.0]), (0.3, [2000.0, -500.0, 1800.0])] {
-            let b = RollingBearing::new(&ball(3e-6, alpha), 100.0).unwrap();
+            let b = RollingBearing::new(&ball(3e-6, alpha), 100.0, 0.0).unwrap();
             let eq = b.static_equilibrium(0.004, load).unwrap();
             let f = b.force(0.004, &eq.deflection);
             for k in 0..3 {
@@ -604,7 +684,7 @@ mod tests {
 
     #[test]
     fn preloaded_bearing_carries_load_on_every_element() {
-        let b = RollingBearing::new(&ball(-2e-6, 0.0), 100.0).unwrap();
+        let b = RollingBearing::new(&ball(-2e-6, 0.0), 100.0, 0.0).unwrap();
         let eq = b.static_equilibrium(0.0, [0.0; 3]).unwrap();
         assert_eq!(eq.loaded_elements, 20);
         assert!(eq.deflection.iter().all(|d| d.abs() < 1e-15));
@@ -616,7 +696,7 @@ mod tests {
 
     #[test]
     fn force_varies_with_the_element_passing_period() {
-        let b = RollingBearing::new(&ball(1e-6, 0.0), 300.0).unwrap();
+        let b = RollingBearing::new(&ball(1e-6, 0.0), 300.0, 0.0).unwrap();
         let period = 2.0 * PI / b.varying_compliance_frequency();
         let delta = [12e-6, 3e-6, 0.0];
         let (f0, f_half, f_full) =
@@ -631,15 +711,17 @@ mod tests {
 
     #[test]
     fn impossible_loads_are_refused() {
-        let radial = RollingBearing::new(&ball(0.0, 0.0), 100.0).unwrap();
+        let radial = RollingBearing::new(&ball(0.0, 0.0), 100.0, 0.0).unwrap();
         assert!(matches!(radial.static_equilibrium(0.0, [0.0, 0.0, 100.0]), Err(CouplingError::NoEquilibrium { .. })));
         // One angular-contact row cannot carry a radial load without an axial one.
-        let angular = RollingBearing::new(&ball(0.0, 0.5), 100.0).unwrap();
+        let angular = RollingBearing::new(&ball(0.0, 0.5), 100.0, 0.0).unwrap();
         assert!(matches!(
             angular.static_equilibrium(0.0, [1000.0, 0.0, 0.0]),
             Err(CouplingError::NoEquilibrium { .. })
         ));
-        assert!(RollingBearing::new(&RollingBearingData { elements: 2, ..ball(0.0, 0.0) }, 1.0).is_err());
-        assert!(RollingBearing::new(&RollingBearingData { element_diameter: 0.08, ..ball(0.0, 0.0) }, 1.0).is_err());
+        assert!(RollingBearing::new(&RollingBearingData { elements: 2, ..ball(0.0, 0.0) }, 1.0, 0.0).is_err());
+        assert!(
+            RollingBearing::new(&RollingBearingData { element_diameter: 0.08, ..ball(0.0, 0.0) }, 1.0, 0.0).is_err()
+        );
     }
 }

@@ -30,7 +30,7 @@ fn bearing(elements: usize, kind: RollingElementKind, clearance: f64) -> Rolling
         // Element 0 on the load line (the symmetric arrangement of the references).
         initial_angle: 0.0,
     };
-    RollingBearing::new(&data, 150.0).unwrap()
+    RollingBearing::new(&data, 150.0, 0.0).unwrap()
 }
 
 /// Composite Simpson on [a, b] with n (even) panels.

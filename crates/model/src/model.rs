@@ -377,7 +377,8 @@ pub struct RollingBearing {
     pub element: RollingElement,
     /// k_c, N/m^e.
     pub contact_stiffness: f64,
-    /// Radial clearance c_r, m.
+    /// Radial gap c_r of each rolling element, m: half the diametral play that catalogues call
+    /// "radial internal clearance" (the file's `diametral_clearance`).
     pub clearance: f64,
     /// alpha, rad.
     pub contact_angle: f64,
@@ -392,10 +393,12 @@ pub struct RollingBearing {
 }
 
 impl RollingBearing {
-    /// Cage speed per unit shaft speed for a stationary outer race:
-    /// `(1 - D cos(alpha) / d_m) / 2` (SPEC §6).
-    pub fn cage_speed_ratio(&self) -> f64 {
-        0.5 * (1.0 - self.element_diameter * self.contact_angle.cos() / self.pitch_diameter)
+    /// Cage speed per unit speed of the inner and of the outer race,
+    /// `[(1 - D cos(alpha) / d_m) / 2, (1 + D cos(alpha) / d_m) / 2]`: rolling without slip on
+    /// both races (for an outer race at rest, the first alone is SPEC §6's ratio).
+    pub fn cage_speed_ratios(&self) -> [f64; 2] {
+        let gamma = self.element_diameter * self.contact_angle.cos() / self.pitch_diameter;
+        [0.5 * (1.0 - gamma), 0.5 * (1.0 + gamma)]
     }
 
     /// Hertz exponent e.
