@@ -463,9 +463,13 @@ pub struct BearingDef {
     /// Rolling: Hertz constant k_c in N/m^e, > 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_stiffness: Option<Num>,
-    /// Rolling: radial clearance in m, >= 0, default 0.
+    /// Rolling: radial gap c_r of each element in m (half the diametral play), >= 0, default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clearance: Option<Num>,
+    /// Rolling: the catalogue's radial internal clearance (diametral play) in m, >= 0; the
+    /// model's `clearance` is half of it. Not together with `clearance`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diametral_clearance: Option<Num>,
     /// Rolling: rad, in [0, pi/2), default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_angle: Option<Num>,
@@ -492,6 +496,7 @@ pub(crate) const ROLLING_BEARING_KEYS: &[&str] = &[
     "element",
     "contact_stiffness",
     "clearance",
+    "diametral_clearance",
     "contact_angle",
     "pitch_diameter",
     "element_diameter",

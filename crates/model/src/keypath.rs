@@ -410,6 +410,7 @@ static BEARING: Schema = Schema {
         ("element", Text("a rolling element (\"ball\" or \"roller\")")),
         ("contact_stiffness", Float),
         ("clearance", Float),
+        ("diametral_clearance", Float),
         ("contact_angle", Float),
         ("pitch_diameter", Float),
         ("element_diameter", Float),

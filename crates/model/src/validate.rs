@@ -1391,11 +1391,12 @@ impl Ctx<'_> {
             ("krx", b.krx.as_ref().map(|v| v.span())),
             ("kry", b.kry.as_ref().map(|v| v.span())),
         ];
-        let rolling: [(&str, Option<Range<usize>>); 9] = [
+        let rolling: [(&str, Option<Range<usize>>); 10] = [
             ("elements", b.elements.as_ref().map(|v| v.span())),
             ("element", b.element.as_ref().map(|v| v.span())),
             ("contact_stiffness", b.contact_stiffness.as_ref().map(|v| v.span())),
             ("clearance", b.clearance.as_ref().map(|v| v.span())),
+            ("diametral_clearance", b.diametral_clearance.as_ref().map(|v| v.span())),
             ("contact_angle", b.contact_angle.as_ref().map(|v| v.span())),
             ("pitch_diameter", b.pitch_diameter.as_ref().map(|v| v.span())),
             ("element_diameter", b.element_diameter.as_ref().map(|v| v.span())),
@@ -1465,7 +1466,35 @@ impl Ctx<'_> {
         };
         let contact_stiffness =
             self.opt(p, "contact_stiffness", &b.contact_stiffness, 0.0, Rule::Positive, "Hertz constant in N/m^e");
-        let clearance = self.opt(p, "clearance", &b.clearance, 0.0, Rule::NonNegative, "radial clearance in m");
+        // `clearance` is the radial gap of each element; catalogues give the diametral play
+        // ("radial internal clearance"), twice that. Either may be given, not both.
+        let clearance = match (&b.clearance, &b.diametral_clearance) {
+            (Some(radial), Some(diametral)) => {
+                let first = match self.line_of(&radial.span()) {
+                    Some(line) => format!(" (`clearance` is on line {line})"),
+                    None => String::new(),
+                };
+                self.at(
+                    &k(p, "diametral_clearance"),
+                    diametral,
+                    format!(
+                        "rolling bearing `{}` gives both `clearance` and `diametral_clearance`{first}",
+                        b.name.get_ref()
+                    ),
+                    Some(
+                        "one of them: `clearance`, the radial gap per element, or `diametral_clearance`, the \
+                         catalogue's radial internal clearance (twice the gap)"
+                            .into(),
+                    ),
+                );
+                0.0
+            }
+            (None, Some(_)) => {
+                let what = "diametral clearance in m";
+                0.5 * self.opt(p, "diametral_clearance", &b.diametral_clearance, 0.0, Rule::NonNegative, what)
+            }
+            _ => self.opt(p, "clearance", &b.clearance, 0.0, Rule::NonNegative, "radial clearance in m"),
+        };
         let contact_angle = self.opt(
             p,
             "contact_angle",

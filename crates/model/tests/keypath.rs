@@ -299,8 +299,8 @@ fn each_error_names_the_path_and_what_would_do() {
         (
             "bearing.B1.kxx",
             "`bearing.B1.kxx`: `kxx` is not a key of a table with kind = \"rolling\"; its numeric keys are \
-             `elements`, `contact_stiffness`, `clearance`, `contact_angle`, `pitch_diameter`, \
-             `element_diameter`, `damping_factor`, `initial_angle`",
+             `elements`, `contact_stiffness`, `clearance`, `diametral_clearance`, `contact_angle`, \
+             `pitch_diameter`, `element_diameter`, `damping_factor`, `initial_angle`",
         ),
         (
             "mesh.G1 .backlash",
@@ -452,4 +452,34 @@ fn damaged_files_never_panic_and_set_what_they_say() {
             }
         }
     }
+}
+
+/// `diametral_clearance` is the catalogue's radial internal clearance, twice the model's
+/// per-element `clearance`: B1 of the reference gearbox given either way is the same model (the
+/// halving is exact in binary floating point, so equality is exact: same bearings), a key path
+/// sets it, and a key path that adds `clearance` next to it is refused by the validation (one
+/// of the two, not both).
+#[test]
+fn diametral_clearance_is_twice_the_radial_gap() {
+    let b1 = "inner = \"driving:4\"\nouter = \"housing:B1\"\nkind = \"rolling\"\nelements = 20\nelement = \"roller\"\n\
+              contact_stiffness = 3.5e9\n";
+    let radial = format!("{b1}clearance = 5e-6\n");
+    let diametral = format!("{b1}diametral_clearance = 10e-6\n");
+    assert_eq!(REFERENCE.matches(&radial).count(), 1);
+    let text = REFERENCE.replace(&radial, &diametral);
+    // (the whole `Model` also holds the parsed file with its spans, which differ)
+    assert_eq!(load(&text).bearings, load(REFERENCE).bearings);
+    assert!(numeric_keys(&text).unwrap().iter().any(|k| k == "bearing.B1.diametral_clearance"));
+    let clearance = |m: &Model| match &m.bearings[0].model {
+        BearingModel::Rolling(r) => r.clearance,
+        BearingModel::Linear(_) => panic!("B1 is rolling"),
+    };
+    assert_eq!(clearance(&load(&set(&text, "bearing.B1.diametral_clearance", 3e-5))), 1.5e-5);
+    let both = set(&text, "bearing.B1.clearance", 5e-6);
+    let errors = Model::from_toml_str(&both, "both.toml").unwrap_err();
+    assert_eq!(errors.len(), 1, "{errors}");
+    let e = errors.iter().next().unwrap();
+    assert_eq!((e.file.as_str(), e.key_path.as_str()), ("both.toml", "bearing[0].diametral_clearance"));
+    assert!(e.message.contains("both `clearance` and `diametral_clearance`"), "{}", e.message);
+    assert!(e.line.is_some() && e.column.is_some());
 }
