@@ -32,6 +32,74 @@ fn check_accepts_the_shipped_example_and_prints_a_summary() {
     assert!(stdout.contains("4000.00 rpm"), "{stdout}");
 }
 
+/// The value printed after `key = ` on the line of `name` in `check`'s output.
+fn printed(stdout: &str, name: &str, key: &str) -> f64 {
+    let line = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with(&format!("{name} ")))
+        .unwrap_or_else(|| panic!("no line for `{name}` in:\n{stdout}"));
+    let rest = line.split_once(&format!("{key} = ")).unwrap_or_else(|| panic!("no `{key} =` in `{line}`")).1;
+    let value = rest.split([' ', ',']).next().unwrap();
+    value.parse().unwrap_or_else(|_| panic!("`{value}` in `{line}` is not a number"))
+}
+
+/// `check` lists every disc with its mass and inertias, every bearing (linear and rolling) and
+/// every torsional coupling. The discs' values are recomputed here from their geometry in the
+/// model files (hollow cylinders: m = ρπ(r_o² − r_i²)w, I_p = m(r_o² + r_i²)/2,
+/// I_d = m(3(r_o² + r_i²) + w²)/12); `check` prints four significant digits, so they agree
+/// to half a unit in the fourth digit, ≤ 5e-4 relative.
+#[test]
+fn check_lists_every_coupling_and_every_disc_with_its_inertia() {
+    let close = |printed: f64, exact: f64, what: &str| {
+        assert!((printed - exact).abs() <= 5e-4 * exact.abs(), "{what}: printed {printed}, exact {exact}");
+    };
+    let hollow = |rho: f64, outer: f64, inner: f64, width: f64| {
+        let (r2, ri2) = (outer * outer / 4.0, inner * inner / 4.0);
+        let m = rho * std::f64::consts::PI * (r2 - ri2) * width;
+        (m, 0.5 * m * (r2 + ri2), m * (3.0 * (r2 + ri2) + width * width) / 12.0)
+    };
+    let out = gearvib(&["check", &example("friswell-5.9.1.toml")]);
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    for (disc, outer) in [("disc-1", 0.28), ("disc-2", 0.35)] {
+        let (m, ip, id) = hollow(7810.0, outer, 0.05, 0.07);
+        close(printed(&stdout, disc, "m"), m, disc);
+        close(printed(&stdout, disc, "I_p"), ip, disc);
+        close(printed(&stdout, disc, "I_d"), id, disc);
+    }
+    for bearing in ["bearing-left", "bearing-right"] {
+        assert!(stdout.contains(&format!("{bearing} ")), "{stdout}");
+        assert_eq!(printed(&stdout, bearing, "kxx"), 1e6);
+        assert_eq!(printed(&stdout, bearing, "kyy"), 1e6);
+    }
+    assert!(stdout.contains("rotor:0 -> ground: linear"), "{stdout}");
+    assert!(stdout.contains("torsional couplings: none"), "{stdout}");
+
+    let out = gearvib(&["check", &example("reference-gearbox.toml")]);
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    for (disc, outer, inner, width) in [("coupling-hub", 0.09, 0.03, 0.05), ("brake-hub", 0.12, 0.04, 0.06)] {
+        let (m, ip, id) = hollow(7850.0, outer, inner, width);
+        close(printed(&stdout, disc, "m"), m, disc);
+        close(printed(&stdout, disc, "I_p"), ip, disc);
+        close(printed(&stdout, disc, "I_d"), id, disc);
+    }
+    for gear in ["G1-pinion", "G2-pinion", "G1-wheel", "G2-idler"] {
+        for key in ["m", "I_p", "I_d"] {
+            assert!(printed(&stdout, gear, key) > 0.0, "{gear} {key}");
+        }
+    }
+    for (bearing, seat) in [("B1", "driving:4 -> housing:B1"), ("B4", "driven:10 -> housing:B4")] {
+        assert!(stdout.contains(&format!("{seat}: rolling, 20 rollers")), "{bearing}: {stdout}");
+    }
+    for bearing in ["B1", "B2", "B3", "B4"] {
+        assert_eq!(printed(&stdout, bearing, "clearance"), 5e-6, "{bearing}");
+    }
+    close(printed(&stdout, "motor", "k_t"), 7000.0, "motor");
+    close(printed(&stdout, "brake", "k_t"), 15826.087, "brake");
+    assert!(stdout.contains("G1               G1-pinion -> G1-wheel"), "{stdout}");
+}
+
 #[test]
 fn check_lists_the_excitations_with_their_frequency_at_the_operating_speed() {
     let out = gearvib(&["check", &example("kahraman-singh.toml")]);

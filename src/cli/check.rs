@@ -1,7 +1,8 @@
 //! `gearvib check MODEL`: validate and summarise a model file.
 
 use super::{load_model, CliError};
-use gearvib::model::ExcitationFrequency;
+use gearvib::model::file::{CouplingSide, RollingElement};
+use gearvib::model::{BearingModel, ExcitationFrequency, MeshStiffness, Model};
 use gearvib::subsystem::from_model::{build_subsystems, inter_subsystem_couplings};
 use std::path::PathBuf;
 
@@ -36,8 +37,13 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
         say!("  {:<16} housing (FE matrices: reduced to {} modes)", h.name, h.modes);
     }
     say!("  total {total} DOF in the rotating and lumped subsystems");
+    list_inertias(&model);
+    list_couplings(&model);
     let couplings = inter_subsystem_couplings(&model);
-    say!("couplings: {}", if couplings.is_empty() { "none".to_string() } else { couplings.join(", ") });
+    say!(
+        "couplings between subsystems: {}",
+        if couplings.is_empty() { "none".to_string() } else { couplings.join(", ") }
+    );
     if !model.excitations.is_empty() {
         say!("excitations:");
         for (i, e) in model.excitations.iter().enumerate() {
@@ -67,4 +73,195 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
         say!("  {:<16} {:>10.2} rpm {:>10.3} rad/s", shaft.name, omega * 60.0 / (2.0 * std::f64::consts::PI), omega);
     }
     Ok(())
+}
+
+/// A number to four significant digits, trailing zeros dropped: `2.22`, `2.497e-3`, `1e6`.
+fn num(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let trim = |m: &str| -> String {
+        if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            m.to_string()
+        }
+    };
+    let a = x.abs();
+    if (1e-3..1e4).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        trim(&format!("{x:.decimals$}"))
+    } else {
+        let s = format!("{x:.3e}");
+        let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{}e{exponent}", trim(mantissa))
+    }
+}
+
+/// Every disc and gear of every shaft, every body and point mass, with mass and inertias.
+fn list_inertias(model: &Model) {
+    say!("discs and gears (mass m, polar inertia I_p, diametral inertia I_d):");
+    let mut any = false;
+    for shaft in &model.shafts {
+        for (i, d) in shaft.discs.iter().enumerate() {
+            any = true;
+            let name = d.name.clone().unwrap_or_else(|| format!("{}.disc[{i}]", shaft.name));
+            say!(
+                "  {:<16} disc  {:<14} m = {} kg, I_p = {} kg m^2, I_d = {} kg m^2",
+                name,
+                format!("{}:{}", shaft.name, d.node),
+                num(d.mass),
+                num(d.polar_inertia),
+                num(d.diametral_inertia)
+            );
+        }
+        for g in &shaft.gears {
+            any = true;
+            say!(
+                "  {:<16} gear  {:<14} m = {} kg, I_p = {} kg m^2, I_d = {} kg m^2, {} teeth{}",
+                g.name,
+                format!("{}:{}", shaft.name, g.node),
+                num(g.mass),
+                num(g.polar_inertia),
+                num(g.diametral_inertia),
+                g.teeth,
+                if g.free_rotating { ", free-rotating" } else { "" }
+            );
+        }
+    }
+    if !any {
+        say!("  none");
+    }
+    if !model.bodies.is_empty() || !model.masses.is_empty() {
+        say!("bodies and point masses (m; I_x, I_y, I_z):");
+        for b in &model.bodies {
+            let [ix, iy, iz] = b.inertia;
+            let spin = b.speed_of.map_or(String::new(), |s| format!(", spins with {}", model.shafts[s].name));
+            say!("  {:<16} body  m = {} kg; {}, {}, {} kg m^2{spin}", b.name, num(b.mass), num(ix), num(iy), num(iz));
+        }
+        for (i, p) in model.masses.iter().enumerate() {
+            let name = p.name.clone().unwrap_or_else(|| format!("mass[{i}]"));
+            let [ix, iy, iz] = p.inertia;
+            say!(
+                "  {:<16} mass  {:<14} m = {} kg; {}, {}, {} kg m^2",
+                name,
+                model.node_label(&p.node),
+                num(p.mass),
+                num(ix),
+                num(iy),
+                num(iz)
+            );
+        }
+    }
+}
+
+/// Every bearing (linear and rolling), spring, mesh and torsional coupling with its parameters.
+fn list_couplings(model: &Model) {
+    let gear = |g: &gearvib::model::GearRef| model.shafts[g.shaft].gears[g.gear].name.clone();
+    if model.bearings.is_empty() {
+        say!("bearings: none");
+    } else {
+        say!("bearings (inner race -> outer race):");
+    }
+    for b in &model.bearings {
+        let ends = format!("{} -> {}", model.node_label(&b.inner), model.endpoint_label(&b.outer));
+        let details = match &b.model {
+            BearingModel::Linear(l) => {
+                let terms: Vec<String> = [
+                    ("kxx", l.kxx, "N/m"),
+                    ("kyy", l.kyy, "N/m"),
+                    ("kxy", l.kxy, "N/m"),
+                    ("kyx", l.kyx, "N/m"),
+                    ("kzz", l.kzz, "N/m"),
+                    ("cxx", l.cxx, "N s/m"),
+                    ("cyy", l.cyy, "N s/m"),
+                    ("cxy", l.cxy, "N s/m"),
+                    ("cyx", l.cyx, "N s/m"),
+                    ("czz", l.czz, "N s/m"),
+                    ("krx", l.krx, "N m/rad"),
+                    ("kry", l.kry, "N m/rad"),
+                ]
+                .iter()
+                .filter(|t| t.1 != 0.0)
+                .map(|(key, v, unit)| format!("{key} = {} {unit}", num(*v)))
+                .collect();
+                if terms.is_empty() {
+                    "linear, all coefficients 0".to_string()
+                } else {
+                    format!("linear, {}", terms.join(", "))
+                }
+            }
+            BearingModel::Rolling(r) => format!(
+                "rolling, {} {}s, k_c = {} N/m^{}, clearance = {} m per element (diametral {} m), \
+                 alpha = {} rad, d_m = {} m, D = {} m, beta_B = {} s",
+                r.elements,
+                match r.element {
+                    RollingElement::Ball => "ball",
+                    RollingElement::Roller => "roller",
+                },
+                num(r.contact_stiffness),
+                match r.element {
+                    RollingElement::Ball => "(3/2)",
+                    RollingElement::Roller => "(10/9)",
+                },
+                num(r.clearance),
+                num(2.0 * r.clearance),
+                num(r.contact_angle),
+                num(r.pitch_diameter),
+                num(r.element_diameter),
+                num(r.damping_factor)
+            ),
+        };
+        say!("  {:<16} {ends}: {details}", b.name);
+    }
+    if !model.springs.is_empty() {
+        say!("springs ([x, y, z, rx, ry, rz]):");
+        for (i, sp) in model.springs.iter().enumerate() {
+            let name = sp.name.clone().unwrap_or_else(|| format!("spring[{i}]"));
+            let list = |v: &[f64; 6]| v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ");
+            say!(
+                "  {:<16} {} -> {}: stiffness [{}], damping [{}]",
+                name,
+                model.node_label(&sp.node),
+                model.endpoint_label(&sp.to),
+                list(&sp.stiffness),
+                list(&sp.damping)
+            );
+        }
+    }
+    if !model.meshes.is_empty() {
+        say!("meshes (driving -> driven gear):");
+        for m in &model.meshes {
+            let stiffness = match m.stiffness {
+                MeshStiffness::SinglePair(k) => format!("single-pair stiffness {} N/m", num(k)),
+                MeshStiffness::Mean(k) => format!("mean stiffness {} N/m", num(k)),
+            };
+            say!(
+                "  {:<16} {} -> {}: backlash {} m, {stiffness}, damping {} N s/m",
+                m.name,
+                gear(&m.driving),
+                gear(&m.driven),
+                num(m.backlash),
+                num(m.damping)
+            );
+        }
+    }
+    if model.couplings.is_empty() {
+        say!("torsional couplings: none");
+    } else {
+        say!("torsional couplings (to motor and brake):");
+    }
+    for c in &model.couplings {
+        let side = match c.side {
+            CouplingSide::Drive => "drive",
+            CouplingSide::Brake => "brake",
+        };
+        say!(
+            "  {:<16} {side:<5} {:<14} k_t = {} N m/rad, c_t = {} N m s/rad",
+            c.name,
+            model.node_label(&c.node),
+            num(c.torsional_stiffness),
+            num(c.torsional_damping)
+        );
+    }
 }

@@ -50,8 +50,9 @@ pub struct Cli {
 pub enum Command {
     /// Validate a model file and print a summary of it.
     ///
-    /// Lists the subsystems, their nodes, DOF and elements, the couplings and the speed of
-    /// every shaft at the operating point. Exits with 0 for a valid file; otherwise prints
+    /// Lists the subsystems, their nodes, DOF and elements, every disc and gear with its mass
+    /// and inertias, every bearing, spring, mesh and torsional coupling with its parameters, the
+    /// excitations and the speed of every shaft at the operating point. Exits with 0 for a valid file; otherwise prints
     /// every problem found (file, line, column, key path, what was expected) and exits with 1.
     Check(check::CheckArgs),
     /// Natural frequencies and mode types of every subsystem.
