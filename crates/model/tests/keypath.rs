@@ -269,7 +269,7 @@ fn each_error_names_the_path_and_what_would_do() {
         (
             "mesh.G1.backlsh",
             "`mesh.G1.backlsh`: `mesh.G1` has no key `backlsh`; its numeric keys are `backlash`, \
-             `single_pair_stiffness`, `mean_stiffness`, `stiffness_phase`, `damping`, \
+             `single_pair_stiffness`, `mean_stiffness`, `stiffness_phase`, `damping`, `damping_reference`, \
              `transmission_error.amplitudes.<index>`, `transmission_error.phases.<index>`",
         ),
         ("mesh.G1.driving", "`mesh.G1.driving` is not a numeric key: it is a gear name"),
