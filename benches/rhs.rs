@@ -105,4 +105,37 @@ fn main() {
         sim.mesh_switches,
         sim.bearing_switches
     );
+    let attempts = sim.solver_stats.accepted + sim.solver_stats.rejected;
+    let per_rhs = wall / sim.rhs_evaluations as f64 * 1e6;
+    println!(
+        "per simulated second: {:.0} k RHS; rejected step attempts {:.1} %; per RHS {per_rhs:.2} µs in all, of which integrator and events {:.2} µs",
+        sim.rhs_evaluations as f64 / 0.03 / 1e3,
+        100.0 * sim.solver_stats.rejected as f64 / attempts.max(1) as f64,
+        per_rhs - rhs_us
+    );
+    println!(
+        "simulated s per wall s × dense mat-vec time: {:.2} (machine-independent figure of merit)",
+        0.03 / wall * floor_us
+    );
+
+    // Accuracy at this tolerance: GD of every mesh on the output grid against a tight run
+    // (rtol 1e-12, atol 1e-16), which locates the same switches (same counts checked).
+    let tight = simulate(&gearbox, &y0, &SimulationOptions { rtol: 1e-12, atol: 1e-16, ..options });
+    assert!(tight.error.is_none(), "{:?}", tight.error);
+    let same_switches = tight.mesh_switches == sim.mesh_switches && tight.bearing_switches == sim.bearing_switches;
+    let errors: Vec<String> = sim
+        .gearing_deformation
+        .iter()
+        .zip(&tight.gearing_deformation)
+        .zip(&gearbox.meshes)
+        .map(|((a, b), mc)| {
+            let e = a.iter().zip(b).fold(0.0f64, |w, (p, q)| w.max((p - q).abs()));
+            format!("{} {e:.2e} m", mc.name)
+        })
+        .collect();
+    println!(
+        "accuracy: max |GD − GD(rtol 1e-12)| on the output grid: {} ({} switches as the tight run)",
+        errors.join(", "),
+        if same_switches { "the same" } else { "NOT the same" }
+    );
 }

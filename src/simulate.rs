@@ -16,6 +16,8 @@ use gearvib_ode::{
 pub struct GearboxSystem<'a> {
     pub gearbox: &'a Gearbox,
     branch: Vec<(Contact, PairSet)>,
+    /// Per rolling element (bearing after bearing): in contact on the current branch.
+    loaded: Vec<bool>,
     /// Number of switching functions per bearing (one per rolling element).
     bearing_offsets: Vec<usize>,
     /// Located switches per mesh regime entered: [normal, interruption, inverse] per mesh.
@@ -41,6 +43,7 @@ impl<'a> GearboxSystem<'a> {
         let mut s = Self {
             gearbox,
             branch: vec![(Contact::NONE, PairSet { youngest: 0, count: 0 }); gearbox.meshes.len()],
+            loaded: vec![false; gearbox.bearings.iter().map(|b| b.bearing.element_count()).sum()],
             bearing_offsets: offsets,
             regime_entries: vec![[0; 3]; gearbox.meshes.len()],
             bearing_switches: 0,
@@ -66,6 +69,17 @@ impl<'a> GearboxSystem<'a> {
                 self.regime_entries[k][slot] += 1;
             }
             self.branch[k] = (contact, mc.mesh.stiffness().pairs_at(t));
+        }
+        // The elements' sides: at a located switch the crossed function already has its new
+        // sign (the event time is the bracket's far end).
+        let mut at = 0;
+        for b in &self.gearbox.bearings {
+            let n = b.bearing.element_count();
+            b.bearing.deflections(t, &b.relative_displacement(&y[..m]), &mut self.deflections[..n]);
+            for (flag, &d) in self.loaded[at..at + n].iter_mut().zip(&self.deflections[..n]) {
+                *flag = d > 0.0;
+            }
+            at += n;
         }
     }
 }
@@ -99,7 +113,7 @@ impl System for GearboxSystem<'_> {
     }
 
     fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
-        self.gearbox.rhs_on_branch(t, y, dy, &self.branch);
+        self.gearbox.rhs_on_branch(t, y, dy, &self.branch, &self.loaded);
     }
 
     fn switching_count(&self) -> usize {

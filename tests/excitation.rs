@@ -350,16 +350,24 @@ fn every_right_hand_side_adds_the_excitation_and_the_static_state_ignores_it() {
                 &[f64],
                 &mut [f64],
                 &[(gearvib_coupling::mesh::Contact, gearvib_coupling::mesh::PairSet)],
+                &[bool],
             );
             let forms: [(&str, Rhs); 3] = [
-                ("rhs", |g, t, y, dy, _| g.rhs(t, y, dy)),
-                ("rhs_on_branch", |g, t, y, dy, b| g.rhs_on_branch(t, y, dy, b)),
-                ("rhs_dense", |g, t, y, dy, _| g.rhs_dense(t, y, dy)),
+                ("rhs", |g, t, y, dy, _, _| g.rhs(t, y, dy)),
+                ("rhs_on_branch", |g, t, y, dy, b, l| g.rhs_on_branch(t, y, dy, b, l)),
+                ("rhs_dense", |g, t, y, dy, _, _| g.rhs_dense(t, y, dy)),
             ];
             for (name, form) in forms {
                 let (mut with, mut without) = (vec![0.0; 2 * m], vec![0.0; 2 * m]);
-                form(&gearbox, t, &y, &mut with, &branch);
-                form(&bare, t, &y, &mut without, &branch);
+                // Every rolling element on the side of contact it is on at y.
+                let mut loaded = Vec::new();
+                for b in &gearbox.bearings {
+                    let mut d = vec![0.0; b.bearing.element_count()];
+                    b.bearing.deflections(t, &b.relative_displacement(&y[..m]), &mut d);
+                    loaded.extend(d.iter().map(|&d| d > 0.0));
+                }
+                form(&gearbox, t, &y, &mut with, &branch, &loaded);
+                form(&bare, t, &y, &mut without, &branch, &loaded);
                 assert_eq!(with[..m], without[..m]);
                 // The rest of the right-hand side is identical (the same model without the
                 // excitations), so the difference is the load up to the rounding of adding it

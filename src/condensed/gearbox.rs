@@ -188,6 +188,19 @@ impl BearingCoupling {
     /// The full law on the inner race: Hertz contact of every element plus the damping
     /// B_B Δ̇ (eq. 4), N.
     pub fn force(&self, t: f64, x: &[f64], v: &[f64]) -> [f64; 3] {
+        let (delta, rate) = self.relative_pair(x, v);
+        self.add_damping(self.bearing.force(t, &delta), &rate)
+    }
+
+    /// [`Self::force`] with the elements held on the branches `loaded` (one per element, see
+    /// `RollingBearing::force_on_branch`).
+    pub fn force_on_branch(&self, t: f64, x: &[f64], v: &[f64], loaded: &[bool]) -> [f64; 3] {
+        let (delta, rate) = self.relative_pair(x, v);
+        self.add_damping(self.bearing.force_on_branch(t, &delta, loaded), &rate)
+    }
+
+    /// Δ and Δ̇ in one pass over the rows.
+    fn relative_pair(&self, x: &[f64], v: &[f64]) -> ([f64; 3], [f64; 3]) {
         let (mut delta, mut rate) = self.inner.translation_pair(x, v);
         if let Some(o) = &self.outer {
             let (d, r) = o.translation_pair(x, v);
@@ -196,7 +209,11 @@ impl BearingCoupling {
                 rate[c] -= r[c];
             }
         }
-        let mut f = self.bearing.force(t, &delta);
+        (delta, rate)
+    }
+
+    /// `f − B_B Δ̇`.
+    fn add_damping(&self, mut f: [f64; 3], rate: &[f64; 3]) -> [f64; 3] {
         for (fi, row) in f.iter_mut().zip(&self.linear_damping) {
             *fi -= row[0] * rate[0] + row[1] * rate[1] + row[2] * rate[2];
         }
@@ -636,14 +653,21 @@ impl Gearbox {
         self.add_bearing_laws(t, x, v, acc);
     }
 
-    /// [`Gearbox::rhs`] with each mesh held on a fixed branch (flank contact and Cai pair set),
-    /// as the integrator requires between located switches (SPEC §8).
-    pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(Contact, PairSet)]) {
+    /// [`Gearbox::rhs`] with each mesh held on a fixed branch (flank contact and Cai pair set)
+    /// and each rolling element on its side of contact (`loaded`: one flag per element, the
+    /// bearings' elements one after another), as the integrator requires between located
+    /// switches (SPEC §8).
+    pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(Contact, PairSet)], loaded: &[bool]) {
         let (x, v, acc) = self.structured_part(t, y, dy);
         for (mc, &(contact, pairs)) in self.meshes.iter().zip(branch) {
             mc.add_law(&mc.evaluate_on(contact, pairs, t, x, v), acc);
         }
-        self.add_bearing_laws(t, x, v, acc);
+        let mut at = 0;
+        for b in &self.bearings {
+            let n = b.bearing.element_count();
+            b.add_force(b.force_on_branch(t, x, v, &loaded[at..at + n]), acc);
+            at += n;
+        }
     }
 
     /// `dy = [ẋ; Vᵀf_E(t) − K_s x − D_s ẋ]` by structure; returns x, ẋ and the acceleration

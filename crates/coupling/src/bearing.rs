@@ -307,6 +307,28 @@ impl RollingBearing {
         f
     }
 
+    /// [`Self::force`] with each element held on a branch of its law, as the integrator needs
+    /// between located contact switches: element j (in the order of [`Self::deflections`])
+    /// acts if `loaded[j]`, whatever the sign of its deflection, with the odd extension
+    /// `Q = k_c sign(δ)|δ|^e` of the Hertz law (C¹ through δ = 0); an unloaded element carries
+    /// nothing even where δ > 0. Away from the switches this is [`Self::force`]; inside a trial
+    /// step that crosses a switch it keeps the law smooth, so the step is rejected for its
+    /// accuracy and not for the kink (the crossing is located and the step cut there).
+    #[inline]
+    pub fn force_on_branch(&self, t: f64, delta: &[f64; 3], loaded: &[bool]) -> [f64; 3] {
+        let cage = self.cage(t);
+        let mut f = [0.0; 3];
+        for (&e, _) in self.pattern.iter().zip(loaded).filter(|(_, &on)| on) {
+            let w = self.direction(cage, e);
+            let d = w[0] * delta[0] + w[1] * delta[1] + w[2] * delta[2] - self.data.clearance;
+            let q = if d >= 0.0 { self.hertz(d).0 } else { -self.hertz(-d).0 };
+            for k in 0..3 {
+                f[k] -= q * w[k];
+            }
+        }
+        f
+    }
+
     /// [`Self::force`] and the tangent stiffness `K = −∂f/∂Δ = Σ_{δ_j>0} e k_c δ_j^{e−1} w_j w_jᵀ`
     /// (symmetric, positive semi-definite), N/m.
     #[inline]
@@ -555,6 +577,49 @@ mod tests {
             element_diameter: 0.011,
             damping_factor: 1e-5,
             initial_angle: 0.1,
+        }
+    }
+
+    /// On the branch the deflections give, the held law is the full law bit for bit; a held
+    /// element carries the odd extension −k_c|δ|^e a little past its switch (continuous with
+    /// the loaded law), and an element held unloaded carries nothing though it is compressed.
+    #[test]
+    fn the_branch_held_force_is_the_law_on_its_branch_and_its_odd_extension_past_it() {
+        for kind in [RollingElementKind::Ball, RollingElementKind::Roller] {
+            let data = RollingBearingData { element_kind: kind, ..ball(2e-6, 0.0) };
+            let b = RollingBearing::new(&data, 120.0, 0.0).unwrap();
+            let (t, delta) = (0.004, [5e-6, 1.5e-6, 0.0]);
+            let mut d = [0.0; 20];
+            b.deflections(t, &delta, &mut d);
+            let loaded: Vec<bool> = d.iter().map(|&x| x > 0.0).collect();
+            assert!(loaded.iter().any(|&l| l) && !loaded.iter().all(|&l| l));
+            assert_eq!(b.force_on_branch(t, &delta, &loaded), b.force(t, &delta));
+            // Hold element j loaded and compare with the force computed element by element.
+            let j = loaded.iter().position(|&l| !l).unwrap();
+            let mut held = loaded.clone();
+            held[j] = true;
+            let theta = b.element_angle(j, t);
+            let w = [theta.cos(), theta.sin(), 0.0];
+            let q = -data.contact_stiffness * (-d[j]).powf(b.hertz_exponent());
+            let expected: Vec<f64> = (0..3).map(|k| b.force(t, &delta)[k] - q * w[k]).collect();
+            let got = b.force_on_branch(t, &delta, &held);
+            for k in 0..3 {
+                // One more term of size k_c|δ|^e ≤ 1e10·(1e-5)^1.5 = 0.3 N in the sum: round-off
+                // 1e-15 of the total (≤ 1e3 N).
+                assert!((got[k] - expected[k]).abs() <= 1e-12 * (1.0 + expected[k].abs()), "{kind:?} {k}");
+            }
+            // Held unloaded: a compressed element drops out of the sum.
+            let i = loaded.iter().position(|&l| l).unwrap();
+            let mut off = loaded.clone();
+            off[i] = false;
+            let theta = b.element_angle(i, t);
+            let w = [theta.cos(), theta.sin(), 0.0];
+            let q = data.contact_stiffness * d[i].powf(b.hertz_exponent());
+            let got = b.force_on_branch(t, &delta, &off);
+            for k in 0..3 {
+                let expected = b.force(t, &delta)[k] + q * w[k];
+                assert!((got[k] - expected).abs() <= 1e-12 * (1.0 + expected.abs()), "{kind:?} {k}");
+            }
         }
     }
 
