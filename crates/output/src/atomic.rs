@@ -80,6 +80,31 @@ fn temp_sibling(path: &Path, file_name: &str) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// The pid of the process that made the temporary file `name` of [`write_atomic_with`]
+/// (`.<file>.<pid>.<n>.tmp[.<ext>]`), or `None` for any other name.
+pub(crate) fn temp_owner(name: &str) -> Option<u32> {
+    if !name.starts_with('.') {
+        return None;
+    }
+    // The last `.tmp` that ends the name or is followed by the extension only.
+    let mut at = name.len();
+    while let Some(i) = name[..at].rfind(".tmp") {
+        let rest = &name[i + 4..];
+        if rest.is_empty() || (rest.starts_with('.') && !rest[1..].contains('.')) {
+            let mut parts = name[..i].rsplitn(3, '.');
+            let n = parts.next()?;
+            let pid = parts.next()?;
+            parts.next()?;
+            if n.bytes().all(|b| b.is_ascii_digit()) && !n.is_empty() {
+                return pid.parse().ok();
+            }
+            return None;
+        }
+        at = i;
+    }
+    None
+}
+
 /// Best effort: persist the directory entry of the rename (POSIX only; there is
 /// no portable way to open a directory on Windows and it is not needed there).
 fn sync_parent(path: &Path) {
@@ -92,4 +117,20 @@ fn sync_parent(path: &Path) {
     }
     #[cfg(not(unix))]
     let _ = path;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::temp_owner;
+
+    #[test]
+    fn temporary_names_give_their_owner() {
+        assert_eq!(temp_owner(".sweep.csv.4242.7.tmp.csv"), Some(4242));
+        assert_eq!(temp_owner(".summary.json.17.0.tmp.json"), Some(17));
+        assert_eq!(temp_owner(".README.17.0.tmp"), Some(17));
+        assert_eq!(temp_owner(".a.tmp.b.9.3.tmp.png"), Some(9));
+        for other in ["sweep.csv", ".gearvib-run.json", ".x.tmp", ".x.12.tmp", "row-000001.json", ".x.1.2.tmp.a.b"] {
+            assert_eq!(temp_owner(other), None, "{other}");
+        }
+    }
 }

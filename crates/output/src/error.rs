@@ -35,6 +35,48 @@ pub enum OutputError {
         /// What is wrong with the data.
         message: String,
     },
+    /// An output path that exists and is not a folder (a file, `/dev/null`), or a parent that
+    /// is not one.
+    #[error("{}: not a directory", path.display())]
+    NotADirectory {
+        /// The path that should be a folder.
+        path: PathBuf,
+    },
+    /// A folder the run cannot write into (permissions, a read-only file system).
+    #[error("{}: not writable ({source})", path.display())]
+    NotWritable {
+        /// The folder.
+        path: PathBuf,
+        /// What the system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Another process holds the lock of the output folder.
+    #[error(
+        "{} is being written by another gearvib run ({}lock {}); wait for it to finish or choose another output folder",
+        path.display(),
+        pid.map_or(String::new(), |p| format!("pid {p}, ")),
+        lock.display()
+    )]
+    Locked {
+        /// The output folder.
+        path: PathBuf,
+        /// The pid written into the lock file, when it could be read.
+        pid: Option<u32>,
+        /// The lock file.
+        lock: PathBuf,
+    },
+    /// A non-empty folder that gearvib did not write: a run replaces its output folder as a
+    /// whole, so it is not used.
+    #[error(
+        "{} is not empty and holds no gearvib results (a run replaces its output folder as a whole); \
+         choose another output folder or empty this one",
+        path.display()
+    )]
+    NotOutputFolder {
+        /// The folder.
+        path: PathBuf,
+    },
     /// Serialising a value to JSON failed (e.g. a map with non-string keys).
     #[error("cannot serialise JSON for {}: {source}", path.display())]
     Json {
@@ -53,7 +95,11 @@ impl OutputError {
             OutputError::Io { path, .. }
             | OutputError::Plot { path, .. }
             | OutputError::Data { path, .. }
-            | OutputError::Json { path, .. } => path,
+            | OutputError::Json { path, .. }
+            | OutputError::NotADirectory { path }
+            | OutputError::NotWritable { path, .. }
+            | OutputError::Locked { path, .. }
+            | OutputError::NotOutputFolder { path } => path,
         }
     }
 

@@ -5,6 +5,8 @@
 //! Design rules shared by all writers:
 //! * every file is written atomically (temporary sibling, then rename), so an
 //!   interrupted run never leaves a truncated file under its final name;
+//! * a run's folder is written as a whole ([`OutputDir`]: locked, staged beside the target and
+//!   moved into place at the end), so a failed or killed rerun leaves the previous result;
 //! * missing output directories are created;
 //! * every error names the path it is about ([`OutputError`]);
 //! * bad numbers (NaN, infinities) never cause a panic: plots skip them, CSV
@@ -30,6 +32,7 @@
 
 mod atomic;
 mod error;
+mod folder;
 mod font;
 pub mod plot;
 pub mod summary;
@@ -37,6 +40,7 @@ pub mod table;
 
 pub use atomic::{ensure_dir, write_atomic, write_atomic_with};
 pub use error::OutputError;
+pub use folder::{process_alive, remove_stale_temporaries, DirLock, InPlaceDir, OutputDir, MANIFEST};
 pub use plot::{
     BandCategory, BandStrip, Color, Figure, FigureLayout, Legend, LineKind, Marker, MarkerShape, Panel, PixelRect,
     RefLine, Series, Style,
