@@ -86,6 +86,7 @@ impl ModeCache {
     ) -> Result<(SparseModes, CacheOutcome), SparseEigenError> {
         let key = cache_key(k, m, options);
         let path = self.entry_path(&key);
+        self.remove_stale_temporaries();
         let previous = match std::fs::read(&path) {
             Ok(bytes) => match decode(&bytes, &key) {
                 Ok(modes) => return Ok((modes, CacheOutcome::Hit)),
@@ -103,6 +104,36 @@ impl ModeCache {
         };
         Ok((modes, outcome))
     }
+}
+
+impl ModeCache {
+    /// Removes the temporary files of entries whose writer died before renaming them (a run
+    /// killed while storing a basis); returns how many. Files of live processes are kept:
+    /// several runs may share the cache.
+    pub fn remove_stale_temporaries(&self) -> usize {
+        let Ok(list) = std::fs::read_dir(&self.dir) else { return 0 };
+        let mut removed = 0;
+        for entry in list.flatten() {
+            let name = entry.file_name();
+            let Some(pid) = name.to_str().and_then(temp_owner) else { continue };
+            if !gearvib_output::process_alive(pid) && std::fs::remove_file(entry.path()).is_ok() {
+                removed += 1;
+            }
+        }
+        removed
+    }
+}
+
+/// The writer's pid in the name of a temporary entry: `<key>.modes.<pid>.<n>.tmp`, or
+/// `<key>.tmp<pid>` of earlier versions.
+fn temp_owner(name: &str) -> Option<u32> {
+    if let Some(rest) = name.strip_suffix(".tmp") {
+        let (front, _n) = rest.rsplit_once('.')?;
+        let (key, pid) = front.rsplit_once('.')?;
+        return key.ends_with(".modes").then(|| pid.parse().ok()).flatten();
+    }
+    let (key, pid) = name.rsplit_once(".tmp")?;
+    (key.len() == 64 && key.bytes().all(|b| b.is_ascii_hexdigit())).then(|| pid.parse().ok()).flatten()
 }
 
 /// BLAKE3 of the format version, the solver settings and the exact bits of both matrices.
@@ -202,9 +233,16 @@ fn store(path: &Path, key: &blake3::Hash, modes: &SparseModes) -> std::io::Resul
         std::fs::create_dir_all(dir)?;
     }
     // Atomic: a concurrent reader sees the old entry or the new one, never half of one.
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    std::fs::write(&tmp, encode(key, modes))?;
-    std::fs::rename(&tmp, path)
+    // The counter keeps two threads of one process (a sweep's points) apart.
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!("{name}.{}.{n}.tmp", std::process::id()));
+    let result = std::fs::write(&tmp, encode(key, modes)).and_then(|()| std::fs::rename(&tmp, path));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 #[cfg(test)]
@@ -247,6 +285,30 @@ mod tests {
         assert_eq!(second, CacheOutcome::Hit);
         assert_eq!(a.eigenvalues, b.eigenvalues);
         assert_eq!(a.vectors, b.vectors);
+    }
+
+    /// A killed run's temporary entry (its pid is dead) is removed by the next request; a live
+    /// process's is kept.
+    #[test]
+    fn temporary_files_of_dead_writers_are_removed() {
+        let (k, m) = chain(40, 1e4);
+        let cache = ModeCache::new(scratch("stale"));
+        std::fs::create_dir_all(cache.dir()).unwrap();
+        let key = "ab".repeat(32);
+        // A pid above the kernel's maximum (2^22) is never alive.
+        let dead = cache.dir().join(format!("{key}.modes.4999999.0.tmp"));
+        let old_style = cache.dir().join(format!("{key}.tmp4999998"));
+        let live = cache.dir().join(format!("{key}.modes.{}.99.tmp", std::process::id()));
+        let unrelated = cache.dir().join("notes.tmp");
+        for f in [&dead, &old_style, &live, &unrelated] {
+            std::fs::write(f, b"partial").unwrap();
+        }
+        let o = SparseEigenOptions::new(4);
+        cache.lowest_modes(k.as_ref(), m.as_ref(), &o, "chain").unwrap();
+        assert!(!dead.exists() && !old_style.exists());
+        assert!(live.exists() && unrelated.exists());
+        assert_eq!(temp_owner(&format!("{key}.modes.12.3.tmp")), Some(12));
+        assert_eq!(temp_owner(&format!("{key}.modes")), None);
     }
 
     #[test]
