@@ -18,7 +18,8 @@ pub struct GearboxSystem<'a> {
     branch: Vec<(Contact, PairSet)>,
     /// Number of switching functions per bearing (one per rolling element).
     bearing_offsets: Vec<usize>,
-    /// Located switches per mesh regime entered: [normal, interruption, inverse] per mesh.
+    /// Located switches per mesh regime entered: [normal, interruption, inverse] per mesh (the
+    /// regime at the start is not counted).
     pub regime_entries: Vec<[u64; 3]>,
     pub bearing_switches: u64,
     deflections: Vec<f64>,
@@ -49,6 +50,8 @@ impl<'a> GearboxSystem<'a> {
             min_loaded: gearbox.bearings.iter().map(|b| b.bearing.element_count()).collect(),
         };
         s.update_branch(t0, y0);
+        // The state at the start is where the run begins, not a switch into it.
+        s.regime_entries.iter_mut().for_each(|e| *e = [0; 3]);
         s
     }
 
@@ -276,6 +279,63 @@ impl RegimesSeen {
     }
 }
 
+/// A located change of one mesh's contact: the front (driving) or the back flanks coming into
+/// or out of contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactChange {
+    /// s
+    pub t: f64,
+    pub mesh: usize,
+    /// The back flanks (GD_b = c); else the front flanks (GD = 0).
+    pub back: bool,
+    /// Contact made (else lost).
+    pub touch: bool,
+}
+
+/// A mesh's contact over a time window, replayed from its state at the run's start and the
+/// located contact changes: what the regime label and the switch counts of a summary come
+/// from, so that they always agree.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ContactWindow {
+    /// The contact state at the window's start.
+    pub at_start: Contact,
+    pub front_made: u64,
+    pub front_lost: u64,
+    pub back_made: u64,
+    pub back_lost: u64,
+    /// The window saw the front flanks touching, the back flanks touching, free flight.
+    pub front_seen: bool,
+    pub back_seen: bool,
+    pub free_seen: bool,
+}
+
+impl ContactWindow {
+    fn see(&mut self, c: Contact) {
+        self.front_seen |= c.front;
+        self.back_seen |= c.back;
+        self.free_seen |= !c.front && !c.back;
+    }
+
+    /// Located switches in the window.
+    pub fn switches(&self) -> u64 {
+        self.front_made + self.front_lost + self.back_made + self.back_lost
+    }
+
+    /// The regime's name: constant mesh (front flanks only), no contact (free flight only),
+    /// mesh interruption (front flanks and free flight), inverse mesh (both flanks), or
+    /// contact on the back flanks only (with or without free flight).
+    pub fn label(&self) -> &'static str {
+        match (self.front_seen, self.back_seen, self.free_seen) {
+            (true, true, _) => "inverse mesh (double-sided impacts)",
+            (true, false, true) => "mesh interruption (single-sided impacts)",
+            (true, false, false) => "constant mesh",
+            (false, true, true) => "back-flank impacts only (single-sided impacts on the back flanks)",
+            (false, true, false) => "constant back-flank mesh",
+            (false, false, _) => "no contact (the flanks never touched)",
+        }
+    }
+}
+
 /// Time courses on the output grid.
 #[derive(Debug, Clone)]
 pub struct Simulation {
@@ -306,6 +366,10 @@ pub struct Simulation {
     /// Located mesh switches: (time s, mesh, function) with function 0 for the front flanks
     /// (GD = 0) and 1 for the back flanks (GD = −c in torsion).
     pub mesh_events: Vec<(f64, usize, usize)>,
+    /// Every mesh's contact state at the start of the run.
+    pub initial_contact: Vec<Contact>,
+    /// The located mesh switches as contact changes, in time order.
+    pub contact_changes: Vec<ContactChange>,
     pub bearing_switches: u64,
     pub steps: u64,
     pub rhs_evaluations: u64,
@@ -365,11 +429,19 @@ pub fn simulate_with_progress(
     };
     let meshes = gearbox.meshes.len();
     let mut mesh_events = Vec::new();
+    let mut contact_changes = Vec::new();
+    let m = gearbox.size();
+    let initial_contact: Vec<Contact> =
+        gearbox.meshes.iter().map(|mc| Contact::from_switching_functions(mc.switching_functions(t0, y0, m))).collect();
     let mut last_switches = std::collections::VecDeque::with_capacity(6);
     for e in &output.events {
         if e.index < 2 * meshes {
             let (mesh, function) = (e.index / 2, e.index % 2);
             mesh_events.push((e.t, mesh, function));
+            // The front function GD rises through 0 into contact; the back one, c − GD_b,
+            // falls through 0 into contact.
+            let touch = (function == 0) == (e.direction == Crossing::Rising);
+            contact_changes.push(ContactChange { t: e.t, mesh, back: function == 1, touch });
             if e.t >= record.record_from {
                 // Front flanks: GD falling through 0 leaves contact; back flanks: their
                 // switching function falling through 0 makes contact.
@@ -406,6 +478,8 @@ pub fn simulate_with_progress(
         regime_entries: system.regime_entries.clone(),
         mesh_switches: mesh_events.len() as u64,
         mesh_events,
+        initial_contact,
+        contact_changes,
         bearing_switches: system.bearing_switches,
         steps: stats.accepted,
         rhs_evaluations: stats.rhs_evals,
@@ -682,6 +756,40 @@ impl Observer for Recorder<'_> {
 }
 
 impl Simulation {
+    /// The contact of mesh `k` from time `from` to the run's end, replayed from its state at
+    /// the start and the located contact changes.
+    pub fn contact_window(&self, k: usize, from: f64) -> ContactWindow {
+        let mut state = self.initial_contact.get(k).copied().unwrap_or(Contact::NONE);
+        let mut w = ContactWindow::default();
+        let mut started = false;
+        for c in self.contact_changes.iter().filter(|c| c.mesh == k) {
+            if c.t >= from && !started {
+                started = true;
+                w.at_start = state;
+                w.see(state);
+            }
+            if c.back {
+                state.back = c.touch;
+            } else {
+                state.front = c.touch;
+            }
+            if started {
+                match (c.back, c.touch) {
+                    (false, true) => w.front_made += 1,
+                    (false, false) => w.front_lost += 1,
+                    (true, true) => w.back_made += 1,
+                    (true, false) => w.back_lost += 1,
+                }
+                w.see(state);
+            }
+        }
+        if !started {
+            w.at_start = state;
+            w.see(state);
+        }
+        w
+    }
+
     /// Where a failed run stood, in the gearbox's terms: the time, what the integrator reported
     /// (a non-finite state component is named by its block and mode), every mesh's GD and
     /// force and every bearing's force at the last state, and the coupling carrying the largest
