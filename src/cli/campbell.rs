@@ -133,7 +133,6 @@ pub fn analyse(
         Results { shaft: shaft_name, critical_speeds_rpm_1x: critical, diagram: &diagram },
     );
     write_summary(out, &summary)?;
-    say!("wrote {}", out.display());
     Ok(diagram)
 }
 
@@ -219,6 +218,11 @@ fn plot(out: &Path, model: &Model, shaft: usize, ratio: f64, d: &CampbellDiagram
 
 pub fn run(args: &CampbellArgs) -> Result<(), CliError> {
     let model = load_model(&args.model)?;
-    analyse(&model, Some(args.model.display().to_string()), args.shaft.as_deref(), &args.rpm, args.modes, &args.out)?;
+    if args.modes == 0 {
+        return Err(CliError::Usage("--modes must be at least 1".into()));
+    }
+    let dir = super::output_dir(&args.out)?;
+    analyse(&model, Some(args.model.display().to_string()), args.shaft.as_deref(), &args.rpm, args.modes, dir.path())?;
+    super::publish(dir)?;
     Ok(())
 }

@@ -126,10 +126,10 @@ fn write_matrix(
 
 pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
     let model = load_model(&args.model)?;
+    let out = super::output_dir(&args.out)?;
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
     let (g, state) = Gearbox::from_model(&model, &options).map_err(|e| CliError::Usage(e.to_string()))?;
-    let dir = &args.out;
-    std::fs::create_dir_all(dir).map_err(|e| CliError::Usage(format!("{}: {e}", dir.display())))?;
+    let dir = out.path();
     let m = g.size();
     let mut files = vec![
         ("stiffness K (Λ + Vᵀ(K_B + K_G)V)", write_matrix(dir, "stiffness", m, m, |i, j| g.stiffness[(i, j)])?),
@@ -249,6 +249,6 @@ pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
         index.bearings.len(),
         state.residual
     );
-    say!("wrote {}", dir.display());
+    super::publish(out)?;
     Ok(())
 }

@@ -27,8 +27,16 @@ pub struct DemoArgs {
 }
 
 pub fn run(args: &DemoArgs) -> Result<(), CliError> {
+    // Every option is checked before the first part runs.
+    for (name, v) in [("--t-end", args.t_end), ("--damping-t-end", args.damping_t_end)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(CliError::Usage(format!("{name} must be a positive time in s, got {v}")));
+        }
+    }
     let gearbox = Model::from_toml_str(GEARBOX_MODEL, "<built-in demo: examples/reference-gearbox.toml>")
         .map_err(CliError::Model)?;
+    let rotor =
+        Model::from_toml_str(ROTOR_MODEL, "<built-in demo: examples/friswell-5.9.1.toml>").map_err(CliError::Model)?;
     // Three operating points of the reference gearbox, one per mesh regime of G1 (what each
     // shows is checked in tests/cli.rs and named in docs/reference-gearbox.md). G2's free gear
     // rattles at all of them: interruption and inverse mesh.
@@ -37,45 +45,52 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         ("interruption", 2300.0, 0.002, "light load: G1 loses contact (mesh interruption)"),
         ("inverse-mesh", 3500.0, 0.001, "very light load: G1 strikes the back flanks (inverse mesh)"),
     ];
-    for (k, (dir, rpm, load, what)) in points.iter().enumerate() {
-        say!("gearvib demo {}/5: reference gearbox at {rpm} rpm, Δφ = {load} rad — {what}", k + 1);
-        super::simulate::run_model(
-            &gearbox,
-            None,
-            &super::simulate::Request {
-                overrides: super::simulate::Overrides {
-                    rpm: Some(*rpm),
-                    load: Some(*load),
-                    t_end: Some(args.t_end),
-                    ..Default::default()
-                },
-                points: 40,
-                dofs: &[],
-                continue_from: None,
-                max_steps: None,
-                out: &args.out.join(dir),
+    let requests: Vec<super::simulate::Request> = points
+        .iter()
+        .map(|(_, rpm, load, _)| super::simulate::Request {
+            overrides: super::simulate::Overrides {
+                rpm: Some(*rpm),
+                load: Some(*load),
+                t_end: Some(args.t_end),
+                ..Default::default()
             },
-            args.cache.cache(),
-        )?;
+            points: 40,
+            dofs: &[],
+            continue_from: None,
+            force: false,
+            max_steps: None,
+        })
+        .collect();
+    let plans = requests.iter().map(|r| super::simulate::plan(&gearbox, r)).collect::<Result<Vec<_>, CliError>>()?;
+    // The whole demo is one folder: written beside the target and moved into place at the end.
+    let dir = super::output_dir(&args.out)?;
+    let out = dir.path();
+    for (k, (((sub, rpm, load, what), request), plan)) in points.iter().zip(&requests).zip(&plans).enumerate() {
+        say!("gearvib demo {}/5: reference gearbox at {rpm} rpm, Δφ = {load} rad — {what}", k + 1);
+        let part = out.join(sub);
+        if let super::simulate::Outcome::Failed { report, .. } =
+            super::simulate::run_model(plan, None, request, &part, args.cache.cache())?
+        {
+            return Err(CliError::Usage(format!("demo part {}: the integration stopped early: {report}", k + 1)));
+        }
     }
 
-    let rotor =
-        Model::from_toml_str(ROTOR_MODEL, "<built-in demo: examples/friswell-5.9.1.toml>").map_err(CliError::Model)?;
     say!("gearvib demo 4/5: the paper's Figs. 9–10, G1 damping b₁/b₁ref = 0.5, 1, 1.5, 2 for {} s", args.damping_t_end);
-    damping_study(&gearbox, args.damping_t_end, &args.out.join("damping"), args.cache.cache())?;
+    damping_study(&gearbox, args.damping_t_end, &out.join("damping"), args.cache.cache())?;
 
     say!("gearvib demo 5/5: {}", rotor.description.as_deref().unwrap_or(&rotor.name));
     let count = rotor.analysis.modes;
     let modes = super::modes::compute(&rotor, count)?;
     super::modes::print(&modes);
-    let rotor_dir = args.out.join("rotor");
+    let rotor_dir = out.join("rotor");
     super::modes::write(&rotor_dir.join("modes"), &rotor, None, count, &modes, None)?;
     analyse(&rotor, None, None, &Sweep { start: 0.0, stop: 10_000.0, count: 101 }, 8, &rotor_dir)?;
+    let written = super::publish(dir)?;
     say!(
         "demo results are in {}/ (constant mesh: gearing_deformation.png, bearing_forces.png, time_courses.csv, \
          summary.json; the same in interruption/ and inverse-mesh/; damping/fig9-gd-g1.png and fig10-gd-g2.png; \
          rotor/campbell.png)",
-        args.out.display()
+        written.display()
     );
     Ok(())
 }
@@ -91,9 +106,6 @@ fn damping_study(
     use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
     use gearvib::simulate::{simulate, SimulationOptions};
     use gearvib_output::{Color, Figure, Panel, Series, Table};
-    if !(t_end.is_finite() && t_end > 0.0) {
-        return Err(CliError::Usage(format!("--damping-t-end must be positive, got {t_end}")));
-    }
     const B1_REF: f64 = 1.63e3;
     let ratios = [0.5, 1.0, 1.5, 2.0];
     let mut table = Table::new();
@@ -160,6 +172,5 @@ fn damping_study(
         )
         .write_all(out, stem)?;
     }
-    say!("wrote {}", out.display());
     Ok(())
 }

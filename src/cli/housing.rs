@@ -205,6 +205,10 @@ pub fn print(name: &str, r: &HousingModesResult) {
 }
 
 fn modes(a: &ModesArgs) -> Result<(), CliError> {
+    if a.count == 0 {
+        return Err(CliError::Usage("--count must be at least 1".into()));
+    }
+    let out = a.out.as_deref().map(super::output_dir).transpose()?;
     let housing = match (&a.mass, &a.stiffness) {
         (Some(m), Some(k)) => HousingSubsystem::import("housing", m, k, a.damping.as_deref(), a.nodes.as_deref())?,
         _ => HousingSubsystem::generated_default()?,
@@ -212,7 +216,8 @@ fn modes(a: &ModesArgs) -> Result<(), CliError> {
     let cache = a.cache.cache();
     let result = reduce(&housing, a.count, cache.as_ref())?;
     print(&housing.name, &result);
-    if let Some(dir) = &a.out {
+    if let Some(out) = out {
+        let dir = out.path();
         write_modes(dir, &result)?;
         let settings = ModesSettings {
             mass: a.mass.as_ref().map(|p| p.display().to_string()),
@@ -237,7 +242,7 @@ fn modes(a: &ModesArgs) -> Result<(), CliError> {
             results: &result,
         };
         write_summary(dir, &summary)?;
-        say!("wrote {}", dir.display());
+        super::publish(out)?;
     }
     Ok(())
 }
@@ -253,16 +258,18 @@ pub fn write_modes(dir: &Path, r: &HousingModesResult) -> Result<(), CliError> {
 }
 
 fn export(a: &ExportArgs) -> Result<(), CliError> {
+    let out = super::output_dir(&a.out)?;
     let housing = HousingSubsystem::generated_default()?;
-    let files = housing.export(&a.out)?;
+    let files = housing.export(out.path())?;
     say!(
         "generated housing: {} DOF, {} nodes, seats {}",
         housing.dof_count(),
         housing.nodes.len(),
         housing.seats.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", ")
     );
+    let dir = out.commit()?;
     for f in files {
-        say!("wrote {}", f.display());
+        say!("wrote {}", dir.join(f.file_name().unwrap_or_default()).display());
     }
     Ok(())
 }

@@ -140,6 +140,19 @@ pub fn run() -> Result<(), CliError> {
     }
 }
 
+/// Checks and locks an output folder before any work; the run writes into its staging folder
+/// (`dir.path()`) and [`publish`] moves that into place (gearvib_output::OutputDir).
+pub(crate) fn output_dir(out: &Path) -> Result<gearvib_output::OutputDir, CliError> {
+    Ok(gearvib_output::OutputDir::prepare(out)?)
+}
+
+/// Moves a finished run into its folder and says so.
+pub(crate) fn publish(dir: gearvib_output::OutputDir) -> Result<std::path::PathBuf, CliError> {
+    let written = dir.commit()?;
+    say!("wrote {}", written.display());
+    Ok(written)
+}
+
 /// Load and validate a model file.
 pub(crate) fn load_model(path: &Path) -> Result<gearvib::model::Model, CliError> {
     gearvib::model::Model::from_path(path).map_err(CliError::Model)

@@ -116,7 +116,6 @@ pub fn write(
     let settings = Settings { modes_per_subsystem: count, housing_modes: model.housing.as_ref().map(|h| h.modes) };
     let summary = Summary::new("modes", model, model_file, settings, Results { subsystems: results, housing });
     if let Some(h) = housing {
-        std::fs::create_dir_all(dir.join("housing")).map_err(|e| CliError::Usage(format!("{}: {e}", dir.display())))?;
         super::housing::write_modes(&dir.join("housing"), h)?;
     }
     write_summary(dir, &summary)?;
@@ -126,6 +125,10 @@ pub fn write(
 pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     let model = load_model(&args.model)?;
     let count = args.count.unwrap_or(model.analysis.modes);
+    if count == 0 {
+        return Err(CliError::Usage("--count (or analysis.modes) must be at least 1".into()));
+    }
+    let dir = args.out.as_deref().map(super::output_dir).transpose()?;
     let results = compute(&model, count)?;
     print(&results);
     let housing = match gearvib::housing::from_model::build_housing(&model)? {
@@ -138,9 +141,9 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         }
         None => None,
     };
-    if let Some(dir) = &args.out {
-        write(dir, &model, Some(args.model.display().to_string()), count, &results, housing.as_ref())?;
-        say!("wrote {}", dir.display());
+    if let Some(dir) = dir {
+        write(dir.path(), &model, Some(args.model.display().to_string()), count, &results, housing.as_ref())?;
+        super::publish(dir)?;
     }
     Ok(())
 }

@@ -48,10 +48,15 @@ pub struct SimulateArgs {
     pub out: PathBuf,
     /// Continue from the final state of an earlier run (its output folder, which holds
     /// final_state.npy and summary.json): start at its end time and state instead of the static
-    /// state. The model may differ in speed, load or damping (a sweep step) but must condense
-    /// to the same size.
+    /// state. The state is checked against its checksum, and the model (its content hash), the
+    /// speed, the load and the excitation must be those of the earlier run; --force continues
+    /// anyway (a deliberate sweep step or cross-model start; the size must still match).
     #[arg(long = "continue", value_name = "DIR")]
     pub continue_from: Option<PathBuf>,
+    /// With --continue: start from a state of another model, speed, load or excitation, or one
+    /// without a restart record (the differences are printed as warnings).
+    #[arg(long, requires = "continue_from")]
+    pub force: bool,
     /// Give up after this many step attempts (what was computed is written) [default: 10⁷].
     #[arg(long)]
     pub max_steps: Option<u64>,
@@ -63,8 +68,103 @@ pub struct SimulateArgs {
     pub cache: super::housing::CacheArgs,
 }
 
-/// The end time and final state of an earlier run in `dir`.
-fn earlier_run(dir: &Path, dim: usize) -> Result<(f64, Vec<f64>), CliError> {
+/// What a continued run must share with the run that wrote its state, stored in that run's
+/// summary.json (`results.restart`) beside final_state.npy.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
+pub struct RestartRecord {
+    /// The state's file in the same folder.
+    pub state_file: String,
+    /// Values in it (2 × the condensed size).
+    pub values: usize,
+    /// The time of the state, s.
+    pub t: f64,
+    /// The model's content hash ([`gearvib::model::model_hash`] of the model as run, with the
+    /// speed, load and integration settings left out: they are compared on their own).
+    pub model_hash: String,
+    pub speed_rpm: f64,
+    pub load_twist: f64,
+    /// Every `[[excitation]]` as run.
+    pub excitation: Vec<String>,
+    /// BLAKE3 of the state file's bytes and of every field above.
+    pub checksum: String,
+}
+
+impl RestartRecord {
+    fn new(model: &Model, t: f64, state_bytes: &[u8], values: usize) -> Self {
+        let mut r = RestartRecord {
+            state_file: STATE_FILE.into(),
+            values,
+            t,
+            model_hash: restart_model_hash(model),
+            speed_rpm: model.operating.speed_rpm,
+            load_twist: model.operating.load_twist,
+            excitation: excitation_of(model),
+            checksum: String::new(),
+        };
+        r.checksum = r.digest(state_bytes);
+        r
+    }
+
+    fn digest(&self, state_bytes: &[u8]) -> String {
+        let mut h = blake3::Hasher::new();
+        h.update(b"gearvib restart state v1\0");
+        h.update(&(state_bytes.len() as u64).to_le_bytes());
+        h.update(state_bytes);
+        for text in [&self.state_file, &self.model_hash] {
+            h.update(&(text.len() as u64).to_le_bytes());
+            h.update(text.as_bytes());
+        }
+        for v in [self.values as f64, self.t, self.speed_rpm, self.load_twist] {
+            h.update(&v.to_bits().to_le_bytes());
+        }
+        for e in &self.excitation {
+            h.update(&(e.len() as u64).to_le_bytes());
+            h.update(e.as_bytes());
+        }
+        h.finalize().to_hex().to_string()
+    }
+}
+
+const STATE_FILE: &str = "final_state.npy";
+
+/// The model's content hash without what a continued run may set on its own: the operating
+/// point (compared separately, by value) and the integration settings of `[analysis]`.
+fn restart_model_hash(model: &Model) -> String {
+    let text = model.to_toml_string();
+    let Ok(mut tree) = text.parse::<toml::Table>() else {
+        return format!("unparsed:{}", blake3::hash(text.as_bytes()));
+    };
+    for (section, keys) in
+        [("operating", &["speed_rpm", "load_twist"][..]), ("analysis", &["t_end", "rtol", "atol"][..])]
+    {
+        if let Some(toml::Value::Table(t)) = tree.get_mut(section) {
+            for k in keys {
+                t.remove(*k);
+            }
+        }
+    }
+    let canonical = toml::to_string(&tree).unwrap_or(text);
+    gearvib::model::model_hash(&canonical).unwrap_or_else(|_| blake3::hash(canonical.as_bytes()).to_hex().to_string())
+}
+
+fn excitation_of(model: &Model) -> Vec<String> {
+    model.excitations.iter().map(|e| format!("{e:?}")).collect()
+}
+
+/// The state an earlier run ended in, read and checked before any work.
+#[derive(Debug)]
+pub struct Restart {
+    pub dir: PathBuf,
+    pub t: f64,
+    pub y: Vec<f64>,
+}
+
+/// Reads the end time and final state of the run in `dir` and checks them against their
+/// record: the checksum, the model's content hash, the speed, load and excitation (`model` is
+/// the one about to run). With `force` every failed check is a warning; the size and finite
+/// values are checked even then.
+fn earlier_run(dir: &Path, model: &Model, force: bool) -> Result<Restart, CliError> {
+    let refuse = |why: String| CliError::Usage(format!("--continue {}: {why}", dir.display()));
     let summary_path = dir.join("summary.json");
     let text = std::fs::read_to_string(&summary_path)
         .map_err(|e| CliError::Usage(format!("--continue: cannot read {}: {e}", summary_path.display())))?;
@@ -76,19 +176,86 @@ fn earlier_run(dir: &Path, dim: usize) -> Result<(f64, Vec<f64>), CliError> {
             summary_path.display()
         ))
     })?;
-    let state_path = dir.join("final_state.npy");
+    let state_path = dir.join(STATE_FILE);
+    let bytes = std::fs::read(&state_path)
+        .map_err(|e| CliError::Usage(format!("--continue: cannot read {}: {e}", state_path.display())))?;
     let y = gearvib_output::read_npy_vector(&state_path).map_err(|e| CliError::Usage(format!("--continue: {e}")))?;
-    if y.len() != dim {
-        return Err(CliError::Usage(format!(
-            "--continue: {} holds {} values, this model's state has {dim} (2 × the condensed size): not the same model",
+    if let Some(v) = y.iter().find(|v| !v.is_finite()) {
+        return Err(CliError::Usage(format!("--continue: {} holds non-finite values ({v})", state_path.display())));
+    }
+    let record = match summary["results"].get("restart").filter(|r| !r.is_null()) {
+        None if force => {
+            say!("warning: --continue {}: no restart record (checksum, model); continuing (--force)", dir.display());
+            return Ok(Restart { dir: dir.to_path_buf(), t, y });
+        }
+        None => {
+            return Err(refuse(format!(
+                "{} has no restart record (results.restart: checksum, model hash, speed, load), so its \
+                 state cannot be checked; add --force to continue from it anyway",
+                summary_path.display()
+            )))
+        }
+        Some(r) => serde_json::from_value::<RestartRecord>(r.clone())
+            .map_err(|e| refuse(format!("{}: results.restart is not a restart record: {e}", summary_path.display())))?,
+    };
+    if y.len() != record.values {
+        return Err(refuse(format!(
+            "{} holds {} values, its record in summary.json says {}: not the state that run wrote",
             state_path.display(),
-            y.len()
+            y.len(),
+            record.values
         )));
     }
-    if y.iter().any(|v| !v.is_finite()) {
-        return Err(CliError::Usage(format!("--continue: {} holds non-finite values", state_path.display())));
+    let mut differences = Vec::new();
+    if record.digest(&bytes) != record.checksum || record.t != t {
+        let what = format!(
+            "checksum mismatch: {} or its record in summary.json was changed or damaged after the run wrote them",
+            state_path.display()
+        );
+        if !force {
+            return Err(refuse(format!("{what}; add --force to start from it anyway")));
+        }
+        differences.push(what);
     }
-    Ok((t, y))
+    let hash = restart_model_hash(model);
+    if hash != record.model_hash {
+        differences.push(format!(
+            "the model differs (content hash {}… there, {}… here)",
+            &record.model_hash[..record.model_hash.len().min(12)],
+            &hash[..hash.len().min(12)]
+        ));
+    }
+    if record.speed_rpm != model.operating.speed_rpm {
+        differences.push(format!(
+            "the speed differs ({} rpm there, {} rpm here)",
+            record.speed_rpm, model.operating.speed_rpm
+        ));
+    }
+    if record.load_twist != model.operating.load_twist {
+        differences.push(format!(
+            "the load differs (Δφ = {} rad there, {} rad here)",
+            record.load_twist, model.operating.load_twist
+        ));
+    }
+    if record.excitation != excitation_of(model) {
+        differences.push(format!(
+            "the excitation differs ({} [[excitation]] there, {} here, or other values)",
+            record.excitation.len(),
+            model.excitations.len()
+        ));
+    }
+    if !differences.is_empty() {
+        if !force {
+            return Err(refuse(format!(
+                "the state was written by another run: {}; add --force to continue from it deliberately",
+                differences.join("; ")
+            )));
+        }
+        for d in &differences {
+            say!("warning: --continue {}: {d}; continuing (--force)", dir.display());
+        }
+    }
+    Ok(Restart { dir: dir.to_path_buf(), t, y })
 }
 
 #[derive(Debug, Serialize)]
@@ -113,12 +280,27 @@ struct MeshResult {
     /// GD range over the second half of the run (after the start from the static state).
     gd_min_second_half: f64,
     gd_max_second_half: f64,
-    /// Switches into normal mesh, interruption and inverse mesh.
+    /// Located switches into normal mesh, interruption and inverse mesh over the whole run
+    /// (the regime at the start is not a switch).
     entries_normal: u64,
     entries_interruption: u64,
     entries_inverse: u64,
-    /// The regime over the second half of the run.
+    /// The contact over the second half of the run: its state at the half, the located
+    /// switches after it.
+    second_half: ContactCounts,
+    /// The regime over the second half of the run, from `second_half` (the located switches
+    /// and the contact states), not from sampled values.
     regime: &'static str,
+}
+
+#[derive(Debug, Serialize)]
+struct ContactCounts {
+    /// `front`, `back` or `none`: which flanks touch at the start of the second half.
+    contact_at_start: &'static str,
+    front_contact_made: u64,
+    front_contact_lost: u64,
+    back_contact_made: u64,
+    back_contact_lost: u64,
 }
 
 #[derive(Debug, Serialize)]
@@ -139,16 +321,8 @@ struct Results {
     completed: bool,
     error: Option<String>,
     meshes: Vec<MeshResult>,
-}
-
-fn regime_name(r: &MeshResult) -> &'static str {
-    if r.gd_min_second_half <= -r.backlash {
-        "inverse mesh (double-sided impacts)"
-    } else if r.gd_min_second_half <= 0.0 {
-        "mesh interruption (single-sided impacts)"
-    } else {
-        "constant mesh"
-    }
+    /// What `--continue` checks against (final_state.npy).
+    restart: RestartRecord,
 }
 
 /// Values that override the model's operating point and analysis settings.
@@ -227,7 +401,7 @@ fn dof_probe(
     ))
 }
 
-/// What to run and where to write it (the command-line options of `simulate`).
+/// What to run (the command-line options of `simulate`).
 pub struct Request<'a> {
     pub overrides: Overrides,
     /// Output points per mesh period of the first mesh.
@@ -236,18 +410,26 @@ pub struct Request<'a> {
     pub dofs: &'a [String],
     /// Folder of an earlier run to continue from.
     pub continue_from: Option<&'a Path>,
+    /// Continue from another model's or operating point's state (`--force`).
+    pub force: bool,
     pub max_steps: Option<u64>,
-    pub out: &'a Path,
 }
 
-/// Simulate and write every output; used by `simulate` and `demo`.
-pub fn run_model(
-    model: &Model,
-    model_file: Option<String>,
-    request: &Request,
-    cache: Option<gearvib::modal::cache::ModeCache>,
-) -> Result<(), CliError> {
-    let Request { overrides, points, dofs, continue_from, max_steps, out } = *request;
+/// A request checked before any work: the model at its operating point, the integration
+/// settings and the state to continue from.
+pub struct Plan {
+    model: Model,
+    t_start: f64,
+    t_end: f64,
+    rtol: f64,
+    atol: f64,
+    restart: Option<Restart>,
+}
+
+/// Checks every option of `request` on `model` (and the state to continue from) without
+/// condensing anything, so that a bad option is reported before any work.
+pub fn plan(model: &Model, request: &Request) -> Result<Plan, CliError> {
+    let Request { overrides, points, dofs, continue_from, force, .. } = *request;
     let Overrides { rpm, load, t_end, rtol, atol } = overrides;
     let mut model = model.clone();
     if let Some(r) = rpm {
@@ -262,12 +444,14 @@ pub fn run_model(
         }
         model.operating.load_twist = l;
     }
-    let t_end = t_end.unwrap_or(model.analysis.t_end);
+    let duration = t_end.unwrap_or(model.analysis.t_end);
     let rtol = rtol.unwrap_or(model.analysis.rtol);
     let atol = atol.unwrap_or(model.analysis.atol);
     // The values may come from the model's [analysis] section or from the command line.
-    if !(t_end.is_finite() && t_end > 0.0) {
-        return Err(CliError::Usage(format!("--t-end (or analysis.t_end) must be a positive time in s, got {t_end}")));
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(CliError::Usage(format!(
+            "--t-end (or analysis.t_end) must be a positive time in s, got {duration}"
+        )));
     }
     if !(rtol > 0.0 && rtol < 1.0) {
         return Err(CliError::Usage(format!("--rtol (or analysis.rtol) must lie in (0, 1), got {rtol}")));
@@ -281,33 +465,64 @@ pub fn run_model(
     if let Some(twice) = dofs.iter().enumerate().find_map(|(i, d)| dofs[..i].contains(d).then_some(d)) {
         return Err(CliError::Usage(format!("--dof {twice} is given twice")));
     }
+    let restart = continue_from.map(|dir| earlier_run(dir, &model, force)).transpose()?;
+    let t_start = restart.as_ref().map_or(0.0, |r| r.t);
+    let t_end = t_start + duration;
+    if t_end <= t_start {
+        return Err(CliError::Usage(format!(
+            "--t-end {duration:?} s does not reach beyond the start at t = {t_start:?} s (in floating point, \
+             {t_start:?} + {duration:?} = {t_end:?}): nothing would be simulated"
+        )));
+    }
+    Ok(Plan { model, t_start, t_end, rtol, atol, restart })
+}
+
+/// How a run that wrote its files ended.
+pub enum Outcome {
+    Completed,
+    /// The integration stopped early (what was computed is written): the report and the time
+    /// reached.
+    Failed {
+        report: String,
+        reached: f64,
+    },
+}
+
+/// Simulate and write every output into `out`; used by `simulate` and `demo`.
+pub fn run_model(
+    plan: &Plan,
+    model_file: Option<String>,
+    request: &Request,
+    out: &Path,
+    cache: Option<gearvib::modal::cache::ModeCache>,
+) -> Result<Outcome, CliError> {
+    let Request { points, dofs, max_steps, .. } = *request;
+    let Plan { ref model, t_start, t_end, rtol, atol, ref restart } = *plan;
     let start = std::time::Instant::now();
     let (gearbox, state) =
-        Gearbox::from_model(&model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache })
+        Gearbox::from_model(model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache })
             .map_err(|e| CliError::Usage(e.to_string()))?;
     say!("condensed model: m = {}, static state residual {:.2e} N", gearbox.size(), state.residual);
     let m = gearbox.size();
-    let (t_start, y0) = match continue_from {
-        Some(dir) => {
-            let (t, y) = earlier_run(dir, 2 * m)?;
-            say!("continuing from t = {t:.6} s ({})", dir.display());
-            (t, y)
+    let y0 = match restart {
+        Some(r) => {
+            check_restart_state(r, &gearbox, &state.x, request.force)?;
+            say!("continuing from t = {:.6} s ({})", r.t, r.dir.display());
+            r.y.clone()
         }
         None => {
             let mut y0 = vec![0.0; 2 * m];
             y0[..m].copy_from_slice(&state.x);
-            (0.0, y0)
+            y0
         }
     };
-    let duration = t_end;
-    let t_end = t_start + duration;
+    let duration = t_end - t_start;
     let mut names = Vec::new();
     let mut probes = Vec::new();
     // The subsystems give each node's DOF numbering; built once, and only when asked for.
-    let subsystems =
-        if dofs.is_empty() { Vec::new() } else { gearvib::subsystem::from_model::build_subsystems(&model) };
+    let subsystems = if dofs.is_empty() { Vec::new() } else { gearvib::subsystem::from_model::build_subsystems(model) };
     for spec in dofs {
-        let (name, row) = dof_probe(&model, &subsystems, &gearbox, spec)?;
+        let (name, row) = dof_probe(model, &subsystems, &gearbox, spec)?;
         names.push(name);
         probes.push(row);
     }
@@ -339,11 +554,14 @@ pub fn run_model(
         let _ = writeln!(std::io::stderr());
     }
     let wall = sim_start.elapsed().as_secs_f64();
-    let reached = sim.t.last().copied().unwrap_or(t_start);
+    let reached = sim.t.last().copied().unwrap_or(t_start).max(sim.final_time);
 
     write_outputs(out, &gearbox, &sim, &names)?;
-    // Extremes from the located extrema (and the run's end points, where GD may still be
-    // rising or falling), not from the output samples.
+    let state_bytes = std::fs::read(out.join(STATE_FILE)).map_err(|e| CliError::Usage(format!("{STATE_FILE}: {e}")))?;
+    let restart_record = RestartRecord::new(model, sim.final_time, &state_bytes, sim.final_state.len());
+    // Extremes from the located extrema and the run's end states (where GD may still be
+    // rising or falling), not from the output samples; the end states are always there, even
+    // when no output sample falls into a short run.
     let half = 0.5 * (t_start + reached);
     let meshes: Vec<MeshResult> = gearbox
         .meshes
@@ -351,27 +569,27 @@ pub fn run_model(
         .enumerate()
         .zip(&sim.regime_entries)
         .map(|((k, mc), entries)| {
-            let ends = |from: f64| {
-                let gd = &sim.gearing_deformation[k];
-                sim.t
-                    .iter()
-                    .zip(gd)
-                    .filter(move |(t, _)| **t >= from)
-                    .map(|(_, g)| *g)
-                    .take(1)
-                    .chain(gd.last().copied())
-            };
+            let ends = [
+                mc.gearing_deformation(t_start, &y0, m).0,
+                mc.gearing_deformation(sim.final_time, &sim.final_state, m).0,
+            ];
             let range = |from: f64| {
+                let gd = &sim.gearing_deformation[k];
+                let first_sample = sim.t.iter().zip(gd).find(|(t, _)| **t >= from).map(|(_, g)| *g);
                 sim.extrema[k]
                     .iter()
                     .filter(|e| e.t >= from)
                     .map(|e| e.value)
-                    .chain(ends(from))
+                    .chain(first_sample)
+                    .chain(ends[1..].iter().copied())
+                    .chain((from <= t_start).then_some(ends[0]))
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)))
             };
             let (lo, hi) = range(t_start);
             let (lo2, hi2) = range(half);
-            let mut r = MeshResult {
+            let window = sim.contact_window(k, half);
+            let c = window.at_start;
+            MeshResult {
                 mesh: mc.name.clone(),
                 backlash: mc.mesh.law().backlash(),
                 gd_min: lo,
@@ -381,10 +599,21 @@ pub fn run_model(
                 entries_normal: entries[0],
                 entries_interruption: entries[1],
                 entries_inverse: entries[2],
-                regime: "",
-            };
-            r.regime = regime_name(&r);
-            r
+                second_half: ContactCounts {
+                    contact_at_start: if c.back {
+                        "back"
+                    } else if c.front {
+                        "front"
+                    } else {
+                        "none"
+                    },
+                    front_contact_made: window.front_made,
+                    front_contact_lost: window.front_lost,
+                    back_contact_made: window.back_made,
+                    back_contact_lost: window.back_lost,
+                },
+                regime: window.label(),
+            }
         })
         .collect();
     for r in &meshes {
@@ -413,6 +642,7 @@ pub fn run_model(
         completed: sim.error.is_none(),
         error: sim.failure_report(&gearbox),
         meshes,
+        restart: restart_record,
     };
     let settings = Settings {
         speed_rpm: model.operating.speed_rpm,
@@ -423,9 +653,9 @@ pub fn run_model(
         atol,
         points_per_mesh_period: points,
         method: "DOP853 with event location",
-        continued_from: continue_from.map(|d| d.display().to_string()),
+        continued_from: restart.as_ref().map(|r| r.dir.display().to_string()),
     };
-    write_summary(out, &super::summary::Summary::new("simulate", &model, model_file, settings, &results))?;
+    write_summary(out, &super::summary::Summary::new("simulate", model, model_file, settings, &results))?;
     say!(
         "simulated {:.4} s in {wall:.2} s ({:.3} simulated s per s; {} steps, {} mesh and {} bearing switches); total {:.1} s",
         reached - t_start,
@@ -435,12 +665,43 @@ pub fn run_model(
         sim.bearing_switches,
         start.elapsed().as_secs_f64()
     );
-    say!("wrote {}", out.display());
-    if let Some(report) = sim.failure_report(&gearbox) {
+    Ok(match sim.failure_report(&gearbox) {
+        Some(report) => Outcome::Failed { report, reached },
+        None => Outcome::Completed,
+    })
+}
+
+/// The checks of a continued state that need the condensed model: its size, and each mesh's
+/// GD within a hundred times the static GD plus the backlash (beyond that the teeth would
+/// pass through each other: not a state of this drive; --force accepts it).
+fn check_restart_state(r: &Restart, gearbox: &Gearbox, x_static: &[f64], force: bool) -> Result<(), CliError> {
+    let m = gearbox.size();
+    let state_path = r.dir.join(STATE_FILE);
+    if r.y.len() != 2 * m {
         return Err(CliError::Usage(format!(
-            "the integration stopped early: {report}; what was computed up to t = {reached:.6} s is in {}",
-            out.display()
+            "--continue: {} holds {} values, this model's state has {} (2 × the condensed size): not the same model",
+            state_path.display(),
+            r.y.len(),
+            2 * m
         )));
+    }
+    let mut static_y = vec![0.0; 2 * m];
+    static_y[..m].copy_from_slice(x_static);
+    for mc in &gearbox.meshes {
+        let gd = mc.gearing_deformation(r.t, &r.y, m).0;
+        let reference = mc.gearing_deformation(r.t, &static_y, m).0.abs() + mc.mesh.law().backlash();
+        if gd.abs() > 100.0 * reference {
+            let what = format!(
+                "{} puts mesh {} at GD = {gd:.3e} m, beyond 100 × (static GD + backlash) = {:.3e} m: not a state of this drive",
+                state_path.display(),
+                mc.name,
+                100.0 * reference
+            );
+            if !force {
+                return Err(CliError::Usage(format!("--continue: {what}; add --force to start from it anyway")));
+            }
+            say!("warning: --continue: {what}; continuing (--force)");
+        }
     }
     Ok(())
 }
@@ -549,23 +810,34 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
 
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let model = super::load_model_with_sets(&args.model, &args.sets)?;
-    run_model(
-        &model,
-        Some(args.model.display().to_string()),
-        &Request {
-            overrides: Overrides {
-                rpm: args.rpm,
-                load: args.load,
-                t_end: args.t_end,
-                rtol: args.rtol,
-                atol: args.atol,
-            },
-            points: args.points_per_period,
-            dofs: &args.dofs,
-            continue_from: args.continue_from.as_deref(),
-            max_steps: args.max_steps,
-            out: &args.out,
-        },
-        args.cache.cache(),
-    )
+    let request = Request {
+        overrides: Overrides { rpm: args.rpm, load: args.load, t_end: args.t_end, rtol: args.rtol, atol: args.atol },
+        points: args.points_per_period,
+        dofs: &args.dofs,
+        continue_from: args.continue_from.as_deref(),
+        force: args.force,
+        max_steps: args.max_steps,
+    };
+    let plan = plan(&model, &request)?;
+    let dir = super::output_dir(&args.out)?;
+    match run_model(&plan, Some(args.model.display().to_string()), &request, dir.path(), args.cache.cache())? {
+        Outcome::Completed => {
+            super::publish(dir)?;
+            Ok(())
+        }
+        Outcome::Failed { report, reached } => {
+            let target = dir.target().to_path_buf();
+            let written = dir.commit_failed()?;
+            say!("wrote {}", written.display());
+            let kept = if written == target {
+                String::new()
+            } else {
+                format!(" ({} keeps the earlier, completed run)", target.display())
+            };
+            Err(CliError::Usage(format!(
+                "the integration stopped early: {report}; what was computed up to t = {reached:.6} s is in {}{kept}",
+                written.display()
+            )))
+        }
+    }
 }

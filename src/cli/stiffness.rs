@@ -97,10 +97,12 @@ pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
         }
         None => args.contact_ratio.iter().map(|&e| (format!("ε_γ = {e}"), e, 0.0, None)).collect(),
     };
+    if let Some((_, eps, ..)) = cases.iter().find(|(_, eps, ..)| !(*eps > 0.0 && *eps < 10.0)) {
+        return Err(CliError::Usage(format!("contact ratio must be in (0, 10), got {eps}")));
+    }
+    let dir = super::output_dir(&args.out)?;
+    let out = dir.path();
     for (name, eps, phase, summary) in cases {
-        if !(eps > 0.0 && eps < 10.0) {
-            return Err(CliError::Usage(format!("contact ratio must be in (0, 10), got {eps}")));
-        }
         let (t, pairs, total) = cai_curves(eps, phase, args.periods, points);
         let label = if name.starts_with("ε_γ") {
             format!("k/k_m, {name}")
@@ -135,8 +137,8 @@ pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
         }
     }
     let figure = Figure::panels(title, "time t / T [mesh periods]", panels);
-    figure.write_all(&args.out, "stiffness")?;
-    table.write_csv(args.out.join("stiffness.csv"))?;
+    figure.write_all(out, "stiffness")?;
+    table.write_csv(out.join("stiffness.csv"))?;
     #[derive(Serialize)]
     struct Summary<'a> {
         command: &'static str,
@@ -146,7 +148,7 @@ pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
         meshes: &'a [MeshSummary],
     }
     write_summary(
-        &args.out,
+        out,
         &Summary {
             command: "stiffness",
             gearvib_version: env!("CARGO_PKG_VERSION"),
@@ -155,7 +157,7 @@ pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
             meshes: &summaries,
         },
     )?;
-    gearvib_say(&format!("wrote {}", args.out.display()));
+    super::publish(dir)?;
     Ok(())
 }
 

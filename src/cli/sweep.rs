@@ -203,7 +203,11 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
             .collect(),
         label.clone(),
     );
-    // Condensed (and a key path checked) before the folder is touched.
+    // The folder is checked (a directory, writable) and locked against a second sweep before
+    // any work, and temporary files of a killed sweep are removed from it. It is written in
+    // place (every finished point at once), not staged: --resume and `kill -9` depend on that.
+    let folder = gearvib_output::InPlaceDir::open(&args.out, &["points"])?;
+    // Condensed (and a key path checked) before the folder's contents are touched.
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
     let gearboxes =
         PointGearbox::new(&model, &parameter, options, damping_reference).map_err(|e| usage(e.to_string()))?;
@@ -287,6 +291,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         results.points_per_minute,
         args.out.display()
     );
+    drop(folder);
     Ok(())
 }
 
