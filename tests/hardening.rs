@@ -384,3 +384,70 @@ damping_mode = "always"
     }
     assert!(total <= summary["results"]["mesh_switches"].as_u64().unwrap(), "{summary}");
 }
+
+/// `sweep` keeps writing its folder in place, under the same lock: a folder being written by
+/// another run is refused, and the temporary files a killed sweep left (in the folder and in
+/// points/) are removed while its finished points stay.
+#[test]
+fn a_sweep_is_locked_and_removes_what_a_killed_sweep_left() {
+    let dir = scratch("sweep");
+    let out = dir.join("sweep");
+    let model = model();
+    let sweep = |extra: &[&str]| {
+        let mut args = vec!["sweep", model.as_str(), "--param", "rpm", "--from", "700", "--to", "800", "--steps", "2"];
+        args.extend(["--transient", "10", "--record", "8", "--max-period", "4", "--threads", "1", "--out", s(&out)]);
+        args.extend(extra);
+        gearvib(&args)
+    };
+    ok(&sweep(&[]));
+    let table = std::fs::read(out.join("sweep.csv")).unwrap();
+    // What `kill -9` during atomic writes leaves: temporaries of a dead process (pids above the
+    // kernel's limit of 2^22 are never alive).
+    let stale =
+        [out.join(".sweep.csv.4999999.3.tmp.csv"), out.join("points").join(".row-000001.json.4999999.0.tmp.json")];
+    for f in &stale {
+        std::fs::write(f, "partial").unwrap();
+    }
+    ok(&sweep(&["--resume"]));
+    for f in &stale {
+        assert!(!f.exists(), "{} left", f.display());
+    }
+    assert_eq!(std::fs::read(out.join("sweep.csv")).unwrap(), table, "the finished points are kept");
+    // A run that replaces its folder does not replace a sweep's.
+    refused(&simulate(&out, "0.01", &[]), "holds results written in place (a sweep");
+    assert_eq!(std::fs::read(out.join("sweep.csv")).unwrap(), table);
+    // A second sweep into a folder that a sweep is writing is refused.
+    let long = dir.join("long");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gearvib"))
+        .args(["sweep", &model, "--param", "rpm", "--from", "700", "--to", "900", "--steps", "400"])
+        .args(["--threads", "1", "--out", s(&long)])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while !long.join("sweep.json").exists() {
+        assert!(started.elapsed() < Duration::from_secs(30), "the sweep never started");
+        assert!(child.try_wait().unwrap().is_none(), "the sweep ended early");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let o = gearvib(&[
+        "sweep",
+        &model,
+        "--param",
+        "rpm",
+        "--from",
+        "700",
+        "--to",
+        "900",
+        "--steps",
+        "400",
+        "--resume",
+        "--out",
+        s(&long),
+    ]);
+    assert!(child.try_wait().unwrap().is_none(), "the first sweep still runs");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    refused(&o, &format!("is being written by another gearvib run (pid {}", child.id()));
+}

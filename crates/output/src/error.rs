@@ -77,6 +77,16 @@ pub enum OutputError {
         /// The folder.
         path: PathBuf,
     },
+    /// A folder another command writes in place (a sweep, resumable): a run that replaces its
+    /// folder as a whole does not replace it.
+    #[error(
+        "{} holds results written in place (a sweep, which --resume continues); choose another output folder",
+        path.display()
+    )]
+    InPlaceFolder {
+        /// The folder.
+        path: PathBuf,
+    },
     /// Serialising a value to JSON failed (e.g. a map with non-string keys).
     #[error("cannot serialise JSON for {}: {source}", path.display())]
     Json {
@@ -99,7 +109,8 @@ impl OutputError {
             | OutputError::NotADirectory { path }
             | OutputError::NotWritable { path, .. }
             | OutputError::Locked { path, .. }
-            | OutputError::NotOutputFolder { path } => path,
+            | OutputError::NotOutputFolder { path }
+            | OutputError::InPlaceFolder { path } => path,
         }
     }
 

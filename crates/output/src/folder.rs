@@ -36,6 +36,8 @@ use crate::OutputError;
 
 /// The manifest of a committed folder.
 pub const MANIFEST: &str = ".gearvib-run.json";
+/// Marks a folder written in place ([`InPlaceDir`]): never replaced by an [`OutputDir`].
+const IN_PLACE_MARKER: &str = ".gearvib-in-place";
 /// Marks a staging folder (removed from the folder once it is in place).
 const STAGING_MARKER: &str = ".gearvib-staging";
 /// Names of the entries carried over from the previous folder into a staging folder, written
@@ -248,6 +250,9 @@ fn is_marker(name: &OsString) -> bool {
 fn previous(target: &Path) -> Result<Previous, OutputError> {
     if !target.is_dir() {
         return Ok(Previous::Nothing);
+    }
+    if target.join(IN_PLACE_MARKER).exists() {
+        return Err(OutputError::InPlaceFolder { path: target.to_path_buf() });
     }
     if let Some(m) = read_manifest(target) {
         return Ok(Previous::Run(m));
@@ -519,6 +524,7 @@ impl InPlaceDir {
         let path = as_named(target, &parent, &name);
         let lock = acquire_lock(&path, &parent.join(format!(".{}.gearvib-lock", name.to_string_lossy())))?;
         crate::ensure_dir(&path)?;
+        crate::write_atomic(path.join(IN_PLACE_MARKER), b"written in place (a sweep); not replaced by other runs\n")?;
         for dir in std::iter::once(path.clone()).chain(subfolders.iter().map(|s| path.join(s))) {
             remove_stale_temporaries(&dir);
         }
