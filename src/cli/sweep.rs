@@ -283,12 +283,16 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         ),
     )
     .map_err(|e| usage(e.to_string()))?;
+    let rate = if computed == 0 {
+        "all finished before: nothing computed".to_string()
+    } else {
+        format!("{computed} computed in {wall:.1} s, {:.1} points per minute", results.points_per_minute)
+    };
     say!(
-        "{} points ({} failed, {} not settled) in {wall:.1} s ({:.1} points per minute); wrote {}",
+        "{} points ({} failed, {} not settled; {rate}); wrote {}",
         results.points,
         results.failed,
         results.not_settled,
-        results.points_per_minute,
         args.out.display()
     );
     drop(folder);
