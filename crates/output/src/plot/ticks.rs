@@ -128,7 +128,9 @@ pub(crate) fn make_axis(lo: f64, hi: f64, target: usize) -> Axis {
     let scale = 10f64.powi(exponent);
     let scaled_step = step / scale;
     let mut decimals = (-(scaled_step.log10() + 1e-9).floor()).max(0.0) as usize;
-    if mantissa == 2.5 {
+    // A step of 2.5·10^k needs one more decimal than 10^k, unless it is a whole number
+    // (25, 250, …: "25", not "25.0").
+    if mantissa == 2.5 && scaled_step < 10.0 {
         decimals += 1;
     }
     let decimals = decimals.min(15);
@@ -173,6 +175,11 @@ mod tests {
         assert_eq!(a.labels, ["\u{2212}1.0", "\u{2212}0.5", "0.0", "0.5", "1.0"]);
         let a = make_axis(0.0, 1.0, 4);
         assert_eq!(a.labels, ["0.00", "0.25", "0.50", "0.75", "1.00"]);
+        // Whole steps of 2.5·10^k print without decimals.
+        let a = make_axis(0.0, 100.0, 4);
+        assert_eq!(a.labels, ["0", "25", "50", "75", "100"]);
+        let a = make_axis(0.0, 10.0, 4);
+        assert_eq!(a.labels, ["0.0", "2.5", "5.0", "7.5", "10.0"]);
     }
 
     #[test]
