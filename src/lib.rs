@@ -9,6 +9,7 @@ pub use gearvib_model as model;
 pub mod condensed;
 pub mod couplings;
 pub mod housing;
+pub mod linear;
 pub mod modal;
 pub mod simulate;
 pub mod subsystem;

@@ -114,7 +114,16 @@ fn check_lists_the_excitations_with_their_frequency_at_the_operating_speed() {
 #[test]
 fn modes_writes_frequencies_per_subsystem_to_summary_json() {
     let dir = scratch("modes");
-    let out = gearvib(&["modes", &example("friswell-5.9.1.toml"), "--count", "10", "--out", dir.to_str().unwrap()]);
+    let out = gearvib(&[
+        "modes",
+        &example("friswell-5.9.1.toml"),
+        "--subsystem",
+        "rotor",
+        "--count",
+        "10",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let s = json(&dir.join("summary.json"));
     assert_eq!(s["command"], "modes");
@@ -140,6 +149,7 @@ fn modes_covers_the_housing() {
     let out = gearvib(&[
         "modes",
         &example("shafts-in-housing.toml"),
+        "--uncoupled",
         "--count",
         "6",
         "--cache",
@@ -162,8 +172,16 @@ fn modes_covers_the_housing() {
 #[test]
 fn campbell_writes_table_plots_and_summary() {
     let dir = scratch("campbell");
-    let out =
-        gearvib(&["campbell", &example("friswell-5.9.1.toml"), "--rpm", "0:8000:9", "--out", dir.to_str().unwrap()]);
+    let out = gearvib(&[
+        "campbell",
+        &example("friswell-5.9.1.toml"),
+        "--subsystem",
+        "rotor",
+        "--rpm",
+        "0:8000:9",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     for f in ["campbell.csv", "campbell.npy", "campbell.png", "campbell.svg", "summary.json"] {
         assert!(dir.join(f).metadata().map(|m| m.len() > 0).unwrap_or(false), "{f} missing");
@@ -525,4 +543,71 @@ fn simulate_runs_a_model_without_meshes() {
     assert!(dir.join("dofs.png").exists() && dir.join("final_state.npy").exists());
     let csv = std::fs::read_to_string(dir.join("time_courses.csv")).unwrap();
     assert!(csv.starts_with("t_s,dof_rotor_2_uy_m"), "{}", csv.lines().next().unwrap());
+}
+
+/// `modes` analyses the coupled drive by default: the Kahraman–Singh pair's two torsional
+/// modes, the mesh mode with the model's damping ratio ζ = 0.05 (tests/drive_modes.rs has the
+/// closed form to 1e-8; the JSON carries every digit, 1e-9 absolute is that bound), files.
+#[test]
+fn modes_of_the_coupled_drive_report_damping_and_shapes() {
+    let dir = scratch("modes-drive");
+    let out = gearvib(&["modes", &example("kahraman-singh.toml"), "--out", dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = json(&dir.join("summary.json"));
+    let modes = s["results"]["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 2);
+    let mesh_mode = &modes[1]["damped"];
+    let zeta = mesh_mode["damping_ratio"].as_f64().unwrap();
+    // ζ = 0.05/√(1 + ε²), ε² = 4.73e-5 of the motor and brake springs.
+    assert!((zeta - 0.05 / (1.0f64 + 4.7299026979959285e-5).sqrt()).abs() < 1e-9, "{zeta}");
+    assert_eq!(mesh_mode["kind"], "torsional");
+    assert_eq!(mesh_mode["dominant"], "wheel-shaft");
+    for f in ["modes.csv", "mode_shapes.csv", "modal_coordinates.npy", "mode_shapes.png", "mode_shapes.svg"] {
+        assert!(dir.join(f).metadata().map(|m| m.len() > 0).unwrap_or(false), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(dir.join("modes.csv")).unwrap();
+    assert!(csv.starts_with("mode,frequency_hz,damped_frequency_hz,damping_ratio,log_decrement"), "{csv}");
+    let bad = gearvib(&["modes", &example("kahraman-singh.toml"), "--subsystem", "nope"]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("no subsystem named `nope`") && err.contains("wheel-shaft"), "{err}");
+}
+
+/// `campbell` of the reference gearbox: the coupled drive with its excitation lines; G2's
+/// line is its own tooth-passing frequency (30·n/60, the free idler's mesh), and every listed
+/// crossing with it lies on that line.
+#[test]
+fn campbell_of_the_drive_lists_interference_points() {
+    let dir = scratch("campbell-drive");
+    let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache");
+    let out = gearvib(&[
+        "campbell",
+        &example("reference-gearbox.toml"),
+        "--rpm",
+        "0:3000:16",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["campbell.csv", "campbell.npy", "campbell.png", "campbell.svg", "interference.csv", "summary.json"] {
+        assert!(dir.join(f).metadata().map(|m| m.len() > 0).unwrap_or(false), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(dir.join("interference.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), "speed_rpm,frequency_hz,branch,log_decrement,type,dominant,whirl,excitation");
+    let g2: Vec<(f64, f64)> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[7] == "mesh G2")
+        .map(|r| (r[0].parse().unwrap(), r[1].parse().unwrap()))
+        .collect();
+    assert!(g2.len() > 10, "{g2:?}");
+    for (rpm, f) in g2 {
+        // On the line f = 30·n/60 to the CSV's shortest round-trip digits.
+        assert!((f - 30.0 * rpm / 60.0).abs() < 1e-9 * f, "{rpm} rpm, {f} Hz");
+    }
+    let s = json(&dir.join("summary.json"));
+    assert_eq!(s["command"], "campbell");
+    let blocks = s["results"]["blocks"].as_array().unwrap();
+    assert_eq!(blocks.len(), 3, "driving, driven, housing");
 }

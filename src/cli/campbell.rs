@@ -1,4 +1,5 @@
-//! `gearvib campbell MODEL --rpm A:B:N`: damped modes of a rotor versus speed.
+//! `gearvib campbell MODEL --rpm A:B:N`: damped modes of the coupled drive versus speed, as an
+//! interference diagram (default), or of one rotor on its own linear supports (`--subsystem`).
 
 use super::summary::Summary;
 use super::{load_model, CliError};
@@ -16,15 +17,24 @@ pub struct CampbellArgs {
     /// Speed sweep of the driving shaft as START:STOP:COUNT in rpm, e.g. 0:6000:61.
     #[arg(long, value_parser = parse_sweep, default_value = "0:6000:61")]
     pub rpm: Sweep,
-    /// The shaft to analyse [default: the driving shaft].
+    /// Analyse this shaft alone on its own linear supports (its rolling bearings, meshes and
+    /// the other subsystems left out), as before the coupled analysis; `--shaft` is the same.
+    #[arg(long, visible_alias = "shaft")]
+    pub subsystem: Option<String>,
+    /// Number of damped modes to follow [default: 8 for one shaft; for the drive, every mode
+    /// below --max-frequency at the first speed].
     #[arg(long)]
-    pub shaft: Option<String>,
-    /// Number of damped modes to follow at each speed.
-    #[arg(long, default_value_t = 8)]
-    pub modes: usize,
-    /// Folder for campbell.csv, campbell.npy, campbell.png/.svg and summary.json.
+    pub modes: Option<usize>,
+    /// The drive: follow the modes below this frequency, Hz [default: 1.25 times the highest
+    /// mesh frequency at the top speed, or 1.25 times the highest shaft order without meshes].
+    #[arg(long, conflicts_with = "subsystem")]
+    pub max_frequency: Option<f64>,
+    /// Folder for campbell.csv, campbell.npy, campbell.png/.svg and summary.json; for the drive
+    /// also interference.csv (every crossing of a branch with an excitation line).
     #[arg(long, default_value = "gearvib-out/campbell")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub cache: super::housing::CacheArgs,
 }
 
 /// An evenly spaced speed sweep.
@@ -202,12 +212,15 @@ fn plot(out: &Path, model: &Model, shaft: usize, ratio: f64, d: &CampbellDiagram
     let (lo, hi) = (d.speeds_rpm.first().copied().unwrap_or(0.0), d.speeds_rpm.last().copied().unwrap_or(0.0));
     let line = |order: f64| vec![order * lo * ratio.abs() / 60.0, order * hi * ratio.abs() / 60.0];
     fig.add_series(Series::dashed("1x", vec![lo, hi], line(1.0), Color::Black));
+    // A gear's tooth-passing frequency z·|ω_gear|: for a fixed gear an order of its shaft, for a
+    // free-rotating one of its own speed (set by its mesh partners), not of the shaft's.
+    let gear_ratios = model.gear_speed_ratios();
     for (k, g) in model.shafts[shaft].gears.iter().enumerate() {
-        let order = g.teeth as f64;
+        let per_driving = g.teeth as f64 * gear_ratios[shaft][k].abs();
         fig.add_series(Series::dashed(
-            format!("mesh order {} ({})", g.teeth, g.name),
+            format!("mesh {} ({} teeth)", g.name, g.teeth),
             vec![lo, hi],
-            line(order),
+            vec![per_driving * lo / 60.0, per_driving * hi / 60.0],
             Color::cycle(k + 2),
         ));
     }
@@ -219,6 +232,12 @@ fn plot(out: &Path, model: &Model, shaft: usize, ratio: f64, d: &CampbellDiagram
 
 pub fn run(args: &CampbellArgs) -> Result<(), CliError> {
     let model = load_model(&args.model)?;
-    analyse(&model, Some(args.model.display().to_string()), args.shaft.as_deref(), &args.rpm, args.modes, &args.out)?;
+    let file = Some(args.model.display().to_string());
+    match &args.subsystem {
+        Some(name) => {
+            analyse(&model, file, Some(name), &args.rpm, args.modes.unwrap_or(8), &args.out)?;
+        }
+        None => super::drive_campbell::run(args, &model, file)?,
+    }
     Ok(())
 }

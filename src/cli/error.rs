@@ -21,4 +21,8 @@ pub enum CliError {
     Housing(#[from] gearvib::housing::HousingError),
     #[error("error: {0}")]
     SparseEigen(#[from] gearvib::modal::sparse::SparseEigenError),
+    #[error("error: {0}")]
+    Linear(#[from] gearvib::linear::LinearError),
+    #[error("error: {0}")]
+    Gearbox(#[from] gearvib::condensed::gearbox::GearboxError),
 }

@@ -20,6 +20,8 @@ mod campbell;
 mod check;
 mod condense;
 mod demo;
+mod drive_campbell;
+mod drive_modes;
 mod error;
 mod housing;
 mod modes;
@@ -55,19 +57,30 @@ pub enum Command {
     /// excitations and the speed of every shaft at the operating point. Exits with 0 for a valid file; otherwise prints
     /// every problem found (file, line, column, key path, what was expected) and exits with 1.
     Check(check::CheckArgs),
-    /// Natural frequencies and mode types of every subsystem.
+    /// Coupled modes of the drive (or natural frequencies of single subsystems).
     ///
-    /// Solves the undamped, non-rotating eigenproblem K v = λ M v of each shaft and body on
-    /// its own linear supports, classifies each mode as lateral, axial, torsional or rigid-body
-    /// by its kinetic-energy share, and prints the frequencies in Hz. With --out, writes
-    /// modes.csv and summary.json.
+    /// By default analyses the condensed drive's linear operator — every subsystem in its
+    /// retained modes, meshes at their mean stiffness, rolling bearings at their static tangent
+    /// stiffness, the operator `simulate` starts from: undamped coupled frequencies, the damped
+    /// ones at the operating speed with their modal damping ratios, and per mode its type
+    /// (lateral, axial, torsional, housing), dominant subsystem and its kinetic and strain
+    /// energy shares per subsystem. With --out writes modes.csv, mode_shapes.csv (the shafts'
+    /// node deflections), modal_coordinates.npy, mode_shapes.png/.svg and summary.json.
+    /// --subsystem NAME solves the undamped, non-rotating eigenproblem K v = λ M v of one shaft
+    /// or body on its own linear supports (or reduces the housing); --uncoupled does that for
+    /// every subsystem.
     Modes(modes::ModesArgs),
-    /// Campbell diagram of a rotor on linear bearings.
+    /// Campbell (interference) diagram of the drive, or of one rotor on linear bearings.
     ///
-    /// Solves the damped, gyroscopic eigenproblem of one shaft at each speed of the sweep and
-    /// reports the damped natural frequencies, logarithmic decrements and whirl directions
-    /// (forward/backward), plus the critical speeds where forward whirl crosses the 1x line.
-    /// Writes campbell.csv, campbell.npy, campbell.png, campbell.svg and summary.json.
+    /// By default: the damped modes of the coupled condensed drive at each speed of the sweep
+    /// (damped frequency, logarithmic decrement, damping ratio, whirl of the dominant shaft,
+    /// type and dominant subsystem), followed through crossings by mode-shape correlation
+    /// (MAC), against the excitation lines (each shaft's 1x, each mesh's tooth-passing
+    /// frequency, bearing cage and ball-pass frequencies, the model's excitations), with every
+    /// crossing listed in interference.csv. --subsystem NAME (or --shaft) solves the damped,
+    /// gyroscopic eigenproblem of that shaft alone and reports the critical speeds where
+    /// forward whirl crosses the 1x line. Writes campbell.csv, campbell.npy, campbell.png,
+    /// campbell.svg and summary.json.
     Campbell(campbell::CampbellArgs),
     /// Time courses of the gear drive from its static state.
     ///

@@ -1,4 +1,5 @@
-//! `gearvib modes MODEL`: undamped natural frequencies of every subsystem.
+//! `gearvib modes MODEL`: the coupled modes of the condensed drive (default), or the undamped
+//! natural frequencies of single subsystems on their own supports (`--subsystem`, `--uncoupled`).
 
 use super::summary::Summary;
 use super::{load_model, CliError};
@@ -13,11 +14,26 @@ use std::path::{Path, PathBuf};
 pub struct ModesArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
-    /// Number of modes per subsystem [default: `analysis.modes` of the model, 30]; `all` is
-    /// not a value: use a large number to get every mode.
+    /// Number of modes to report [default: 30 of the coupled drive; with --subsystem or
+    /// --uncoupled `analysis.modes` of the model per subsystem, 30]; `all` is not a value: use
+    /// a large number to get every mode. (The drive is always condensed with `analysis.modes`
+    /// modes per shaft and body and `housing.modes` of the housing.)
     #[arg(long)]
     pub count: Option<usize>,
-    /// Folder for modes.csv and summary.json (created if needed).
+    /// Analyse this one subsystem alone (a shaft, body or the housing, by name) on its own
+    /// linear supports, without the couplings to the other subsystems (meshes, rolling
+    /// bearings).
+    #[arg(long, conflicts_with = "uncoupled")]
+    pub subsystem: Option<String>,
+    /// Analyse every subsystem alone on its own linear supports (and reduce the housing), one
+    /// after the other, instead of the coupled drive.
+    #[arg(long)]
+    pub uncoupled: bool,
+    /// Folder for the results (created if needed). The coupled drive: modes.csv (undamped and
+    /// damped frequencies, damping ratios, type, dominant subsystem, energy shares per
+    /// subsystem), mode_shapes.csv (every shaft's node deflections per mode),
+    /// modal_coordinates.npy (the shapes in the condensed coordinates, m × count),
+    /// mode_shapes.png/.svg and summary.json. One subsystem: modes.csv and summary.json.
     #[arg(long)]
     pub out: Option<PathBuf>,
     #[command(flatten)]
@@ -126,17 +142,35 @@ pub fn write(
 pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     let model = load_model(&args.model)?;
     let count = args.count.unwrap_or(model.analysis.modes);
-    let results = compute(&model, count)?;
+    if !args.uncoupled && args.subsystem.is_none() {
+        return super::drive_modes::run(args, &model, args.count.unwrap_or(30));
+    }
+    let only = args.subsystem.as_deref();
+    if let Some(name) = only {
+        let known = build_subsystems(&model).iter().any(|s| s.name == name)
+            || model.housing.as_ref().is_some_and(|h| h.name == name);
+        if !known {
+            let mut names: Vec<String> = build_subsystems(&model).into_iter().map(|s| s.name).collect();
+            names.extend(model.housing.as_ref().map(|h| h.name.clone()));
+            return Err(CliError::Usage(format!(
+                "no subsystem named `{name}` in the model; subsystems are: {}",
+                names.join(", ")
+            )));
+        }
+    }
+    let mut results = compute(&model, count)?;
+    results.retain(|r| only.is_none_or(|n| n == r.subsystem));
     print(&results);
+    let housing_wanted = only.is_none_or(|n| model.housing.as_ref().is_some_and(|h| h.name == n));
     let housing = match gearvib::housing::from_model::build_housing(&model)? {
-        Some(h) => {
+        Some(h) if housing_wanted => {
             let cache = args.cache.cache();
             let count = model.housing.as_ref().map_or(100, |h| h.modes);
             let r = super::housing::reduce(&h, count, cache.as_ref())?;
             super::housing::print(&h.name, &r);
             Some(r)
         }
-        None => None,
+        _ => None,
     };
     if let Some(dir) = &args.out {
         write(dir, &model, Some(args.model.display().to_string()), count, &results, housing.as_ref())?;

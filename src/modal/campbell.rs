@@ -108,51 +108,17 @@ pub fn campbell_diagram(
     let eig = generalized_symmetric_eigen(subsystem.stiffness.as_ref(), subsystem.mass.as_ref(), label)?;
     let v = &eig.vectors;
     let rigid = eig.rigid_body_count;
-    // Rigid-body eigenvalues are round-off around zero: they are zero.
-    let lambda: Vec<f64> =
-        eig.eigenvalues.iter().enumerate().map(|(i, l)| if i < rigid { 0.0 } else { l.max(0.0) }).collect();
-    let lowest_elastic = lambda.get(rigid).copied().unwrap_or(1.0).max(f64::MIN_POSITIVE);
-    // Any positive scale works for rigid-body modes that are kept (their Λ is zero); use the
-    // lowest elastic one.
-    let scale: Vec<f64> = (0..n).map(|i| if i < rigid { lowest_elastic.sqrt() } else { lambda[i].sqrt() }).collect();
-
     let modal_damping = v.transpose() * &subsystem.damping * v;
     let modal_gyroscopic = v.transpose() * &subsystem.gyroscopic * v;
     let modal_circulatory = subsystem.circulatory.as_ref().map(|c| v.transpose() * c * v);
-    let mut modal_stiffness = modal_circulatory.clone().unwrap_or_else(|| Mat::<f64>::zeros(n, n));
-    for i in 0..n {
-        modal_stiffness[(i, i)] += lambda[i];
-    }
     let mut base_damping = modal_damping;
     if let Some(ratios) = subsystem.modal_damping_ratios.as_ref().filter(|r| !r.is_empty()) {
         for i in rigid..n {
             let zeta = ratios[(i - rigid).min(ratios.len() - 1)];
-            base_damping[(i, i)] += 2.0 * zeta * lambda[i].sqrt();
+            base_damping[(i, i)] += 2.0 * zeta * eig.eigenvalues[i].max(0.0).sqrt();
         }
     }
-
-    // Which rigid modes act on nothing. A matrix that does not act on a rigid mode still shows
-    // round-off in its column, ε times the products summed (≲ 1e-13 of its largest entry for
-    // the sizes met here); 1e-10 of the largest entry is a thousand times above that and, for
-    // a genuine action, far below anything that would move a root by a measurable amount.
-    let negligible_column = |a: &Mat<f64>, j: usize| {
-        let tolerance = 1e-10 * a.norm_max();
-        (0..n).all(|r| a[(r, j)].abs() <= tolerance && a[(j, r)].abs() <= tolerance)
-    };
-    let displacement_free: Vec<bool> =
-        (0..n).map(|j| j < rigid && modal_circulatory.as_ref().is_none_or(|c| negligible_column(c, j))).collect();
-    let velocity_free: Vec<bool> = (0..n)
-        .map(|j| displacement_free[j] && negligible_column(&base_damping, j) && negligible_column(&modal_gyroscopic, j))
-        .collect();
-    // State layout after deflation: kept displacements, then kept velocities.
-    let disp: Vec<usize> = (0..n).filter(|&j| !displacement_free[j]).collect();
-    let vel: Vec<usize> = (0..n).filter(|&j| !velocity_free[j]).collect();
-    let (nd, size) = (disp.len(), disp.len() + vel.len());
-    // Position of mode j's velocity in the reduced state (every kept displacement has one).
-    let mut vel_pos = vec![usize::MAX; n];
-    for (p, &j) in vel.iter().enumerate() {
-        vel_pos[j] = nd + p;
-    }
+    let space = ModalStateSpace::new(&eig.eigenvalues, rigid, base_damping, modal_gyroscopic, modal_circulatory);
 
     let rotor_sense = (spin * subsystem.speed_ratio).signum();
     let pairs = |cx: usize, cy: usize| -> Vec<DofPair> {
@@ -162,52 +128,11 @@ pub fn campbell_diagram(
     let tilt_pairs = pairs(3, 4);
 
     let mut all = Vec::with_capacity(speeds_rpm.len());
+    let mut physical = vec![c64::new(0.0, 0.0); n];
     for &rpm in speeds_rpm {
         let omega0 = spin * rpm * 2.0 * PI / 60.0;
-        let mut a = Mat::<f64>::zeros(size, size);
-        for (p, &i) in disp.iter().enumerate() {
-            a[(p, vel_pos[i])] = scale[i];
-        }
-        for (p, &i) in vel.iter().enumerate() {
-            for (q, &j) in disp.iter().enumerate() {
-                a[(nd + p, q)] = -modal_stiffness[(i, j)] / scale[j];
-            }
-            for (q, &j) in vel.iter().enumerate() {
-                a[(nd + p, nd + q)] = -(base_damping[(i, j)] + omega0 * modal_gyroscopic[(i, j)]);
-            }
-        }
-        // Roots that are real in exact arithmetic (overdamped modes, the zero of a rigid mode
-        // with damping) come out of the real Schur form exactly real, unless two coincide; then
-        // they may split into a complex pair, to first order in round-off: |Im| ≲ ε‖A‖ times the
-        // conditioning of the pair. 1e3·ε·‖A‖_F (about 1e-7–1e-5 rad/s for shafts) keeps every
-        // physical frequency (the lowest elastic one is ten orders of magnitude higher).
-        let round_off = 1e3 * f64::EPSILON * a.norm_l2();
-        let evd = a.eigen().map_err(|_| EigenError::NoConvergence(label.clone()))?;
-        let s = evd.S().column_vector();
-        let u = evd.U();
         let mut modes: Vec<(f64, DampedMode)> = Vec::new();
-        let mut physical = vec![c64::new(0.0, 0.0); n];
-        let mut modal = vec![c64::new(0.0, 0.0); n];
-        for k in 0..size {
-            let root: c64 = s[k];
-            // One member of each complex pair; real roots carry no frequency.
-            if root.im <= round_off {
-                continue;
-            }
-            // Back to physical coordinates: x_j = z₁ⱼ/s_j, or z₂ⱼ/λ for a deflated rigid
-            // displacement (ẋⱼ = z₂ⱼ), zero for a decoupled rigid mode; q = V x.
-            for (j, x) in modal.iter_mut().enumerate() {
-                *x = c64::new(0.0, 0.0);
-                if !displacement_free[j] {
-                    continue;
-                }
-                if !velocity_free[j] {
-                    *x = u[(vel_pos[j], k)] / root;
-                }
-            }
-            for (p, &j) in disp.iter().enumerate() {
-                modal[j] = u[(p, k)] / scale[j];
-            }
+        for (root, modal) in space.roots(omega0, label)? {
             for (r, q) in physical.iter_mut().enumerate() {
                 let mut acc = c64::new(0.0, 0.0);
                 for (j, x) in modal.iter().enumerate() {
@@ -226,13 +151,150 @@ pub fn campbell_diagram(
     Ok(CampbellDiagram { subsystem: label.clone(), speeds_rpm: speeds_rpm.to_vec(), modes: all })
 }
 
+/// The first-order form of `q̈ + (B + ω₀G) q̇ + (Λ + C) q = 0` in undamped modal coordinates q
+/// (mass-normalised: the modal mass is I), scaled and with its rigid roots deflated as
+/// [`campbell_diagram`] describes; shared by the single-rotor Campbell diagram and the coupled
+/// drive's (`crate::linear`).
+#[derive(Debug, Clone)]
+pub struct ModalStateSpace {
+    n: usize,
+    scale: Vec<f64>,
+    modal_stiffness: Mat<f64>,
+    base_damping: Mat<f64>,
+    modal_gyroscopic: Mat<f64>,
+    displacement_free: Vec<bool>,
+    velocity_free: Vec<bool>,
+    disp: Vec<usize>,
+    vel: Vec<usize>,
+    vel_pos: Vec<usize>,
+}
+
+impl ModalStateSpace {
+    /// `eigenvalues`: λ = ω² ascending, the first `rigid` of them rigid-body modes (taken as
+    /// exactly 0); `damping` B and `gyroscopic` G (per unit ω₀) in the same modal coordinates,
+    /// `circulatory` C the skew-symmetric stiffness, if any.
+    pub fn new(
+        eigenvalues: &[f64],
+        rigid: usize,
+        damping: Mat<f64>,
+        gyroscopic: Mat<f64>,
+        circulatory: Option<Mat<f64>>,
+    ) -> Self {
+        let n = eigenvalues.len();
+        // Rigid-body eigenvalues are round-off around zero: they are zero.
+        let lambda: Vec<f64> =
+            eigenvalues.iter().enumerate().map(|(i, l)| if i < rigid { 0.0 } else { l.max(0.0) }).collect();
+        let lowest_elastic = lambda.get(rigid).copied().unwrap_or(1.0).max(f64::MIN_POSITIVE);
+        // Any positive scale works for rigid-body modes that are kept (their Λ is zero); use the
+        // lowest elastic one.
+        let scale: Vec<f64> =
+            (0..n).map(|i| if i < rigid { lowest_elastic.sqrt() } else { lambda[i].sqrt() }).collect();
+        let mut modal_stiffness = circulatory.clone().unwrap_or_else(|| Mat::<f64>::zeros(n, n));
+        for i in 0..n {
+            modal_stiffness[(i, i)] += lambda[i];
+        }
+        // Which rigid modes act on nothing. A matrix that does not act on a rigid mode still shows
+        // round-off in its column, ε times the products summed (≲ 1e-13 of its largest entry for
+        // the sizes met here); 1e-10 of the largest entry is a thousand times above that and, for
+        // a genuine action, far below anything that would move a root by a measurable amount.
+        let negligible_column = |a: &Mat<f64>, j: usize| {
+            let tolerance = 1e-10 * a.norm_max();
+            (0..n).all(|r| a[(r, j)].abs() <= tolerance && a[(j, r)].abs() <= tolerance)
+        };
+        let displacement_free: Vec<bool> =
+            (0..n).map(|j| j < rigid && circulatory.as_ref().is_none_or(|c| negligible_column(c, j))).collect();
+        let velocity_free: Vec<bool> = (0..n)
+            .map(|j| displacement_free[j] && negligible_column(&damping, j) && negligible_column(&gyroscopic, j))
+            .collect();
+        // State layout after deflation: kept displacements, then kept velocities.
+        let disp: Vec<usize> = (0..n).filter(|&j| !displacement_free[j]).collect();
+        let vel: Vec<usize> = (0..n).filter(|&j| !velocity_free[j]).collect();
+        // Position of mode j's velocity in the reduced state (every kept displacement has one).
+        let mut vel_pos = vec![usize::MAX; n];
+        for (p, &j) in vel.iter().enumerate() {
+            vel_pos[j] = disp.len() + p;
+        }
+        Self {
+            n,
+            scale,
+            modal_stiffness,
+            base_damping: damping,
+            modal_gyroscopic: gyroscopic,
+            displacement_free,
+            velocity_free,
+            disp,
+            vel,
+            vel_pos,
+        }
+    }
+
+    /// The roots with positive imaginary part (one member of each complex pair; real roots carry
+    /// no frequency) at driving speed ω₀ (rad/s, signed), each with its displacement shape in
+    /// the modal coordinates q, unsorted. `label` names the problem in errors.
+    pub fn roots(&self, omega0: f64, label: &str) -> Result<Vec<(c64, Vec<c64>)>, EigenError> {
+        let (n, nd) = (self.n, self.disp.len());
+        let size = nd + self.vel.len();
+        let (disp, vel, vel_pos, scale) = (&self.disp, &self.vel, &self.vel_pos, &self.scale);
+        let mut a = Mat::<f64>::zeros(size, size);
+        for (p, &i) in disp.iter().enumerate() {
+            a[(p, vel_pos[i])] = scale[i];
+        }
+        for (p, &i) in vel.iter().enumerate() {
+            for (q, &j) in disp.iter().enumerate() {
+                a[(nd + p, q)] = -self.modal_stiffness[(i, j)] / scale[j];
+            }
+            for (q, &j) in vel.iter().enumerate() {
+                a[(nd + p, nd + q)] = -(self.base_damping[(i, j)] + omega0 * self.modal_gyroscopic[(i, j)]);
+            }
+        }
+        // Roots that are real in exact arithmetic (overdamped modes, the zero of a rigid mode
+        // with damping) come out of the real Schur form exactly real, unless two coincide; then
+        // they may split into a complex pair, to first order in round-off: |Im| ≲ ε‖A‖ times the
+        // conditioning of the pair. 1e3·ε·‖A‖_F (about 1e-7–1e-5 rad/s for shafts) keeps every
+        // physical frequency (the lowest elastic one is ten orders of magnitude higher).
+        let round_off = 1e3 * f64::EPSILON * a.norm_l2();
+        if size == 0 {
+            return Ok(Vec::new());
+        }
+        let evd = a.eigen().map_err(|_| EigenError::NoConvergence(label.to_string()))?;
+        let s = evd.S().column_vector();
+        let u = evd.U();
+        let mut out = Vec::new();
+        for k in 0..size {
+            let root: c64 = s[k];
+            if root.im <= round_off {
+                continue;
+            }
+            // Back to modal displacements: x_j = z₁ⱼ/s_j, or z₂ⱼ/λ for a deflated rigid
+            // displacement (ẋⱼ = z₂ⱼ), zero for a decoupled rigid mode.
+            let mut modal = vec![c64::new(0.0, 0.0); n];
+            for (j, x) in modal.iter_mut().enumerate() {
+                if self.displacement_free[j] && !self.velocity_free[j] {
+                    *x = u[(vel_pos[j], k)] / root;
+                }
+            }
+            for (p, &j) in disp.iter().enumerate() {
+                modal[j] = u[(p, k)] / scale[j];
+            }
+            out.push((root, modal));
+        }
+        Ok(out)
+    }
+}
+
 /// Indices of the x and y components of one node (absent where a DOF is held fixed).
-type DofPair = (Option<usize>, Option<usize>);
+pub(crate) type DofPair = (Option<usize>, Option<usize>);
 
 /// Orbit sense from the complex mode shape: for λ with positive imaginary part, a node orbit
 /// `x = Re(u e^{iωt}), y = Re(v e^{iωt})` turns counter-clockwise (towards +z) when
 /// `Im(conj(u) v) < 0`. Translations decide unless they are negligible (pure tilt), then tilts.
-fn whirl_of(shape: impl Fn(usize) -> c64, lateral: &[DofPair], tilt: &[DofPair], n: usize, rotor_sense: f64) -> Whirl {
+pub(crate) fn whirl_of(
+    shape: impl Fn(usize) -> c64,
+    lateral: &[DofPair],
+    tilt: &[DofPair],
+    n: usize,
+    rotor_sense: f64,
+) -> Whirl {
     let zero = c64::new(0.0, 0.0);
     let orbit = |pairs: &[DofPair]| {
         let (mut signed, mut size) = (0.0, 0.0);
