@@ -78,6 +78,9 @@ pub struct ModelFile {
     /// `[[excitation]]`
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub excitation: Vec<ExcitationDef>,
+    /// `[[unbalance]]`
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unbalance: Vec<UnbalanceDef>,
     /// `[housing]`
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub housing: Option<Spanned<HousingDef>>,
@@ -102,6 +105,7 @@ pub(crate) const MODEL_FILE_FIELDS: &[&str] = &[
     "mesh",
     "coupling",
     "excitation",
+    "unbalance",
     "housing",
     "operating",
     "analysis",
@@ -122,6 +126,7 @@ impl ModelFile {
             mesh: Vec::new(),
             coupling: Vec::new(),
             excitation: Vec::new(),
+            unbalance: Vec::new(),
             housing: None,
             operating: None,
             analysis: None,
@@ -629,6 +634,23 @@ pub struct ExcitationDef {
     /// Multiple of the driving shaft's speed, > 0: ω = order·|ω_driving|.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub order: Option<Num>,
+}
+
+/// `[[unbalance]]`: a mass unbalance `magnitude = m·e` on a shaft node, turning with its
+/// shaft: the rotating force m·e·Ω² at the shaft's speed Ω, at the angle Ω t + phase from +x.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct UnbalanceDef {
+    /// Optional, unique among unbalances when given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<Str>,
+    /// Shaft node `"<shaft>:<node>"`.
+    pub node: Str,
+    /// m·e, kg m, >= 0.
+    pub magnitude: Num,
+    /// Angle of the unbalance at t = 0 from +x, rad, default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phase: Option<Num>,
 }
 
 /// `[housing]`: the stator subsystem.

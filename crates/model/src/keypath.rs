@@ -284,6 +284,7 @@ static TOP: Schema = Schema {
         ("mesh", Tables(&MESH, Select::Name)),
         ("coupling", Tables(&COUPLING, Select::Name)),
         ("excitation", Tables(&EXCITATION, Select::Name)),
+        ("unbalance", Tables(&UNBALANCE, Select::Name)),
         ("housing", Sub(&HOUSING)),
         ("operating", Sub(&OPERATING)),
         ("analysis", Sub(&ANALYSIS)),
@@ -466,6 +467,9 @@ static EXCITATION: Schema = Schema {
     ],
     variants: None,
 };
+
+static UNBALANCE: Schema =
+    Schema { fields: &[("name", NAME), ("node", NODE_REF), ("magnitude", Float), ("phase", Float)], variants: None };
 
 static HOUSING: Schema = Schema {
     fields: &[
@@ -1217,6 +1221,7 @@ mod tests {
             ("TransmissionErrorDef", &TRANSMISSION_ERROR, probe::<TransmissionErrorDef>),
             ("CouplingDef", &COUPLING, probe::<CouplingDef>),
             ("ExcitationDef", &EXCITATION, probe::<ExcitationDef>),
+            ("UnbalanceDef", &UNBALANCE, probe::<UnbalanceDef>),
             ("HousingDef", &HOUSING, probe::<HousingDef>),
             ("GeneratedHousingDef", &GENERATED, probe::<GeneratedHousingDef>),
             ("ImportedHousingDef", &IMPORTED, probe::<ImportedHousingDef>),

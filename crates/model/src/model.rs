@@ -47,6 +47,8 @@ pub struct Model {
     pub couplings: Vec<Coupling>,
     /// Harmonic external forces and torques (f_E(t) of eq. (1)).
     pub excitations: Vec<Excitation>,
+    /// `[[unbalance]]` in file order.
+    pub unbalances: Vec<Unbalance>,
     /// The housing: subsystem `shafts.len() + bodies.len()` when present.
     pub housing: Option<Housing>,
     /// Operating point.
@@ -534,6 +536,20 @@ pub struct Excitation {
     pub phase: f64,
     /// ω: fixed or following the driving speed.
     pub frequency: ExcitationFrequency,
+}
+
+/// A mass unbalance on a shaft node, turning with the shaft: the force
+/// `m e Ω² (cos θ, sin θ)` in x, y with θ = Ω t + phase and Ω the shaft's signed speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Unbalance {
+    /// Optional name.
+    pub name: Option<String>,
+    /// The shaft node (`node.subsystem` is the shaft's index).
+    pub node: NodeRef,
+    /// m·e, kg m.
+    pub magnitude: f64,
+    /// rad.
+    pub phase: f64,
 }
 
 /// The stator subsystem (SPEC §2).

@@ -67,6 +67,7 @@ fn collect_piecewise(doc: &Spanned<DeTable<'_>>, sink: &mut Vec<RawError>) {
             "mesh" => check_items::<MeshDef>(value, sink),
             "coupling" => check_items::<CouplingDef>(value, sink),
             "excitation" => check_items::<ExcitationDef>(value, sink),
+            "unbalance" => check_items::<UnbalanceDef>(value, sink),
             "housing" => check::<HousingDef>(value, sink),
             "operating" => check::<OperatingDef>(value, sink),
             "analysis" => check::<AnalysisDef>(value, sink),

@@ -505,6 +505,7 @@ impl Ctx<'_> {
         let couplings = self.couplings(&f.coupling, &topo);
         let operating = self.operating(f.operating.as_ref(), &topo, &shaft_names);
         let excitations = self.excitations(&f.excitation, &topo, shaft_names.is_empty());
+        let unbalances = self.unbalances(&f.unbalance, &topo);
         let analysis = self.analysis(f.analysis.as_ref());
 
         if topo.names.is_empty() {
@@ -528,6 +529,7 @@ impl Ctx<'_> {
             meshes,
             couplings,
             excitations,
+            unbalances,
             housing,
             operating,
             analysis,
@@ -1811,6 +1813,25 @@ impl Ctx<'_> {
                     phase,
                     frequency,
                 });
+            }
+        }
+        out
+    }
+
+    fn unbalances(&mut self, defs: &[UnbalanceDef], topo: &Topology) -> Vec<Unbalance> {
+        let mut names = NameSet::new("unbalance");
+        let mut out = Vec::new();
+        for (i, u) in defs.iter().enumerate() {
+            let p = ix("unbalance", i);
+            if let Some(n) = &u.name {
+                self.name(&k(&p, "name"), n);
+                self.unique(&mut names, &k(&p, "name"), n);
+            }
+            let node = self.shaft_node_ref(topo, &k(&p, "node"), &u.node, "an unbalance");
+            let magnitude = self.num(&k(&p, "magnitude"), &u.magnitude, Rule::NonNegative, "unbalance m·e in kg m");
+            let phase = self.opt(&p, "phase", &u.phase, 0.0, Rule::Finite, "angle in rad");
+            if let Some(node) = node {
+                out.push(Unbalance { name: u.name.as_ref().map(|n| n.get_ref().clone()), node, magnitude, phase });
             }
         }
         out

@@ -255,7 +255,7 @@ fn each_error_names_the_path_and_what_would_do() {
         (
             "meshes.G1.backlash",
             "`meshes.G1.backlash`: a model file has no table `meshes`; the tables with numeric keys are \
-             `material`, `shaft`, `body`, `spring`, `mass`, `bearing`, `mesh`, `coupling`, `excitation`, `housing`, \
+             `material`, `shaft`, `body`, `spring`, `mass`, `bearing`, `mesh`, `coupling`, `excitation`, `unbalance`, `housing`, \
              `operating`, `analysis`",
         ),
         ("mesh.G3.backlash", "`mesh.G3.backlash`: `mesh` has no element `G3`; the elements are `G1`, `G2`"),
@@ -269,7 +269,7 @@ fn each_error_names_the_path_and_what_would_do() {
         (
             "mesh.G1.backlsh",
             "`mesh.G1.backlsh`: `mesh.G1` has no key `backlsh`; its numeric keys are `backlash`, \
-             `single_pair_stiffness`, `mean_stiffness`, `stiffness_phase`, `damping`, \
+             `single_pair_stiffness`, `mean_stiffness`, `stiffness_phase`, `damping`, `damping_reference`, \
              `transmission_error.amplitudes.<index>`, `transmission_error.phases.<index>`",
         ),
         ("mesh.G1.driving", "`mesh.G1.driving` is not a numeric key: it is a gear name"),

@@ -325,3 +325,43 @@ fn the_example_of_the_reference_document_loads() {
     assert_eq!(m.excitations[0].frequency, ExcitationFrequency::Order(23.0));
     assert_eq!((m.excitations[1].component, m.excitations[1].phase), (NodeDof::Uy, 1.0));
 }
+
+/// `[[unbalance]]`: a shaft node, m·e and phase (default 0); a body node, a negative magnitude
+/// and an unknown key are refused with their key paths.
+#[test]
+fn unbalances_are_validated() {
+    let head = r#"
+name = "u"
+[[material]]
+name = "steel"
+density = 7850.0
+youngs_modulus = 2.1e11
+poisson_ratio = 0.3
+[[shaft]]
+name = "rotor"
+nodes = [0.0, 0.5, 1.0]
+material = "steel"
+[[shaft.section]]
+from = 0
+to = 2
+outer_diameter = 0.05
+[[body]]
+name = "block"
+position = [0.0, 0.3, 0.0]
+mass = 10.0
+inertia = [1.0, 1.0, 1.0]
+"#;
+    let good = format!("{head}\n[[unbalance]]\nname = \"u1\"\nnode = \"rotor:1\"\nmagnitude = 1e-4\nphase = 0.5\n\n[[unbalance]]\nnode = \"rotor:2\"\nmagnitude = 2e-4\n");
+    let m = Model::from_toml_str(&good, "u.toml").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(m.unbalances.len(), 2);
+    assert_eq!(m.unbalances[0].name.as_deref(), Some("u1"));
+    assert_eq!((m.unbalances[0].node.subsystem, m.unbalances[0].magnitude, m.unbalances[0].phase), (0, 1e-4, 0.5));
+    assert_eq!(m.unbalances[1].phase, 0.0);
+    let bad = format!("{head}\n[[unbalance]]\nnode = \"block:0\"\nmagnitude = -1.0\n\n[[unbalance]]\nnode = \"rotor:1\"\nmagnitude = 1.0\nradius = 2.0\n");
+    let err = Model::from_toml_str(&bad, "u.toml").unwrap_err().to_string();
+    assert!(err.contains("radius"), "{err}");
+    let bad = format!("{head}\n[[unbalance]]\nnode = \"block:0\"\nmagnitude = -1.0\n");
+    let err = Model::from_toml_str(&bad, "u.toml").unwrap_err().to_string();
+    assert!(err.contains("unbalance[0].node") && err.contains("must be on a shaft node"), "{err}");
+    assert!(err.contains("unbalance[0].magnitude"), "{err}");
+}
