@@ -611,3 +611,39 @@ fn campbell_of_the_drive_lists_interference_points() {
     let blocks = s["results"]["blocks"].as_array().unwrap();
     assert_eq!(blocks.len(), 3, "driving, driven, housing");
 }
+
+/// `response` of the Kahraman–Singh example: its only source is the excitation torque of the
+/// mesh order; the requested DOF's columns, one row per speed, and a speed of 0 is refused.
+#[test]
+fn response_writes_amplitude_and_phase_per_dof() {
+    let dir = scratch("response");
+    let out = gearvib(&[
+        "response",
+        &example("kahraman-singh.toml"),
+        "--rpm",
+        "500:1500:11",
+        "--dof",
+        "pinion-shaft:1:rz",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("response.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "rpm,source,frequency_hz,pinion-shaft:1:rz_amp_rad,pinion-shaft:1:rz_phase_rad,G_force_amp_N"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 11);
+    assert!(rows.iter().all(|r| r[1] == "excitation mesh-order-torque"));
+    // Order 30 at 1000 rpm: 500 Hz (through rad/s and back: a few ulp).
+    assert_eq!(rows[5][0], "1000");
+    assert!((rows[5][2].parse::<f64>().unwrap() - 500.0).abs() < 1e-9, "{}", rows[5][2]);
+    for f in ["response.png", "forces.png", "summary.json"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let bad =
+        gearvib(&["response", &example("kahraman-singh.toml"), "--rpm", "0:1000:3", "--out", dir.to_str().unwrap()]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("above 0 rpm"));
+}

@@ -206,3 +206,89 @@ fn linear_limit_matches_the_frequency_response() {
         }
     }
 }
+
+/// The same drive across a speed range (issue 12): `gearvib::linear::response` — the linear
+/// operator's steady state per harmonic, moved by `set_driving_speed` — against `simulate` at
+/// each speed, for the gearing deformation GD and one node DOF (the pinion's uy, which the
+/// mesh excites through its line of action). Below, at and above the lowest mesh-excited
+/// resonances, with different TE phases relative to the response.
+#[test]
+fn the_frequency_response_matches_simulate_across_speeds() {
+    use gearvib::linear::response::{frequency_response, row_value, te_amplitude, SourceKind};
+    use gearvib::simulate::{Probe, ProbeQuantity};
+    let model = Model::from_toml_str(MODEL, "linear-pair.toml").unwrap_or_else(|e| panic!("{e}"));
+    let (base, state) =
+        Gearbox::from_model(&model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache: None }).unwrap();
+    let m = base.size();
+    // The pinion's node 2 uy as a row of V (block 0 is the pinion shaft).
+    let subsystems = gearvib::subsystem::from_model::build_subsystems(&model);
+    let dof = subsystems[0].dof_index(2, 1).unwrap();
+    let block = &base.linear.blocks[0];
+    let row = gearvib::condensed::CouplingRow {
+        pieces: vec![(block.offset, (0..block.count()).map(|j| block.vectors[(dof, j)]).collect())],
+    };
+    let speeds = [1200.0, 2300.0, 3300.0, 4700.0];
+    let responses = frequency_response(&base, &speeds).unwrap();
+    let mut gearbox = base.clone();
+    for (rpm, hs) in speeds.iter().zip(&responses) {
+        assert_eq!(hs.len(), 1, "one source: the TE's first harmonic");
+        let h = &hs[0];
+        assert_eq!(h.kind, SourceKind::TransmissionError { mesh: 0, harmonic: 1 });
+        gearbox.set_driving_speed(rpm * 2.0 * std::f64::consts::PI / 60.0).unwrap();
+        let mesh = &gearbox.meshes[0];
+        let (period, omega) = (mesh.mesh.period(), 2.0 * std::f64::consts::PI / mesh.mesh.period());
+        assert!((h.frequency_hz * period - 1.0).abs() < 1e-12);
+        // Complex amplitudes (q = Re(q̂ e^{iωt})) of GD = c·x − Δ and of the DOF.
+        let gd = row_value(&mesh.row, &h.x) - te_amplitude(1e-7, 0.3);
+        let uy = row_value(&row, &h.x);
+        // The mesh force k̄ GD + b dGD/dt as reported.
+        let force = faer::c64::new(mesh.mesh.mean_stiffness(), omega * mesh.mesh.law().damping()) * gd;
+        assert!((h.mesh_forces[0] - force).norm() < 1e-12 * force.norm());
+
+        // The simulation from the static state: the slowest elastic mode (ζ = 5 %) decays to
+        // below 1e-5 within 0.4 s as in the test above; 0.45 s and a fit over the last 20 mesh
+        // periods, at any of these speeds.
+        let t_end = (0.45 / period).ceil() * period;
+        let mut y0 = vec![0.0; 2 * m];
+        y0[..m].copy_from_slice(&state.x);
+        let options = SimulationOptions {
+            t_end,
+            rtol: 1e-10,
+            atol: 1e-16,
+            points_per_mesh_period: 32,
+            record_from: Some(t_end - 20.0 * period),
+            probes: vec![Probe { row: row.clone(), quantity: ProbeQuantity::Displacement }],
+            ..Default::default()
+        };
+        let sim = simulate(&gearbox, &y0, &options);
+        assert!(sim.error.is_none(), "{rpm} rpm: {:?}", sim.error);
+        let start = sim.t.iter().position(|&t| t >= t_end - 20.0 * period).unwrap();
+        // Least squares q ≈ q₀ + a cos ωt + b sin ωt: q̂ = a − i b.
+        let fit = |q: &[f64]| {
+            let mut ata = [[0.0f64; 3]; 3];
+            let mut atb = [0.0f64; 3];
+            for i in start..sim.t.len() {
+                let r = [1.0, (omega * sim.t[i]).cos(), (omega * sim.t[i]).sin()];
+                for p in 0..3 {
+                    atb[p] += r[p] * q[i];
+                    for s in 0..3 {
+                        ata[p][s] += r[p] * r[s];
+                    }
+                }
+            }
+            let a = Mat::from_fn(3, 3, |p, s| ata[p][s]);
+            let x = faer::linalg::solvers::Solve::solve(&a.partial_piv_lu(), &Mat::from_fn(3, 1, |p, _| atb[p]));
+            faer::c64::new(x[(1, 0)], -x[(2, 0)])
+        };
+        let (gd_sim, uy_sim) = (fit(&sim.gearing_deformation[0]), fit(&sim.probe_values[0]));
+        let (e_gd, e_uy) = ((gd_sim - gd).norm() / gd.norm(), (uy_sim - uy).norm() / uy.norm());
+        eprintln!(
+            "{rpm} rpm: |GD| = {:e} m, |uy| = {:e} m, relative differences {e_gd:e}, {e_uy:e}",
+            gd.norm(),
+            uy.norm()
+        );
+        // The bound of the one-speed test above (decayed transient < 1e-5, integration error at
+        // rtol 1e-10 far below); the issue's acceptance bound is 1e-4. Measured 2e-13–1e-12.
+        assert!(e_gd < 1e-4 && e_uy < 1e-4, "{rpm} rpm: GD {e_gd:e}, uy {e_uy:e}");
+    }
+}

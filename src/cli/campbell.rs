@@ -54,7 +54,7 @@ impl Sweep {
     }
 }
 
-fn parse_sweep(s: &str) -> Result<Sweep, String> {
+pub(crate) fn parse_sweep(s: &str) -> Result<Sweep, String> {
     let parts: Vec<&str> = s.split(':').collect();
     let [a, b, n] = parts.as_slice() else {
         return Err(format!("expected START:STOP:COUNT (e.g. 0:6000:61), got `{s}`"));

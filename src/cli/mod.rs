@@ -25,6 +25,7 @@ mod drive_modes;
 mod error;
 mod housing;
 mod modes;
+mod response;
 mod simulate;
 mod stiffness;
 mod summary;
@@ -82,6 +83,17 @@ pub enum Command {
     /// forward whirl crosses the 1x line. Writes campbell.csv, campbell.npy, campbell.png,
     /// campbell.svg and summary.json.
     Campbell(campbell::CampbellArgs),
+    /// Steady-state linear response of the drive versus speed.
+    ///
+    /// On the condensed drive's linear operator (meshes at k̄ and b, rolling bearings at their
+    /// static K_B and B_B): at each speed solves (K − ω²I + iω(D + ω₀G)) X = F for every
+    /// harmonic source on its own — each harmonic of each mesh's transmission error (entering
+    /// the mesh force as k̄Δ + bΔ̇), the unbalances of each shaft (m·e·Ω² turning with the
+    /// shaft) and every [[excitation]]. Writes response.csv (per speed and source: the
+    /// frequency, amplitude and phase of every requested DOF, the dynamic force amplitude of
+    /// every mesh and the x, y force amplitudes of every rolling bearing), Bode plots
+    /// response.png/.svg, forces.png/.svg and summary.json.
+    Response(response::ResponseArgs),
     /// Time courses of the gear drive from its static state.
     ///
     /// Builds the condensed model (modal bases of shafts and housing, meshes, bearings), finds
@@ -148,6 +160,7 @@ pub fn run() -> Result<(), CliError> {
         Command::Stiffness(a) => stiffness::run(&a),
         Command::Condense(a) => condense::run(&a),
         Command::Simulate(a) => simulate::run(&a),
+        Command::Response(a) => response::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Demo(a) => demo::run(&a),
     }

@@ -165,7 +165,7 @@ const COMPONENTS: [&str; 6] = ["ux", "uy", "uz", "rx", "ry", "rz"];
 
 /// A requested DOF: its column name and the row of the modal matrix that gives it, or its
 /// velocity with a `:vel` suffix.
-fn dof_probe(
+pub(crate) fn dof_probe(
     model: &Model,
     subsystems: &[gearvib::subsystem::Subsystem],
     gearbox: &Gearbox,

@@ -98,6 +98,133 @@ impl HarmonicLoad {
     }
 }
 
+/// A mass unbalance `m e` on a shaft node, turning with its shaft (`[[unbalance]]`): the
+/// rotating force `m e Ω² (cos θ, sin θ)` on the node's ux, uy with θ = Ω t + φ, Ω the shaft's
+/// signed speed (so it turns with the shaft, whichever its sense). Like [`HarmonicLoad`], its
+/// generalised force is the endpoint's ux and uy rows of V, its angle is taken from the absolute
+/// time and reduced to one turn first, and it declares no events.
+#[derive(Debug, Clone)]
+pub struct UnbalanceLoad {
+    /// The model's name, or `unbalance[i]`.
+    pub name: String,
+    /// The node as in the model file (`"rotor:3"`).
+    pub node: String,
+    /// Index of the shaft it turns with.
+    pub shaft: usize,
+    /// m·e, kg m.
+    pub magnitude: f64,
+    /// φ, rad.
+    pub phase: f64,
+    /// Ω/ω₀ of its shaft (signed).
+    pub speed_ratio: f64,
+    /// The node's ux and uy as linear functions of x.
+    pub row_x: CouplingRow,
+    pub row_y: CouplingRow,
+    /// Ω at the current driving speed, rad/s (signed).
+    omega: f64,
+}
+
+impl UnbalanceLoad {
+    /// The unbalance at `endpoint` (a shaft node) of the shaft turning at `speed_ratio`·ω₀.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        name: String,
+        node: String,
+        shaft: usize,
+        endpoint: &Endpoint,
+        magnitude: f64,
+        phase: f64,
+        speed_ratio: f64,
+        omega0: f64,
+    ) -> Self {
+        let row = |c: usize| CouplingRow {
+            pieces: vec![(endpoint.offset, (0..endpoint.rows.ncols()).map(|j| endpoint.rows[(c, j)]).collect())],
+        };
+        Self {
+            name,
+            node,
+            shaft,
+            magnitude,
+            phase,
+            speed_ratio,
+            row_x: row(0),
+            row_y: row(1),
+            omega: speed_ratio * omega0,
+        }
+    }
+
+    /// Moves the shaft's speed with the driving speed ω₀ (rad/s).
+    pub fn set_driving_speed(&mut self, omega0: f64) {
+        self.omega = self.speed_ratio * omega0;
+    }
+
+    /// The shaft's signed speed Ω, rad/s.
+    pub fn shaft_speed(&self) -> f64 {
+        self.omega
+    }
+
+    /// |F| = m e Ω², N.
+    pub fn force_amplitude(&self) -> f64 {
+        self.magnitude * self.omega * self.omega
+    }
+
+    /// `(F_x, F_y)` at time t, N.
+    #[inline]
+    pub fn force(&self, t: f64) -> (f64, f64) {
+        let cycles = self.omega * t / (2.0 * PI);
+        let (s, c) = (2.0 * PI * (cycles - cycles.floor()) + self.phase).sin_cos();
+        let f = self.force_amplitude();
+        (f * c, f * s)
+    }
+
+    /// The complex amplitudes `(F̂_x, F̂_y)` of the force at the frequency |Ω|, `F(t) = Re(F̂ e^{i|Ω|t})`:
+    /// `F̂_x = F e^{isφ}`, `F̂_y = −i s F e^{isφ}`, s the sense of Ω (forward whirl in the sense of
+    /// the shaft).
+    pub fn complex_amplitudes(&self) -> ([f64; 2], [f64; 2]) {
+        let s = if self.omega < 0.0 { -1.0 } else { 1.0 };
+        let f = self.force_amplitude();
+        let (re, im) = (f * self.phase.cos(), f * s * self.phase.sin());
+        ([re, im], [s * im, -s * re])
+    }
+
+    /// `out += Vᵀ(e_x F_x + e_y F_y)` at time t (allocation-free).
+    #[inline]
+    pub fn add_load(&self, t: f64, out: &mut [f64]) {
+        let (fx, fy) = self.force(t);
+        for (row, f) in [(&self.row_x, fx), (&self.row_y, fy)] {
+            for (o, c) in &row.pieces {
+                for (oj, cj) in out[*o..*o + c.len()].iter_mut().zip(c) {
+                    *oj += cj * f;
+                }
+            }
+        }
+    }
+}
+
+/// The model's `[[unbalance]]`s at driving speed `omega0`.
+pub(super) fn unbalance_loads(
+    model: &Model,
+    omega0: f64,
+    endpoint: impl Fn(&NodeRef) -> Option<Endpoint>,
+) -> Result<Vec<UnbalanceLoad>, GearboxError> {
+    let ratios = model.shaft_speed_ratios();
+    model
+        .unbalances
+        .iter()
+        .enumerate()
+        .map(|(i, u)| {
+            let name = u.name.clone().unwrap_or_else(|| format!("unbalance[{i}]"));
+            let node = model.node_label(&u.node);
+            let at = endpoint(&u.node).ok_or_else(|| GearboxError::Excitation {
+                excitation: name.clone(),
+                message: format!("`{node}` is not a shaft node of the condensed model"),
+            })?;
+            let ratio = ratios.get(u.node.subsystem).copied().unwrap_or(0.0);
+            Ok(UnbalanceLoad::new(name, node, u.node.subsystem, &at, u.magnitude, u.phase, ratio, omega0))
+        })
+        .collect()
+}
+
 /// Whether the point `r` has DOF `c`: every shaft and body node has all six (the subsystem
 /// says so); a housing seat on one node of an imported housing lacks the rotations its node
 /// table does not give (an empty row of its link).
@@ -170,6 +297,34 @@ mod tests {
         assert_eq!(out[0], 1.0);
         assert_eq!(out[3], 7.0);
         assert!((out[1] - 0.5 * f).abs() < 1e-13 && (out[2] + 2.0 * f).abs() < 1e-13);
+    }
+
+    #[test]
+    fn an_unbalance_turns_with_its_shaft_and_its_complex_amplitude_is_its_force() {
+        let rows = Mat::from_fn(6, 2, |c, j| [[1.0, 0.5], [-0.25, 2.0], [0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]][c][j]);
+        let e = Endpoint::new(0, 0, rows);
+        for ratio in [0.7, -0.4] {
+            let u = UnbalanceLoad::new("u".into(), "s:0".into(), 0, &e, 2e-3, 0.9, ratio, 300.0);
+            let w = ratio * 300.0;
+            let (fx_hat, fy_hat) = u.complex_amplitudes();
+            for t in [0.0, 1.3e-3, 0.0271] {
+                let (fx, fy) = u.force(t);
+                let f = 2e-3 * w * w;
+                // The turning force, and Re(F̂ e^{i|Ω|t}) of its complex amplitude: the same
+                // function (round-off of a few ulp of f ≈ 90 N).
+                assert!(
+                    (fx - f * (w * t + 0.9).cos()).abs() < 1e-12 * f
+                        && (fy - f * (w * t + 0.9).sin()).abs() < 1e-12 * f
+                );
+                let (c, s) = ((w.abs() * t).cos(), (w.abs() * t).sin());
+                assert!((fx - (fx_hat[0] * c - fx_hat[1] * s)).abs() < 1e-12 * f, "ratio {ratio} t {t}");
+                assert!((fy - (fy_hat[0] * c - fy_hat[1] * s)).abs() < 1e-12 * f, "ratio {ratio} t {t}");
+            }
+            let mut out = [0.0; 2];
+            u.add_load(0.0, &mut out);
+            let (fx, fy) = u.force(0.0);
+            assert!((out[0] - (fx - 0.25 * fy)).abs() < 1e-12 && (out[1] - (0.5 * fx + 2.0 * fy)).abs() < 1e-12);
+        }
     }
 
     #[test]

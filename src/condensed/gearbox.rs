@@ -9,7 +9,7 @@
 //! full law and that linear part (eq. 6). `rhs` gets the same function by structure: the
 //! subsystem blocks without the couplings, then each coupling's full law (SPEC §5–6).
 
-use super::excitation::{harmonic_loads, HarmonicLoad};
+use super::excitation::{harmonic_loads, unbalance_loads, HarmonicLoad, UnbalanceLoad};
 use super::{CondensedBuilder, CondensedLinear, CouplingRow, Endpoint, StructuredLinear};
 use crate::couplings::{build_meshes, MeshSetupError};
 use crate::housing::from_model::build_housing;
@@ -249,6 +249,9 @@ pub struct Gearbox {
     /// The harmonic part of f_E(t) (`[[excitation]]`), added to the static load in the
     /// right-hand side.
     pub excitations: Vec<HarmonicLoad>,
+    /// The `[[unbalance]]`s: forces turning with their shafts, added in the right-hand side
+    /// like the excitations (zero-mean, outside the static state).
+    pub unbalances: Vec<UnbalanceLoad>,
     /// Every housing seat as an endpoint (its RBE3 motion in condensed coordinates), by name:
     /// for recording a seat's motion.
     pub seats: Vec<(String, Endpoint)>,
@@ -480,6 +483,7 @@ impl Gearbox {
 
         let omega0 = model.operating.driving_speed();
         let excitations = harmonic_loads(model, &subsystems, housing.as_ref(), omega0, |r| endpoint(&builder, r))?;
+        let unbalances = unbalance_loads(model, omega0, |r| endpoint(&builder, r))?;
         let structured = builder.structured(omega0);
         let seats = match (&housing, housing_block) {
             (Some(h), Some(block)) => {
@@ -511,6 +515,7 @@ impl Gearbox {
                 .collect(),
             static_load: vec![0.0; m],
             excitations,
+            unbalances,
         };
         let state = gearbox.set_load(model.operating.load_twist)?;
         Ok((gearbox, state))
@@ -607,6 +612,9 @@ impl Gearbox {
         for e in &mut self.excitations {
             e.set_driving_speed(omega0);
         }
+        for u in &mut self.unbalances {
+            u.set_driving_speed(omega0);
+        }
         self.structured.set_speed(omega0);
         self.omega0 = omega0;
         self.refresh_damping();
@@ -622,7 +630,7 @@ impl Gearbox {
 
     /// The right-hand side of eq. (14) in first-order form, `y = [x; ẋ]`, `dy = [ẋ; ẍ]`:
     /// `ẍ = Vᵀf_E(t) − K x − (D + ω₀G) ẋ + f_couplings(t, x, ẋ)`, f_E(t) the couplings' static
-    /// torques plus the harmonic excitations.
+    /// torques plus the harmonic excitations and the unbalances' rotating forces.
     ///
     /// Evaluated by structure, not with the dense K and D: the subsystem blocks and linear
     /// springs through [`StructuredLinear`], then every mesh and rolling bearing adds its full
@@ -655,6 +663,7 @@ impl Gearbox {
         dx.copy_from_slice(v);
         acc.copy_from_slice(&self.static_load);
         self.excitations.iter().for_each(|e| e.add_load(t, acc));
+        self.unbalances.iter().for_each(|u| u.add_load(t, acc));
         self.structured.subtract(x, v, acc);
         (x, v, acc)
     }
@@ -686,6 +695,7 @@ impl Gearbox {
         dx.copy_from_slice(v);
         acc.copy_from_slice(&self.static_load);
         self.excitations.iter().for_each(|e| e.add_load(t, acc));
+        self.unbalances.iter().for_each(|u| u.add_load(t, acc));
         let mut out = MatMut::from_column_major_slice_mut(acc, m, 1);
         matmul(
             out.as_mut(),

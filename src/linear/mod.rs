@@ -21,6 +21,7 @@
 //! them; the speed enters only as ω₀ in `D + ω₀G` (K and D do not depend on it).
 
 pub mod campbell;
+pub mod response;
 
 use crate::condensed::gearbox::Gearbox;
 use crate::modal::campbell::{whirl_of, DofPair, ModalStateSpace};
