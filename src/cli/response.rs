@@ -128,12 +128,12 @@ pub fn run(args: &ResponseArgs) -> Result<(), CliError> {
     if !sources.is_empty() {
         let mut panels = Vec::new();
         for (d, (spec, row)) in dofs.iter().zip(&rows).enumerate() {
-            let mut amp = Panel::new(format!("|{spec}| [{}]", unit(spec))).with_legend(if d == 0 {
+            let mut amp = Panel::new(format!("{spec} [{}]", unit(spec))).with_legend(if d == 0 {
                 Legend::Outside
             } else {
                 Legend::Hidden
             });
-            let mut phase = Panel::new(format!("arg {spec} [rad]")).with_legend(Legend::Hidden).with_y_range(-3.3, 3.3);
+            let mut phase = Panel::new("phase [rad]".to_string()).with_legend(Legend::Hidden).with_y_range(-3.3, 3.3);
             for (s, name) in sources.iter().enumerate() {
                 let a = per_source(&|h| row_value(row, &h.x).norm(), s);
                 let p = per_source(
@@ -151,7 +151,7 @@ pub fn run(args: &ResponseArgs) -> Result<(), CliError> {
         }
         let n = panels.len() as u32;
         Figure::panels(format!("Frequency response — {}", model.name), "speed of the driving shaft [rpm]", panels)
-            .with_size(1400, 200 * n + 120)
+            .with_size(1400, 260 * n + 120)
             .write_all(&args.out, "response")?;
         let mut panels = Vec::new();
         for (k, mc) in gearbox.meshes.iter().enumerate() {
