@@ -10,6 +10,7 @@ pub mod condensed;
 pub mod couplings;
 pub mod housing;
 pub mod modal;
+pub mod resources;
 pub mod simulate;
 pub mod subsystem;
 pub mod sweep;

@@ -554,7 +554,9 @@ impl<'a> Recorder<'a> {
             let first = (options.t_start / dt - 1e-9).ceil().max(0.0) as u64;
             (dt, first, (options.t_end / dt + 1e-9).floor().max(0.0) as u64)
         };
-        let count = if dt > 0.0 { (last_grid + 1).saturating_sub(next_grid) as usize } else { 0 };
+        // Reserved up front up to 2²⁰ samples, grown by the vectors beyond: a request of an
+        // absurd length never reserves its whole size at once (the CLI refuses it before).
+        let count = if dt > 0.0 { (last_grid + 1).saturating_sub(next_grid).min(1 << 20) as usize } else { 0 };
         let record_from = options.record_from.unwrap_or(options.t_start).max(options.t_start);
         let next_strobe = options.stroboscopic.then(|| {
             gearbox.meshes.iter().map(|mc| (record_from / mc.mesh.period() - 1e-9).ceil().max(0.0) as u64).collect()

@@ -25,6 +25,8 @@ pub struct CampbellArgs {
     /// Folder for campbell.csv, campbell.npy, campbell.png/.svg and summary.json.
     #[arg(long, default_value = "gearvib-out/campbell")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 /// An evenly spaced speed sweep.
@@ -217,6 +219,7 @@ fn plot(out: &Path, model: &Model, shaft: usize, ratio: f64, d: &CampbellDiagram
 }
 
 pub fn run(args: &CampbellArgs) -> Result<(), CliError> {
+    args.memory.apply();
     let model = load_model(&args.model)?;
     if args.modes == 0 {
         return Err(CliError::Usage("--modes must be at least 1".into()));

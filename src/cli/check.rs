@@ -10,9 +10,12 @@ use std::path::PathBuf;
 pub struct CheckArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 pub fn run(args: &CheckArgs) -> Result<(), CliError> {
+    args.memory.apply();
     let model = load_model(&args.model)?;
     let subsystems = build_subsystems(&model);
     say!("model `{}` ({}) is valid", model.name, args.model.display());

@@ -16,6 +16,8 @@ pub struct CondenseArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 #[derive(Debug, Serialize)]
@@ -125,6 +127,7 @@ fn write_matrix(
 }
 
 pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
+    args.memory.apply();
     let model = load_model(&args.model)?;
     let out = super::output_dir(&args.out)?;
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };

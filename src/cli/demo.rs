@@ -24,9 +24,12 @@ pub struct DemoArgs {
     pub damping_t_end: f64,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 pub fn run(args: &DemoArgs) -> Result<(), CliError> {
+    args.memory.apply();
     // Every option is checked before the first part runs.
     for (name, v) in [("--t-end", args.t_end), ("--damping-t-end", args.damping_t_end)] {
         if !(v.is_finite() && v > 0.0) {
@@ -37,6 +40,8 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         .map_err(CliError::Model)?;
     let rotor =
         Model::from_toml_str(ROTOR_MODEL, "<built-in demo: examples/friswell-5.9.1.toml>").map_err(CliError::Model)?;
+    gearvib::resources::check_model(&gearbox)?;
+    gearvib::resources::check_model(&rotor)?;
     // Three operating points of the reference gearbox, one per mesh regime of G1 (what each
     // shows is checked in tests/cli.rs and named in docs/reference-gearbox.md). G2's free gear
     // rattles at all of them: interruption and inverse mesh.

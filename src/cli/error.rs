@@ -20,5 +20,7 @@ pub enum CliError {
     #[error("error: {0}")]
     Housing(#[from] gearvib::housing::HousingError),
     #[error("error: {0}")]
+    Resources(#[from] gearvib::resources::ResourceError),
+    #[error("error: {0}")]
     SparseEigen(#[from] gearvib::modal::sparse::SparseEigenError),
 }

@@ -78,6 +78,8 @@ pub struct ModesArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub cache: CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 /// Where the housing's reduced bases are cached.
@@ -205,6 +207,7 @@ pub fn print(name: &str, r: &HousingModesResult) {
 }
 
 fn modes(a: &ModesArgs) -> Result<(), CliError> {
+    a.memory.apply();
     if a.count == 0 {
         return Err(CliError::Usage("--count must be at least 1".into()));
     }
@@ -213,6 +216,14 @@ fn modes(a: &ModesArgs) -> Result<(), CliError> {
         (Some(m), Some(k)) => HousingSubsystem::import("housing", m, k, a.damping.as_deref(), a.nodes.as_deref())?,
         _ => HousingSubsystem::generated_default()?,
     };
+    if a.count > housing.dof_count() {
+        return Err(CliError::Usage(format!(
+            "--count {} asks for more modes than the housing `{}` has DOF ({})",
+            a.count,
+            housing.name,
+            housing.dof_count()
+        )));
+    }
     let cache = a.cache.cache();
     let result = reduce(&housing, a.count, cache.as_ref())?;
     print(&housing.name, &result);

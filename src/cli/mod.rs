@@ -127,6 +127,8 @@ pub enum Command {
 /// Parse the arguments and run the command.
 pub fn run() -> Result<(), CliError> {
     let cli = Cli::parse();
+    // Commands without --max-memory still name it: those that allocate by request have it.
+    gearvib::resources::set_limit(None, Some("--max-memory SIZE"));
     match cli.command {
         Command::Check(a) => check::run(&a),
         Command::Modes(a) => modes::run(&a),
@@ -153,9 +155,33 @@ pub(crate) fn publish(dir: gearvib_output::OutputDir) -> Result<std::path::PathB
     Ok(written)
 }
 
+/// The memory budget of a command that allocates by request (`--max-memory`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct MemoryArgs {
+    /// Memory this run may use, e.g. `8G`, `512M` or bytes [default: the available physical
+    /// memory, MemAvailable of /proc/meminfo; 8G where it cannot be read]. What a request
+    /// needs is estimated before the work starts; a request that would exceed this is refused.
+    #[arg(long, value_name = "SIZE", value_parser = parse_memory)]
+    pub max_memory: Option<u64>,
+}
+
+fn parse_memory(text: &str) -> Result<u64, String> {
+    gearvib::resources::parse_size(text)
+}
+
+impl MemoryArgs {
+    /// Makes this the process's budget (gearvib::resources), named in every refusal.
+    pub fn apply(&self) {
+        gearvib::resources::set_limit(self.max_memory, Some("--max-memory SIZE"));
+    }
+}
+
 /// Load and validate a model file.
+/// The model's size is checked against the memory budget before anything of it is built.
 pub(crate) fn load_model(path: &Path) -> Result<gearvib::model::Model, CliError> {
-    gearvib::model::Model::from_path(path).map_err(CliError::Model)
+    let model = gearvib::model::Model::from_path(path).map_err(CliError::Model)?;
+    gearvib::resources::check_model(&model)?;
+    Ok(model)
 }
 
 /// Load a model file with `--set PATH=VALUE` assignments applied to its text, then validate it
@@ -172,5 +198,7 @@ pub(crate) fn load_model_with_sets(path: &Path, sets: &[String]) -> Result<gearv
         let (key, value) = parse_assignment(s).map_err(|e| bad(&e))?;
         text = set_number(&text, &key, value).map_err(|e| bad(&e))?;
     }
-    gearvib::model::Model::from_toml_str_at(&text, path).map_err(CliError::Model)
+    let model = gearvib::model::Model::from_toml_str_at(&text, path).map_err(CliError::Model)?;
+    gearvib::resources::check_model(&model)?;
+    Ok(model)
 }

@@ -22,6 +22,8 @@ pub struct ModesArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 #[derive(Debug, Serialize)]
@@ -123,6 +125,7 @@ pub fn write(
 }
 
 pub fn run(args: &ModesArgs) -> Result<(), CliError> {
+    args.memory.apply();
     let model = load_model(&args.model)?;
     let count = args.count.unwrap_or(model.analysis.modes);
     if count == 0 {

@@ -66,6 +66,8 @@ pub struct SimulateArgs {
     pub sets: Vec<String>,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 /// What a continued run must share with the run that wrote its state, stored in that run's
@@ -474,7 +476,103 @@ pub fn plan(model: &Model, request: &Request) -> Result<Plan, CliError> {
              {t_start:?} + {duration:?} = {t_end:?}): nothing would be simulated"
         )));
     }
+    check_run_size(&model, duration, points, dofs.len(), request.max_steps)?;
     Ok(Plan { model, t_start, t_end, rtol, atol, restart })
+}
+
+/// The most mesh periods a run may span without an explicit `--max-steps` of at least as many
+/// steps: a longer run is a mistake in `--t-end` or `--rpm` far more often than an intent.
+pub const MAX_PERIODS: f64 = 1e9;
+
+/// Refuses, before anything is built, a run whose length or recorded output cannot fit: more
+/// than [`MAX_PERIODS`] mesh periods (unless `--max-steps` allows them), fewer steps allowed
+/// than Cai's stiffness jumps (one per mesh period at least, each ends a step), or time
+/// courses and extrema beyond the memory budget.
+fn check_run_size(
+    model: &Model,
+    duration: f64,
+    points: usize,
+    probes: usize,
+    max_steps: Option<u64>,
+) -> Result<(), CliError> {
+    let gear_speeds = model.gear_speeds();
+    // Each mesh's period T = 2π / (|ω| z) of its driving gear (the simulation's mesh period).
+    let periods: Vec<(&str, f64, bool)> = model
+        .meshes
+        .iter()
+        .filter_map(|m| {
+            let omega = gear_speeds.get(m.driving.shaft)?.get(m.driving.gear)?.abs();
+            let z = model.shafts.get(m.driving.shaft)?.gears.get(m.driving.gear)?.teeth as f64;
+            let t = 2.0 * std::f64::consts::PI / (omega * z);
+            (t.is_finite() && t > 0.0).then_some((
+                m.name.as_str(),
+                t,
+                m.stiffness_model == gearvib::model::StiffnessModel::Cai,
+            ))
+        })
+        .collect();
+    let Some(&(first, first_period, _)) = periods.first() else { return Ok(()) };
+    let rpm = model.operating.speed_rpm;
+    let count = duration / first_period;
+    let steps_allowed = max_steps.unwrap_or(gearvib_ode::Options::default().max_steps) as f64;
+    if count > MAX_PERIODS && !(max_steps.is_some() && steps_allowed >= count) {
+        return Err(CliError::Usage(format!(
+            "the run would span {} mesh periods of `{first}` (t_end {} s at {} rpm, mesh period {} s), more than \
+             the {} a run may span: check --t-end and --rpm, or give --max-steps of at least {} to run it anyway",
+            short(count),
+            short(duration),
+            short(rpm),
+            short(first_period),
+            short(MAX_PERIODS),
+            short(count.ceil())
+        )));
+    }
+    if let Some((name, t, _)) = periods.iter().filter(|p| p.2).min_by(|a, b| a.1.total_cmp(&b.1)) {
+        let jumps = duration / t;
+        if jumps > steps_allowed {
+            return Err(CliError::Usage(format!(
+                "the run would need at least {} integration steps (Cai's stiffness of `{name}` jumps at least once \
+                 per mesh period, {} periods of {} s at {} rpm), more than the limit of {} steps: shorten --t-end \
+                 or raise --max-steps",
+                short(jumps.ceil()),
+                short(jumps),
+                short(*t),
+                short(rpm),
+                short(steps_allowed)
+            )));
+        }
+    }
+    let rolling = model.bearings.iter().filter(|b| matches!(b.model, gearvib::model::BearingModel::Rolling(_))).count();
+    let columns = 1 + 3 * model.meshes.len() + 3 * rolling + probes;
+    let samples = count * points as f64 + 1.0;
+    // Extrema: a maximum and a minimum of GD per mesh period and mesh at least (24 bytes each,
+    // kept and copied into their table).
+    let extrema: f64 = periods.iter().map(|p| 2.0 * (duration / p.1) * 24.0 * 2.0).sum();
+    let need =
+        gearvib::resources::time_course_bytes(samples, columns).saturating_add(extrema.min(u64::MAX as f64) as u64);
+    gearvib::resources::require(
+        format!(
+            "the time courses of this run ({} samples × {columns} columns: {} mesh periods of `{first}` in {} s \
+             at {} rpm, {points} points per period)",
+            short(samples),
+            short(count),
+            short(duration),
+            short(rpm)
+        ),
+        need,
+    )?;
+    Ok(())
+}
+
+/// A number in short form: `1e12`, `2.5e-4`, `40`, `1.23e303`.
+fn short(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && (x.abs() >= 1e6 || x.abs() < 1e-3) {
+        format!("{x:.3e}").replace(".000e", "e").replace("00e", "e").replace("0e", "e")
+    } else {
+        let s = format!("{x:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    }
 }
 
 /// How a run that wrote its files ended.
@@ -809,6 +907,7 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
 }
 
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
+    args.memory.apply();
     let model = super::load_model_with_sets(&args.model, &args.sets)?;
     let request = Request {
         overrides: Overrides { rpm: args.rpm, load: args.load, t_end: args.t_end, rtol: args.rtol, atol: args.atol },

@@ -102,6 +102,8 @@ pub struct SweepArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 #[derive(Serialize)]
@@ -125,6 +127,7 @@ struct Results {
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let usage = |m: String| CliError::Usage(m);
+    args.memory.apply();
     let model = load_model_with_sets(&args.model, &args.sets)?;
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
     let directions = match args.direction {

@@ -284,6 +284,11 @@ impl HousingSubsystem {
 
     /// The `count` lowest modes, from the cache when possible.
     pub fn reduce(&self, count: usize, cache: Option<&ModeCache>) -> Result<HousingModes, SparseEigenError> {
+        let n = self.dof_count();
+        crate::resources::require(
+            format!("{count} modes of the housing `{}` ({n} DOF, block Lanczos)", self.name),
+            crate::resources::lanczos_bytes(n, count).saturating_add(crate::resources::sparse_housing_bytes(n)),
+        )?;
         let options = SparseEigenOptions::new(count);
         let start = std::time::Instant::now();
         let (modes, outcome) = match cache {

@@ -44,6 +44,9 @@ pub enum SparseEigenError {
     MissedModes { label: String, count: usize, found: usize, shift: f64 },
     #[error("sparse factorisation of `{label}` failed: {message}")]
     Factorization { label: String, message: String },
+    /// The request does not fit the memory budget (checked before the Krylov basis exists).
+    #[error("{0}")]
+    Resources(#[from] crate::resources::ResourceError),
 }
 
 /// Default shift as a fraction of −tr(K)/tr(M) (a mean "element frequency" squared): far

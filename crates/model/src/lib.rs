@@ -45,6 +45,15 @@ mod speeds;
 mod validate;
 
 pub use error::{ModelError, ModelErrors};
+
+/// The most nodes a shaft may have (1000 beam elements, 6006 DOF): its subsystem matrices are
+/// dense, four n×n matrices of 1.15 GB together at this size; shaft models of 10–200 elements
+/// resolve every mode of interest. More is refused at validation (key and line).
+pub const MAX_SHAFT_NODES: usize = 1001;
+
+/// The most rolling elements a bearing may have. Real bearings have 6–60; every element is a
+/// switching function of the integration, so more only costs time.
+pub const MAX_ROLLING_ELEMENTS: usize = 10_000;
 pub use file::ModelFile;
 pub use keypath::{get_number, model_hash, numeric_keys, parse_assignment, set_number, KeyPathError};
 pub use model::*;

@@ -233,6 +233,22 @@ impl Ctx<'_> {
         usize::try_from(x).unwrap_or(usize::MAX)
     }
 
+    /// An integer in `min..=max`.
+    fn int_range(&mut self, path: &str, v: &Int, min: u64, max: u64, what: &str) -> usize {
+        let x = *v.get_ref();
+        if x > max {
+            let key = last_key(path).to_string();
+            self.at(
+                path,
+                v,
+                format!("{key} must be at most {max}, found {x}"),
+                Some(format!("{what}, an integer in {min}..={max}")),
+            );
+            return usize::try_from(x).unwrap_or(usize::MAX);
+        }
+        self.int_min(path, v, min, what)
+    }
+
     /// A list of numbers, each checked.
     fn list(&mut self, path: &str, v: &NumArray, rule: Rule, what: &str) -> Vec<f64> {
         v.get_ref().iter().enumerate().map(|(i, x)| self.num(&ix(path, i), x, rule, what)).collect()
@@ -610,6 +626,21 @@ impl Ctx<'_> {
                 &d.nodes,
                 format!("shaft `{name}` needs at least 2 nodes, found {}", nodes.len()),
                 Some("an array of at least 2 increasing positions in m".into()),
+            );
+        }
+        if nodes.len() > crate::MAX_SHAFT_NODES {
+            self.at(
+                &nodes_path,
+                &d.nodes,
+                format!(
+                    "shaft `{name}` has {} nodes ({} elements), more than the {} nodes a shaft may have: \
+                     its dense matrices would take {:.3e} bytes (6 DOF per node, 4 dense n×n matrices)",
+                    nodes.len(),
+                    nodes.len() - 1,
+                    crate::MAX_SHAFT_NODES,
+                    4.0 * (6.0 * nodes.len() as f64).powi(2) * 8.0
+                ),
+                Some(format!("at most {} node positions", crate::MAX_SHAFT_NODES)),
             );
         }
         for i in 1..nodes.len() {
@@ -1461,7 +1492,13 @@ impl Ctx<'_> {
             }
         }
         let elements = match &b.elements {
-            Some(e) => self.int_min(&k(p, "elements"), e, 3, "number of rolling elements"),
+            Some(e) => self.int_range(
+                &k(p, "elements"),
+                e,
+                3,
+                crate::MAX_ROLLING_ELEMENTS as u64,
+                "number of rolling elements",
+            ),
             None => 0,
         };
         let contact_stiffness =
