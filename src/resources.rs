@@ -95,7 +95,7 @@ pub fn parse_size(text: &str) -> Result<u64, String> {
     };
     let value: f64 = number.parse().map_err(|_| format!("`{text}` is not a size (e.g. 8G, 512M, 1048576)"))?;
     let bytes = value * factor;
-    if !(bytes.is_finite() && bytes >= 1.0 && bytes < 1.8e19) {
+    if !(1.0..1.8e19).contains(&bytes) {
         return Err(format!("`{text}`: a size must be at least 1 byte and below 16 EiB"));
     }
     Ok(bytes as u64)
