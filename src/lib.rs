@@ -11,6 +11,7 @@ pub mod couplings;
 pub mod housing;
 pub mod linear;
 pub mod modal;
+pub mod resources;
 pub mod simulate;
 pub mod subsystem;
 pub mod sweep;

@@ -35,6 +35,8 @@ pub struct CampbellArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 /// An evenly spaced speed sweep.
@@ -230,6 +232,7 @@ fn plot(out: &Path, model: &Model, shaft: usize, ratio: f64, d: &CampbellDiagram
 }
 
 pub fn run(args: &CampbellArgs) -> Result<(), CliError> {
+    args.memory.apply();
     let model = load_model(&args.model)?;
     if args.modes == Some(0) {
         return Err(CliError::Usage("--modes must be at least 1".into()));

@@ -20,6 +20,8 @@ pub enum CliError {
     #[error("error: {0}")]
     Housing(#[from] gearvib::housing::HousingError),
     #[error("error: {0}")]
+    Resources(#[from] gearvib::resources::ResourceError),
+    #[error("error: {0}")]
     SparseEigen(#[from] gearvib::modal::sparse::SparseEigenError),
     #[error("error: {0}")]
     Linear(#[from] gearvib::linear::LinearError),

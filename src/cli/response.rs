@@ -29,6 +29,8 @@ pub struct ResponseArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
 }
 
 #[derive(Debug, Serialize)]
@@ -46,6 +48,7 @@ struct Results {
 }
 
 pub fn run(args: &ResponseArgs) -> Result<(), CliError> {
+    args.memory.apply();
     let model = load_model(&args.model)?;
     if args.rpm.start <= 0.0 || args.rpm.stop <= 0.0 {
         return Err(CliError::Usage("--rpm: the response needs speeds above 0 rpm".into()));
