@@ -120,7 +120,41 @@ impl fmt::Display for ModelError {
     ///    |                  ^^^^^ expected a positive length in m
     /// ```
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "error: {}", self.message)?;
+        self.render(f, "error")
+    }
+}
+
+/// Longest source line echoed in a report, in characters; a longer line is cut around the
+/// underlined text and the cut is marked with `…`.
+pub const SNIPPET_WIDTH: usize = 80;
+
+/// The part of `line` shown in a report and the 1-based column of `col` in it: the whole line
+/// when it is at most [`SNIPPET_WIDTH`] characters, otherwise a window of that width that starts
+/// 20 characters before the column (so the underline stays in view), with `…` at each cut.
+fn window(line: &str, col: usize) -> (String, usize) {
+    let chars: Vec<char> = line.chars().collect();
+    if chars.len() <= SNIPPET_WIDTH {
+        return (line.to_string(), col);
+    }
+    let start = col.saturating_sub(21).min(chars.len().saturating_sub(SNIPPET_WIDTH));
+    let end = (start + SNIPPET_WIDTH).min(chars.len());
+    let mut shown = String::new();
+    let mut col = col - start;
+    if start > 0 {
+        shown.push('…');
+        col += 1;
+    }
+    shown.extend(chars.get(start..end).unwrap_or(&[]));
+    if end < chars.len() {
+        shown.push('…');
+    }
+    (shown, col)
+}
+
+impl ModelError {
+    /// Renders the report with `label` (`error`, `warning`) before the message.
+    fn render(&self, f: &mut fmt::Formatter<'_>, label: &str) -> fmt::Result {
+        writeln!(f, "{label}: {}", self.message)?;
         let gutter = self.line.map_or(1, |l| l.to_string().len());
         let pad = " ".repeat(gutter);
         write!(f, "{pad}--> {}", self.file)?;
@@ -132,11 +166,13 @@ impl fmt::Display for ModelError {
         }
         match (&self.snippet, self.line, self.column) {
             (Some(snippet), Some(line), Some(col)) => {
+                let (shown, shown_col) = window(snippet, col);
+                let room = shown.chars().count().saturating_sub(shown_col.saturating_sub(1)).max(1);
                 writeln!(f)?;
                 writeln!(f, "{pad} |")?;
-                writeln!(f, "{line} | {snippet}")?;
-                let width = self.end_column.map_or(1, |e| e.saturating_sub(col).max(1));
-                write!(f, "{pad} | {}{}", " ".repeat(col.saturating_sub(1)), "^".repeat(width))?;
+                writeln!(f, "{line} | {shown}")?;
+                let width = self.end_column.map_or(1, |e| e.saturating_sub(col).clamp(1, room));
+                write!(f, "{pad} | {}{}", " ".repeat(shown_col.saturating_sub(1)), "^".repeat(width))?;
                 if let Some(expected) = &self.expected {
                     write!(f, " expected {expected}")?;
                 }
@@ -149,6 +185,45 @@ impl fmt::Display for ModelError {
             }
         }
         Ok(())
+    }
+}
+
+/// Something in a model file that is accepted but implausible (docs/model-reference.md,
+/// "Plausibility"), located like an error and rendered as `warning: ...`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ModelWarning(pub ModelError);
+
+impl fmt::Display for ModelWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.render(f, "warning")
+    }
+}
+
+/// A number in short form for messages: the shortest text that reads back as `x` rounded to 6
+/// significant digits, in plain notation for magnitudes in [1e-4, 1e6) and as `1.5e-7` or
+/// `1e308` otherwise (never the 309 digits of `{}` for 1e308).
+pub fn short(x: f64) -> String {
+    if !x.is_finite() {
+        return if x.is_nan() {
+            "nan".into()
+        } else if x > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        };
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    let sci = format!("{x:.5e}");
+    let (mantissa, exponent) = sci.split_once('e').unwrap_or((sci.as_str(), "0"));
+    let exponent: i32 = exponent.parse().unwrap_or(0);
+    let mantissa = if mantissa.contains('.') { mantissa.trim_end_matches('0').trim_end_matches('.') } else { mantissa };
+    if (-4..6).contains(&exponent) {
+        let rounded: f64 = format!("{mantissa}e{exponent}").parse().unwrap_or(x);
+        format!("{rounded}")
+    } else {
+        format!("{mantissa}e{exponent}")
     }
 }
 
@@ -250,6 +325,37 @@ mod tests {
         let e = error_at(&src, 103..105);
         let text = e.to_string();
         assert_eq!(text, "error: bad\n   --> f.toml:100:5 (a.b)\n    |\n100 | x = -1\n    |     ^^ expected good");
+    }
+
+    #[test]
+    fn numbers_print_short() {
+        assert_eq!(short(1e308), "1e308");
+        assert_eq!(short(-1e-300), "-1e-300");
+        assert_eq!(short(0.035), "0.035");
+        assert_eq!(short(2.1e11), "2.1e11");
+        assert_eq!(short(1.0 / 3.0), "0.333333");
+        assert_eq!(short(7850.0), "7850");
+        assert_eq!(short(123456789.0), "1.23457e8");
+        assert_eq!(short(0.0), "0");
+        assert_eq!(short(f64::NEG_INFINITY), "-inf");
+    }
+
+    #[test]
+    fn long_lines_are_cut_around_the_underline() {
+        let src = format!("x = [{}9, {}1]\n", "1, ".repeat(100), "1, ".repeat(100));
+        let at = src.find('9').unwrap();
+        let text = error_at(&src, at..at + 1).to_string();
+        let echoed = text.lines().nth(3).unwrap();
+        let caret = text.lines().nth(4).unwrap();
+        // `1 | ` + `…` + 80 characters + `…`
+        assert_eq!(echoed.chars().count(), 4 + SNIPPET_WIDTH + 2, "{text}");
+        assert!(echoed.starts_with("1 | …") && echoed.ends_with('…'), "{text}");
+        // The caret still points at the `9`.
+        let col = caret.find('^').unwrap();
+        assert_eq!(echoed.chars().nth(caret[..col].chars().count()), Some('9'), "{text}");
+        // Short lines are echoed whole.
+        let e = error_at("x = -1", 4..6);
+        assert!(e.to_string().contains("1 | x = -1\n"));
     }
 
     #[test]

@@ -41,10 +41,11 @@ pub mod file;
 pub mod keypath;
 pub mod model;
 mod parse;
+pub mod plausibility;
 mod speeds;
 mod validate;
 
-pub use error::{ModelError, ModelErrors};
+pub use error::{short, ModelError, ModelErrors, ModelWarning};
 pub use file::ModelFile;
 pub use keypath::{get_number, model_hash, numeric_keys, parse_assignment, set_number, KeyPathError};
 pub use model::*;

@@ -19,8 +19,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{ModelError, ModelErrors};
+use crate::error::{ModelError, ModelErrors, ModelWarning};
 pub use crate::file::{BearingKind, CouplingSide, DampingMode, Hand, ModelFile, RollingElement, StiffnessModel};
+pub use crate::plausibility::ValidateOptions;
 
 /// A resolved, validated model (see the module docs for numbering conventions).
 #[derive(Debug, Clone, PartialEq)]
@@ -55,6 +56,12 @@ pub struct Model {
     pub analysis: Analysis,
     /// The file this model came from (serialised by [`Model::to_toml_string`]).
     pub source: ModelFile,
+    /// What validation found implausible but accepted (docs/model-reference.md,
+    /// "Plausibility"), in file order; the CLI prints them.
+    pub warnings: Vec<ModelWarning>,
+    /// The options this model was validated with (a model rebuilt from changed text, as in a
+    /// sweep over a key, is validated with the same).
+    pub options: ValidateOptions,
 }
 
 /// An isotropic linear-elastic material.
@@ -693,18 +700,28 @@ impl Model {
     /// Reads, parses and validates a model file. Relative paths of an imported housing are
     /// resolved against the file's directory.
     pub fn from_path(path: &Path) -> Result<Model, ModelErrors> {
+        Model::from_path_with(path, ValidateOptions::default())
+    }
+
+    /// [`Model::from_path`] with validation options.
+    pub fn from_path_with(path: &Path, options: ValidateOptions) -> Result<Model, ModelErrors> {
         let label = path.display().to_string();
         let src = std::fs::read_to_string(path)
             .map_err(|e| ModelErrors(vec![ModelError::whole_file(&label, format!("cannot read model file: {e}"))]))?;
-        Model::from_toml_str_at(&src, path)
+        Model::from_toml_str_at_with(&src, path, options)
     }
 
     /// [`Model::from_toml_str`] for the text of the file at `path` (as read, or changed, e.g.
     /// by `--set`): errors name that file, and relative paths of an imported housing are
     /// resolved against its directory.
     pub fn from_toml_str_at(src: &str, path: &Path) -> Result<Model, ModelErrors> {
+        Model::from_toml_str_at_with(src, path, ValidateOptions::default())
+    }
+
+    /// [`Model::from_toml_str_at`] with validation options.
+    pub fn from_toml_str_at_with(src: &str, path: &Path, options: ValidateOptions) -> Result<Model, ModelErrors> {
         let label = path.display().to_string();
-        let mut model = Model::from_toml_str(src, &label)?;
+        let mut model = Model::from_toml_str_with(src, &label, options)?;
         if let (Some(dir), Some(Housing { source: HousingSource::Imported(imp), .. })) =
             (path.parent(), model.housing.as_mut())
         {
@@ -720,14 +737,25 @@ impl Model {
 
     /// Parses and validates TOML text; `file_label` names the file in error reports.
     pub fn from_toml_str(src: &str, file_label: &str) -> Result<Model, ModelErrors> {
+        Model::from_toml_str_with(src, file_label, ValidateOptions::default())
+    }
+
+    /// [`Model::from_toml_str`] with validation options (`plausibility: false` accepts
+    /// implausible research models, with a warning for each refusal).
+    pub fn from_toml_str_with(src: &str, file_label: &str, options: ValidateOptions) -> Result<Model, ModelErrors> {
         let file = crate::parse::parse_model_file(src, file_label).map_err(ModelErrors::sorted)?;
-        crate::validate::validate(file, Some(src), file_label)
+        crate::validate::validate(file, Some(src), file_label, options)
     }
 
     /// Validates a [`ModelFile`] built in code. Errors carry key paths but no line information
     /// (spans of such a file mean nothing); the file label is `<model>`.
     pub fn from_file(file: ModelFile) -> Result<Model, ModelErrors> {
-        crate::validate::validate(file, None, "<model>")
+        Model::from_file_with(file, ValidateOptions::default())
+    }
+
+    /// [`Model::from_file`] with validation options.
+    pub fn from_file_with(file: ModelFile, options: ValidateOptions) -> Result<Model, ModelErrors> {
+        crate::validate::validate(file, None, "<model>", options)
     }
 
     /// The model file as TOML (serialises [`Model::source`]); parsing it gives the same model.

@@ -17,14 +17,26 @@ use crate::file::*;
 use crate::model::*;
 
 /// Validates `file`; `src` is its source text when it came from TOML (for line numbers).
-pub(crate) fn validate(file: ModelFile, src: Option<&str>, label: &str) -> Result<Model, ModelErrors> {
+pub(crate) fn validate(
+    file: ModelFile,
+    src: Option<&str>,
+    label: &str,
+    options: ValidateOptions,
+) -> Result<Model, ModelErrors> {
     let mut c = Ctx { src, file: label, errors: Vec::new() };
     let model = c.model(&file);
     if c.errors.is_empty() {
-        let model = Model { source: file, ..model };
+        let mut model = Model { source: file, options, ..model };
         c.speeds(&model);
         if c.errors.is_empty() {
-            return Ok(model);
+            // Plausibility only on a model that is otherwise valid: its checks rely on resolved
+            // references and would only repeat an error found above.
+            let found = crate::plausibility::check(&model, src, label, options);
+            if found.errors.is_empty() {
+                model.warnings = found.warnings;
+                return Ok(model);
+            }
+            c.errors = found.errors;
         }
     }
     Err(ModelErrors::sorted(c.errors))
@@ -532,6 +544,8 @@ impl Ctx<'_> {
             operating,
             analysis,
             source: ModelFile::new(""),
+            warnings: Vec::new(),
+            options: ValidateOptions::default(),
         }
     }
 
