@@ -13,6 +13,11 @@ use std::path::{Path, PathBuf};
 pub struct CampbellArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
+    /// For research models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
     /// Speed sweep of the driving shaft as START:STOP:COUNT in rpm, e.g. 0:6000:61.
     #[arg(long, value_parser = parse_sweep, default_value = "0:6000:61")]
     pub rpm: Sweep,
@@ -217,7 +222,7 @@ fn plot(out: &Path, model: &Model, shaft: usize, ratio: f64, d: &CampbellDiagram
 }
 
 pub fn run(args: &CampbellArgs) -> Result<(), CliError> {
-    let model = load_model(&args.model)?;
+    let model = load_model(&args.model, !args.no_plausibility)?;
     if args.modes == 0 {
         return Err(CliError::Usage("--modes must be at least 1".into()));
     }

@@ -10,10 +10,15 @@ use std::path::PathBuf;
 pub struct CheckArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
+    /// For research models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
 }
 
 pub fn run(args: &CheckArgs) -> Result<(), CliError> {
-    let model = load_model(&args.model)?;
+    let model = load_model(&args.model, !args.no_plausibility)?;
     let subsystems = build_subsystems(&model);
     say!("model `{}` ({}) is valid", model.name, args.model.display());
     if let Some(d) = &model.description {

@@ -11,6 +11,11 @@ use std::path::{Path, PathBuf};
 pub struct CondenseArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
+    /// For research models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
     /// Folder for the matrices (NPY and Matrix Market) and index.json.
     #[arg(long, default_value = "gearvib-out/condense")]
     pub out: PathBuf,
@@ -125,10 +130,10 @@ fn write_matrix(
 }
 
 pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
-    let model = load_model(&args.model)?;
+    let model = load_model(&args.model, !args.no_plausibility)?;
     let out = super::output_dir(&args.out)?;
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
-    let (g, state) = Gearbox::from_model(&model, &options).map_err(|e| CliError::Usage(e.to_string()))?;
+    let (g, state) = Gearbox::from_model(&model, &options).map_err(|e| super::gearbox_error(&model, e))?;
     let dir = out.path();
     let m = g.size();
     let mut files = vec![

@@ -153,17 +153,77 @@ pub(crate) fn publish(dir: gearvib_output::OutputDir) -> Result<std::path::PathB
     Ok(written)
 }
 
-/// Load and validate a model file.
-pub(crate) fn load_model(path: &Path) -> Result<gearvib::model::Model, CliError> {
-    gearvib::model::Model::from_path(path).map_err(CliError::Model)
+/// Load and validate a model file (`plausibility`: refuse implausible models, the default) and
+/// print its warnings to stderr.
+pub(crate) fn load_model(path: &Path, plausibility: bool) -> Result<gearvib::model::Model, CliError> {
+    let options = gearvib::model::ValidateOptions { plausibility };
+    let model = gearvib::model::Model::from_path_with(path, options).map_err(CliError::Model)?;
+    print_warnings(&model);
+    Ok(model)
+}
+
+/// Prints the model's plausibility warnings to stderr, each as a located report.
+pub(crate) fn print_warnings(model: &gearvib::model::Model) {
+    for w in &model.warnings {
+        eprintln!("{w}\n");
+    }
+}
+
+/// `message` (a failure of subsystem `name`: non-finite matrices, a failed eigen iteration)
+/// with the model's values that likely caused it, when any lies outside the ranges of steel
+/// machines.
+pub(crate) fn with_suspects(model: &gearvib::model::Model, name: &str, message: String) -> String {
+    let suspects = gearvib::model::plausibility::suspects(model, name);
+    if suspects.is_empty() {
+        message
+    } else {
+        format!("{message}; implausible values of `{name}`: {}", suspects.join("; "))
+    }
+}
+
+/// A gearbox error as a sentence, with the likely causes of a failed modal analysis.
+pub(crate) fn gearbox_error(model: &gearvib::model::Model, e: gearvib::condensed::gearbox::GearboxError) -> CliError {
+    use gearvib::condensed::gearbox::GearboxError;
+    use gearvib::modal::EigenError;
+    match &e {
+        GearboxError::Eigen(EigenError::NonFinite(name) | EigenError::NoConvergence(name)) => {
+            CliError::Usage(with_suspects(model, name, e.to_string()))
+        }
+        _ => CliError::Usage(e.to_string()),
+    }
+}
+
+/// Refuses a model that a time simulation would run at no speed (`operating.speed_rpm` = 0,
+/// also its default): the mesh periods are undefined and the static state lands on the back
+/// flanks. With plausibility checks off, this is a warning.
+pub(crate) fn require_speed(model: &gearvib::model::Model, option: &str) -> Result<(), CliError> {
+    if model.operating.speed_rpm != 0.0 {
+        return Ok(());
+    }
+    let given = model.source.operating.as_ref().and_then(|o| o.speed_rpm.as_ref()).is_some();
+    let how = if given { "is 0 in the model" } else { "is not given in the model (its default is 0)" };
+    let message = format!(
+        "operating.speed_rpm {how}: a gear drive at standstill has no mesh period and its static state \
+         lands on the back flanks"
+    );
+    if model.options.plausibility {
+        Err(CliError::Usage(format!("{message}; give operating.speed_rpm > 0 in the model or {option}")))
+    } else {
+        eprintln!("warning: {message} (accepted: plausibility checks are off)\n");
+        Ok(())
+    }
 }
 
 /// Load a model file with `--set PATH=VALUE` assignments applied to its text, then validate it
 /// as that file (so errors still name the file and key).
-pub(crate) fn load_model_with_sets(path: &Path, sets: &[String]) -> Result<gearvib::model::Model, CliError> {
+pub(crate) fn load_model_with_sets(
+    path: &Path,
+    sets: &[String],
+    plausibility: bool,
+) -> Result<gearvib::model::Model, CliError> {
     use gearvib::model::keypath::{parse_assignment, set_number};
     if sets.is_empty() {
-        return load_model(path);
+        return load_model(path, plausibility);
     }
     let mut text = std::fs::read_to_string(path)
         .map_err(|e| CliError::Usage(format!("{}: cannot read model file: {e}", path.display())))?;
@@ -172,5 +232,8 @@ pub(crate) fn load_model_with_sets(path: &Path, sets: &[String]) -> Result<gearv
         let (key, value) = parse_assignment(s).map_err(|e| bad(&e))?;
         text = set_number(&text, &key, value).map_err(|e| bad(&e))?;
     }
-    gearvib::model::Model::from_toml_str_at(&text, path).map_err(CliError::Model)
+    let options = gearvib::model::ValidateOptions { plausibility };
+    let model = gearvib::model::Model::from_toml_str_at_with(&text, path, options).map_err(CliError::Model)?;
+    print_warnings(&model);
+    Ok(model)
 }

@@ -2,7 +2,7 @@
 
 use super::summary::Summary;
 use super::{load_model, CliError};
-use gearvib::modal::{modal_analysis, ModeInfo};
+use gearvib::modal::{modal_analysis, EigenError, ModeInfo};
 use gearvib::model::Model;
 use gearvib::subsystem::from_model::build_subsystems;
 use gearvib_output::{write_summary, Table};
@@ -13,6 +13,11 @@ use std::path::{Path, PathBuf};
 pub struct ModesArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
+    /// For research models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
     /// Number of modes per subsystem [default: `analysis.modes` of the model, 30]; `all` is
     /// not a value: use a large number to get every mode.
     #[arg(long)]
@@ -38,7 +43,12 @@ pub struct SubsystemModes {
 pub fn compute(model: &Model, count: usize) -> Result<Vec<SubsystemModes>, CliError> {
     let mut out = Vec::new();
     for s in build_subsystems(model) {
-        let basis = modal_analysis(&s, Some(count))?;
+        let basis = modal_analysis(&s, Some(count)).map_err(|e| match e {
+            EigenError::NonFinite(_) | EigenError::NoConvergence(_) => {
+                CliError::Usage(super::with_suspects(model, &s.name, e.to_string()))
+            }
+            e => CliError::Eigen(e),
+        })?;
         out.push(SubsystemModes {
             subsystem: s.name.clone(),
             dof: s.dof_count(),
@@ -123,7 +133,7 @@ pub fn write(
 }
 
 pub fn run(args: &ModesArgs) -> Result<(), CliError> {
-    let model = load_model(&args.model)?;
+    let model = load_model(&args.model, !args.no_plausibility)?;
     let count = args.count.unwrap_or(model.analysis.modes);
     if count == 0 {
         return Err(CliError::Usage("--count (or analysis.modes) must be at least 1".into()));

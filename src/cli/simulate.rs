@@ -3,7 +3,8 @@
 use super::CliError;
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::condensed::CouplingRow;
-use gearvib::model::Model;
+use gearvib::model::plausibility::LOOSEST_RTOL;
+use gearvib::model::{short, Model};
 use gearvib::simulate::{simulate_with_progress, ExtremumKind, Probe, ProbeQuantity, Simulation, SimulationOptions};
 use gearvib_output::{write_summary, Color, Figure, Legend, Panel, RefLine, Series, Table};
 use serde::Serialize;
@@ -13,6 +14,11 @@ use std::path::{Path, PathBuf};
 pub struct SimulateArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
+    /// For research models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
     /// Speed of the driving shaft, rpm [default: the model's operating.speed_rpm].
     #[arg(long)]
     pub rpm: Option<f64>,
@@ -434,30 +440,40 @@ pub fn plan(model: &Model, request: &Request) -> Result<Plan, CliError> {
     let mut model = model.clone();
     if let Some(r) = rpm {
         if !(r.is_finite() && r > 0.0) {
-            return Err(CliError::Usage(format!("--rpm must be positive, got {r}")));
+            return Err(CliError::Usage(format!("--rpm must be positive, got {}", short(r))));
         }
         model.operating.speed_rpm = r;
     }
     if let Some(l) = load {
         if !(l.is_finite() && l >= 0.0) {
-            return Err(CliError::Usage(format!("--load must be a non-negative twist in rad, got {l}")));
+            return Err(CliError::Usage(format!("--load must be a non-negative twist in rad, got {}", short(l))));
         }
         model.operating.load_twist = l;
     }
+    super::require_speed(&model, "--rpm")?;
     let duration = t_end.unwrap_or(model.analysis.t_end);
     let rtol = rtol.unwrap_or(model.analysis.rtol);
     let atol = atol.unwrap_or(model.analysis.atol);
     // The values may come from the model's [analysis] section or from the command line.
     if !(duration.is_finite() && duration > 0.0) {
         return Err(CliError::Usage(format!(
-            "--t-end (or analysis.t_end) must be a positive time in s, got {duration}"
+            "--t-end (or analysis.t_end) must be a positive time in s, got {}",
+            short(duration)
         )));
     }
     if !(rtol > 0.0 && rtol < 1.0) {
-        return Err(CliError::Usage(format!("--rtol (or analysis.rtol) must lie in (0, 1), got {rtol}")));
+        return Err(CliError::Usage(format!("--rtol (or analysis.rtol) must lie in (0, 1), got {}", short(rtol))));
     }
     if !(atol.is_finite() && atol > 0.0) {
-        return Err(CliError::Usage(format!("--atol (or analysis.atol) must be positive, got {atol}")));
+        return Err(CliError::Usage(format!("--atol (or analysis.atol) must be positive, got {}", short(atol))));
+    }
+    if let Some(r) = overrides.rtol.filter(|&r| r > LOOSEST_RTOL) {
+        // analysis.rtol is warned about when the model is loaded.
+        eprintln!(
+            "warning: --rtol {} is looser than {}: contact switches are located coarsely\n",
+            short(r),
+            short(LOOSEST_RTOL)
+        );
     }
     if points == 0 {
         return Err(CliError::Usage("--points-per-period must be at least 1".into()));
@@ -476,6 +492,32 @@ pub fn plan(model: &Model, request: &Request) -> Result<Plan, CliError> {
     }
     Ok(Plan { model, t_start, t_end, rtol, atol, restart })
 }
+
+/// Warns about a mesh whose static deformation exceeds a tooth depth, 2.25·m_n (ISO 53 basic
+/// rack: addendum m_n plus dedendum 1.25·m_n): teeth that deform by more than their own height
+/// mean a load or a stiffness off by orders of magnitude (or a unit), and the linear contact law
+/// has long left its range. Plausibility, docs/model-reference.md.
+fn warn_static_deformation(gearbox: &Gearbox, x: &[f64], t: f64) {
+    let m = gearbox.size();
+    let mut y = vec![0.0; 2 * m];
+    y[..m].copy_from_slice(x);
+    for mc in &gearbox.meshes {
+        let gd = mc.gearing_deformation(t, &y, m).0;
+        let depth = TOOTH_DEPTH_PER_MODULE * mc.mesh.geometry().data().normal_module;
+        if gd.abs() > depth {
+            eprintln!(
+                "warning: the static load deforms mesh `{}` by {} m, more than a tooth depth (2.25·m_n = {} m): is \
+                 operating.load_twist, a stiffness or a unit off?\n",
+                mc.name,
+                short(gd),
+                short(depth)
+            );
+        }
+    }
+}
+
+/// Tooth depth of the ISO 53 basic rack per normal module.
+const TOOTH_DEPTH_PER_MODULE: f64 = 2.25;
 
 /// How a run that wrote its files ended.
 pub enum Outcome {
@@ -501,9 +543,10 @@ pub fn run_model(
     let start = std::time::Instant::now();
     let (gearbox, state) =
         Gearbox::from_model(model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache })
-            .map_err(|e| CliError::Usage(e.to_string()))?;
+            .map_err(|e| super::gearbox_error(model, e))?;
     say!("condensed model: m = {}, static state residual {:.2e} N", gearbox.size(), state.residual);
     let m = gearbox.size();
+    warn_static_deformation(&gearbox, &state.x, t_start);
     let y0 = match restart {
         Some(r) => {
             check_restart_state(r, &gearbox, &state.x, request.force)?;
@@ -809,7 +852,7 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
 }
 
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
-    let model = super::load_model_with_sets(&args.model, &args.sets)?;
+    let model = super::load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
     let request = Request {
         overrides: Overrides { rpm: args.rpm, load: args.load, t_end: args.t_end, rtol: args.rtol, atol: args.atol },
         points: args.points_per_period,

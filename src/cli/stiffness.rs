@@ -3,7 +3,6 @@
 
 use super::CliError;
 use gearvib::couplings::build_meshes;
-use gearvib::model::Model;
 use gearvib_coupling::mesh::{cai_pair_stiffness, CAI_MEAN_FACTOR};
 use gearvib_output::{write_summary, Color, Figure, Legend, Panel, Series, Table};
 use serde::Serialize;
@@ -14,6 +13,11 @@ pub struct StiffnessArgs {
     /// The model file; every `[[mesh]]` is drawn with its own contact ratio and phase. Without a
     /// model, draws the relative Cai law for the contact ratios of --contact-ratio.
     pub model: Option<PathBuf>,
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
+    /// For research models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
     /// Contact ratios ε_γ to draw without a model (comma separated), like the paper's Fig. 2.
     #[arg(long, value_delimiter = ',', default_value = "1.2,1.5,1.8")]
     pub contact_ratio: Vec<f64>,
@@ -69,7 +73,7 @@ pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
     let mut title = "Mesh stiffness (Cai's law, seed eq. 9 and 11)".to_string();
     let cases: Vec<(String, f64, f64, Option<MeshSummary>)> = match &args.model {
         Some(path) => {
-            let model = Model::from_path(path).map_err(CliError::Model)?;
+            let model = super::load_model(path, !args.no_plausibility)?;
             title = format!("Mesh stiffness — {}", model.name);
             let meshes = build_meshes(&model).map_err(|e| CliError::Usage(e.to_string()))?;
             if meshes.is_empty() {

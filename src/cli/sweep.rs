@@ -25,6 +25,11 @@ pub enum Directions {
 pub struct SweepArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
+    /// For research models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
     /// The swept parameter: `rpm` (speed of the driving shaft, rpm), `load` (static twist Δφ,
     /// rad), `damping:<mesh>` (damping ratio b/b_ref, see --damping-reference), `backlash:<mesh>`
     /// (m), `te:<mesh>` (scale of the transmission-error amplitudes, 1 = the model's), or any
@@ -125,7 +130,7 @@ struct Results {
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let usage = |m: String| CliError::Usage(m);
-    let model = load_model_with_sets(&args.model, &args.sets)?;
+    let model = load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
     let directions = match args.direction {
         Directions::Up => vec![Direction::Up],
@@ -137,6 +142,9 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     range.check().map_err(|e| usage(e.to_string()))?;
     for v in [args.from, args.to] {
         parameter.check(v, &model).map_err(|e| usage(e.to_string()))?;
+    }
+    if !matches!(parameter, Parameter::Rpm) {
+        super::require_speed(&model, "--set operating.speed_rpm=...")?;
     }
     if args.transient == 0 || args.record == 0 {
         return Err(usage(format!(

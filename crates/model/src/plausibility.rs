@@ -320,3 +320,31 @@ pub(crate) fn check(model: &Model, src: Option<&str>, file: &str, options: Valid
     }
     c.found
 }
+
+/// The values of subsystem `name` that lie outside the ranges of steel machines ([`ranges`]):
+/// the likely causes when its matrices turn out non-finite or its eigen iteration fails, as
+/// sentences that name the material or shaft and the key (`material `steel`: youngs_modulus =
+/// 1e-300, outside 1e8 to 1e13`). Empty when nothing is out of range (or no such subsystem).
+pub fn suspects(model: &Model, name: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut out_of = |what: String, key: &str, x: f64, range: (f64, f64)| {
+        if !(x >= range.0 && x <= range.1) {
+            let line = format!("{what}: {key} = {}, outside {} to {}", short(x), short(range.0), short(range.1));
+            if !out.contains(&line) {
+                out.push(line);
+            }
+        }
+    };
+    let Some(shaft) = model.shafts.iter().find(|s| s.name == name) else { return out };
+    let materials =
+        shaft.elements.iter().map(|e| &e.material).chain(shaft.gears.iter().filter_map(|g| g.material.as_ref()));
+    for m in materials {
+        out_of(format!("material `{}`", m.name), "density", m.density, ranges::DENSITY);
+        out_of(format!("material `{}`", m.name), "youngs_modulus", m.youngs_modulus, ranges::YOUNGS_MODULUS);
+        out_of(format!("material `{}`", m.name), "shear_modulus", m.shear_modulus, ranges::YOUNGS_MODULUS);
+    }
+    for e in &shaft.elements {
+        out_of(format!("shaft `{name}`"), "outer_diameter", e.outer_diameter, ranges::DIAMETER);
+    }
+    out
+}
