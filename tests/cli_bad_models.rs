@@ -33,3 +33,29 @@ fn gearvib_check_reports_every_bad_model_precisely() {
         }
     }
 }
+
+/// Plausibility through the binary: `--no-plausibility` turns a refusal into a warning, and
+/// `simulate` refuses a model without operating speed before any work, naming the key.
+#[test]
+fn plausibility_refusals_warnings_and_the_switch() {
+    let bad = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/model/tests/bad/plausibility_contact_ratio.toml");
+    let gearvib = || Command::new(env!("CARGO_BIN_EXE_gearvib"));
+    let out = gearvib().arg("check").arg("--no-plausibility").arg(&bad).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("warning: mesh `m1`: the transverse contact ratio is 0.751931 < 1"), "{stderr}");
+    assert!(stderr.contains("(accepted: plausibility checks are off)"), "{stderr}");
+
+    // The same gears at their standard centre distance, with no [operating] section.
+    let text = std::fs::read_to_string(&bad).unwrap().replace("axis = [0.108, 0.0]", "axis = [0.105, 0.0]");
+    let dir = std::env::temp_dir().join(format!("gearvib-plausibility-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let model = dir.join("no-speed.toml");
+    std::fs::write(&model, text).unwrap();
+    let out = gearvib().arg("simulate").arg(&model).arg("--out").arg(dir.join("out")).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("error: operating.speed_rpm is not given in the model (its default is 0)"), "{stderr}");
+    assert!(!stderr.contains("panicked") && !dir.join("out").exists(), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
