@@ -29,6 +29,11 @@ pub struct ResponseArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis): each refusal becomes a warning. For research
+    /// models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
     #[command(flatten)]
     pub memory: super::MemoryArgs,
 }
@@ -49,7 +54,7 @@ struct Results {
 
 pub fn run(args: &ResponseArgs) -> Result<(), CliError> {
     args.memory.apply();
-    let model = load_model(&args.model)?;
+    let model = load_model(&args.model, !args.no_plausibility)?;
     if args.rpm.start <= 0.0 || args.rpm.stop <= 0.0 {
         return Err(CliError::Usage("--rpm: the response needs speeds above 0 rpm".into()));
     }
