@@ -280,6 +280,10 @@ mod tests {
         // 5 000 elements: 30 006 DOF, 4 matrices of 7.2 GB: the 29 GB of the issue.
         assert_eq!(dense_subsystem_bytes(30_006), 4 * 30_006 * 30_006 * 8);
         assert!(lanczos_bytes(14_832, 3000) > 5 << 30);
-        assert!(lanczos_bytes(14_832, 100) < 200 << 20);
+        // `gearvib housing modes --count 100` on the 14 856-DOF default housing peaks at 392 MiB
+        // resident for the whole run (assembly, factor and Lanczos, measured); the Lanczos part
+        // alone must lie below that, and above its bare basis of 6·count vectors.
+        let lanczos = lanczos_bytes(14_856, 100);
+        assert!(lanczos < 392 << 20 && lanczos > 14_856 * 600 * 8, "{lanczos}");
     }
 }

@@ -245,7 +245,12 @@ fn cage_speeds_follow_the_speeds_of_both_races() {
         rolling("intershaft", "pinion-shaft:1", "wheel-shaft:1"),
         rolling("wheel-to-ground", "wheel-shaft:1", "ground"),
     );
-    let model = gearvib::model::Model::from_toml_str(&text, "intershaft.toml").unwrap_or_else(|e| panic!("{e}"));
+    // The intershaft bearing joins two parallel shafts 0.09 m apart: not a gear drive (the
+    // plausibility check refuses a seat off its shaft's axis), but enough to test the cage
+    // speed of a bearing whose outer race turns with another shaft.
+    let options = gearvib::model::ValidateOptions { plausibility: false };
+    let model =
+        gearvib::model::Model::from_toml_str_with(&text, "intershaft.toml", options).unwrap_or_else(|e| panic!("{e}"));
     let options = gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: None };
     let (mut gearbox, _) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
     let gamma = 0.008 * 0.25f64.cos() / 0.05;
