@@ -647,3 +647,23 @@ fn response_writes_amplitude_and_phase_per_dof() {
         gearvib(&["response", &example("kahraman-singh.toml"), "--rpm", "0:1000:3", "--out", dir.to_str().unwrap()]);
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("above 0 rpm"));
 }
+
+/// `check` lists every `[[unbalance]]` with its force m·e·Ω² at the operating speed of its
+/// shaft: 1e-4 kg m on the pinion shaft of examples/kahraman-singh.toml at 800 rpm is
+/// 1e-4·(800·2π/60)² = 0.70184 N.
+#[test]
+fn check_lists_the_unbalances_with_their_force() {
+    let dir = scratch("check-unbalance");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(example("kahraman-singh.toml")).unwrap()
+        + "\n[[unbalance]]\nname = \"U1\"\nnode = \"pinion-shaft:1\"\nmagnitude = 1e-4\nphase = 0.5\n";
+    let path = dir.join("ks-unbalance.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = gearvib(&["check", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let line = text.lines().find(|l| l.contains("U1")).unwrap_or_else(|| panic!("no unbalance listed:\n{text}"));
+    let omega = 800.0 * 2.0 * std::f64::consts::PI / 60.0;
+    let expected = gearvib::model::short(1e-4 * omega * omega);
+    assert!(line.contains("pinion-shaft:1") && line.contains(&expected), "{line} (expected {expected} N)");
+}

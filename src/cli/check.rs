@@ -75,6 +75,24 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
             );
         }
     }
+    if !model.unbalances.is_empty() {
+        say!("unbalances (turning with their shafts):");
+        let speeds = model.shaft_speeds();
+        for (i, u) in model.unbalances.iter().enumerate() {
+            let name = u.name.clone().unwrap_or_else(|| format!("unbalance[{i}]"));
+            // m e Ω² at the operating speed of the unbalance's shaft.
+            let omega = speeds.get(u.node.subsystem).copied().unwrap_or(0.0);
+            say!(
+                "  {:<16} {} m·e = {} kg m, phase {} rad: {} N at {} rpm",
+                name,
+                model.node_label(&u.node),
+                u.magnitude,
+                u.phase,
+                gearvib::model::short(u.magnitude * omega * omega),
+                model.operating.speed_rpm
+            );
+        }
+    }
     say!("speeds at {} rpm of the driving shaft:", model.operating.speed_rpm);
     let speeds = model.shaft_speeds();
     for (shaft, omega) in model.shafts.iter().zip(speeds) {
