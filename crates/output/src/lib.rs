@@ -46,4 +46,7 @@ pub use plot::{
     RefLine, Series, Style,
 };
 pub use summary::{write_json, write_summary};
-pub use table::{read_npy_vector, write_npy_matrix, write_npy_vector, Column, ColumnData, Table};
+pub use table::{
+    read_npy_vector, read_npy_vector_bytes, write_npy_matrix, write_npy_vector, Column, ColumnData, Table,
+    MAX_NPY_HEADER,
+};

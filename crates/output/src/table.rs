@@ -211,11 +211,84 @@ pub fn write_npy_vector(path: impl AsRef<Path>, data: &[f64]) -> Result<(), Outp
 pub fn read_npy_vector(path: impl AsRef<Path>) -> Result<Vec<f64>, OutputError> {
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|e| OutputError::io(path, e))?;
-    let npy = npyz::NpyFile::new(&bytes[..]).map_err(|e| OutputError::data(path, format!("not an NPY file: {e}")))?;
+    read_npy_vector_bytes(&bytes, path)
+}
+
+/// The longest NPY header [`read_npy_vector_bytes`] accepts, in bytes: NumPy's own default
+/// limit (`max_header_size`); the headers gearvib writes are 128 bytes.
+pub const MAX_NPY_HEADER: usize = 10_000;
+
+/// [`read_npy_vector`] on the bytes of a file (`path` names it in errors). Before the NPY
+/// parser sees the header, its declared length must fit in the file and in
+/// [`MAX_NPY_HEADER`], its brackets must nest at most 8 deep and its shape must be one
+/// dimension whose values fit in the file, so no header makes the reader allocate more than
+/// the file's size or recurse deeply.
+pub fn read_npy_vector_bytes(bytes: &[u8], path: &Path) -> Result<Vec<f64>, OutputError> {
+    let header = npy_header_text(bytes).map_err(|why| OutputError::data(path, format!("not an NPY file: {why}")))?;
+    check_npy_header(header, bytes.len()).map_err(|why| OutputError::data(path, why))?;
+    let npy = npyz::NpyFile::new(bytes).map_err(|e| OutputError::data(path, format!("not an NPY file: {e}")))?;
     if npy.shape().len() != 1 {
         return Err(OutputError::data(path, format!("expected a 1-D array, the shape is {:?}", npy.shape())));
     }
     npy.into_vec::<f64>().map_err(|e| OutputError::data(path, format!("expected float64 values: {e}")))
+}
+
+/// The header text of an NPY file, after checking its magic, version and declared length.
+fn npy_header_text(bytes: &[u8]) -> Result<&[u8], String> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err("no NPY magic string".into());
+    }
+    let (len, start) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+        2 | 3 => return Err("the file ends inside the header length".into()),
+        v => return Err(format!("unknown format version {v}.{}", bytes[7])),
+    };
+    if len > MAX_NPY_HEADER {
+        return Err(format!("the header declares {len} bytes, more than the {MAX_NPY_HEADER} accepted"));
+    }
+    bytes.get(start..start + len).ok_or_else(|| {
+        format!("the header declares {len} bytes, the file holds {} after the header length", bytes.len() - start)
+    })
+}
+
+/// Bounds the header before the NPY parser sees it: bracket nesting at most 8 deep, and a
+/// `'shape'` of one dimension whose float64 values fit in the `file_len` bytes.
+fn check_npy_header(header: &[u8], file_len: usize) -> Result<(), String> {
+    let mut depth = 0usize;
+    for &b in header {
+        match b {
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                if depth > 8 {
+                    return Err("the NPY header nests brackets more than 8 deep".into());
+                }
+            }
+            b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    let text = std::str::from_utf8(header).map_err(|_| "the NPY header is not UTF-8".to_string())?;
+    let Some(at) = text.find("'shape'").or_else(|| text.find("\"shape\"")) else {
+        return Err("the NPY header has no shape".into());
+    };
+    let rest = text[at + 7..].trim_start();
+    let tuple = rest
+        .strip_prefix(':')
+        .map(str::trim_start)
+        .and_then(|r| r.strip_prefix('('))
+        .and_then(|r| r.split_once(')'))
+        .map(|(t, _)| t)
+        .ok_or_else(|| "the NPY header's shape is not a tuple".to_string())?;
+    let dims: Vec<&str> = tuple.split(',').map(str::trim).filter(|d| !d.is_empty()).collect();
+    if dims.len() != 1 {
+        return Err(format!("expected a 1-D array, the shape is ({tuple})"));
+    }
+    let n: u64 = dims[0].parse().map_err(|_| format!("the shape ({tuple}) is not a length"))?;
+    if n.saturating_mul(8) > file_len as u64 {
+        return Err(format!("the shape declares {n} float64 values, more than the file's {file_len} bytes hold"));
+    }
+    Ok(())
 }
 
 fn write_npy_shaped(path: &Path, shape: &[u64], data: &[f64]) -> Result<(), OutputError> {
