@@ -32,11 +32,29 @@ impl From<toml::de::Error> for RawError {
     }
 }
 
-/// Parses `src` into a [`ModelFile`], or returns every error found (syntax first).
+/// The most syntax errors reported one by one; toml's recovery can find one per token of a
+/// broken line, each carrying its key path, so a 24 kB file once gave 2 062 of them (7 MB of
+/// messages, 82 MB peak heap).
+const MAX_SYNTAX_ERRORS: usize = 50;
+
+/// Parses `src` into a [`ModelFile`], or returns every error found (syntax first; at most
+/// [`MAX_SYNTAX_ERRORS`] of them, then a count of the rest).
 pub(crate) fn parse_model_file(src: &str, file: &str) -> Result<ModelFile, Vec<ModelError>> {
     let (doc, syntax_errors) = DeTable::parse_recoverable(src);
     if !syntax_errors.is_empty() {
-        return Err(syntax_errors.into_iter().map(|e| convert(e.into(), src, file, &doc)).collect());
+        let n = syntax_errors.len();
+        let mut errors: Vec<ModelError> =
+            syntax_errors.into_iter().take(MAX_SYNTAX_ERRORS).map(|e| convert(e.into(), src, file, &doc)).collect();
+        if n > MAX_SYNTAX_ERRORS {
+            errors.push(ModelError::whole_file(
+                file,
+                format!(
+                    "{} more syntax errors not shown (the first {MAX_SYNTAX_ERRORS} are listed)",
+                    n - MAX_SYNTAX_ERRORS
+                ),
+            ));
+        }
+        return Err(errors);
     }
     match ModelFile::deserialize(toml::de::Deserializer::from(doc.clone())) {
         Ok(model) => Ok(model),

@@ -351,3 +351,28 @@ fn the_unmutated_sources_pass_the_checks() {
     // The crate's own data file is valid as it is, so mutations start from an accepted model.
     Model::from_toml_str(&sources()[0], "two_shafts.toml").unwrap();
 }
+
+// Regression cases: inputs the fuzzer found, run always.
+
+/// Found by the long run of `mutated_models_load_or_fail_cleanly` (seed in fuzz.regressions):
+/// a 3 409-byte key holding an array of 1 848 numbers, before `[[mesh]]`, with a `{` inserted
+/// somewhere, made loading peak at 82 MB for a 24 kB file: toml's recovery found 2 062 syntax
+/// errors, each with the long key in its path. Now at most 50 are listed.
+#[test]
+fn a_long_key_with_a_long_array_loads_in_bounded_memory() {
+    let value = format!("[{}]", vec!["100000000"; 1848].join(", "));
+    let mutations = [
+        Mutation::Fragment(0, format!("{} = {value}", "k".repeat(3409))),
+        Mutation::Fragment(0, "[[mesh]]".to_string()),
+        Mutation::Char(2277651815612103362, '{'),
+    ];
+    let sources = sources();
+    // proptest's `Index(14757395258967641293)` picks this one (a fixed-point fraction).
+    let which = ((sources.len() as u128 * 14757395258967641293u128) >> 64) as usize;
+    let src = mutations.iter().fold(sources[which].clone(), |s, m| apply(&s, m));
+    check(&src).unwrap();
+    // The syntax errors past the first 50 are counted, not listed.
+    let e = Model::from_toml_str(&src, "fuzz.toml").unwrap_err();
+    assert_eq!(e.len(), 51, "{e}");
+    assert!(e.to_string().contains("2012 more syntax errors not shown"), "{}", e.0[50]);
+}
