@@ -181,6 +181,8 @@ fn bad_sweep_requests_are_refused_before_any_work() {
     refused(with(&[("--transient", "0")]), "at least one excitation period");
     refused(with(&[("--record", "0")]), "at least one excitation period");
     refused(with(&[("--from", "-5")]), "a positive speed");
+    // Numbers in messages as given, in short form (not the 301 digits of `{}` for 1e300).
+    refused(with(&[("--from", "-1e300")]), "= -1e300 is not a valid value");
     // A --resume into the folder of another model or other settings.
     let first = gearvib(&with(&[("--steps", "2"), ("--transient", "4"), ("--record", "16")]));
     assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));

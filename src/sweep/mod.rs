@@ -102,7 +102,11 @@ impl Range {
     pub fn check(&self) -> Result<(), SweepError> {
         let bad = |m: String| Err(SweepError::Range(m));
         if !(self.from.is_finite() && self.to.is_finite()) {
-            return bad(format!("--from {} and --to {} must be finite", self.from, self.to));
+            return bad(format!(
+                "--from {} and --to {} must be finite",
+                crate::model::exact(self.from),
+                crate::model::exact(self.to)
+            ));
         }
         if self.steps == 0 {
             return bad("--steps must be at least 1".into());
@@ -110,7 +114,8 @@ impl Range {
         if self.steps > 1 && self.from >= self.to {
             return bad(format!(
                 "--from {} must lie below --to {} (the range is empty otherwise; --direction down sweeps downwards)",
-                self.from, self.to
+                crate::model::exact(self.from),
+                crate::model::exact(self.to)
             ));
         }
         if self.directions.is_empty() {

@@ -41,7 +41,7 @@ pub enum ParameterError {
     Unknown(String),
     #[error("`{spec}`: the model has no mesh `{mesh}` (its meshes: {known})")]
     UnknownMesh { spec: String, mesh: String, known: String },
-    #[error("{name} = {value} is not a valid value: {expected}")]
+    #[error("{name} = {} is not a valid value: {expected}", crate::model::exact(*.value))]
     Value { name: String, value: f64, expected: &'static str },
 }
 

@@ -199,6 +199,17 @@ impl fmt::Display for ModelWarning {
     }
 }
 
+/// A number exactly as given, readable in a message: the shortest text that reads back as `x`
+/// (so a value just past a bound is shown as it is), in exponent form outside [1e-4, 1e6)
+/// (`1e308`, not the 309 digits of `{}`).
+pub fn exact(x: f64) -> String {
+    if x.is_finite() && x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// A number in short form for messages: the shortest text that reads back as `x` rounded to 6
 /// significant digits, in plain notation for magnitudes in [1e-4, 1e6) and as `1.5e-7` or
 /// `1e308` otherwise (never the 309 digits of `{}` for 1e308).
@@ -284,6 +295,20 @@ fn render_all(errors: &[ModelError]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn exact_numbers_are_the_given_value_without_hundreds_of_digits() {
+        assert_eq!(exact(1e308), "1e308");
+        assert_eq!(exact(-2.5e-300), "-2.5e-300");
+        assert_eq!(exact(1.0000001), "1.0000001");
+        assert_eq!(exact(0.0012), "0.0012");
+        assert_eq!(exact(123456.0), "123456");
+        assert_eq!(exact(1234567.0), "1.234567e6");
+        assert_eq!(exact(0.0), "0");
+        for x in [1e308, 3.3e-7, 0.1 + 0.2, 7e5, -9.87654321e12] {
+            assert_eq!(exact(x).parse::<f64>().unwrap(), x);
+        }
+    }
 
     fn error_at(src: &str, span: Range<usize>) -> ModelError {
         ModelError::new("f.toml", "a.b", Some(src), Some(span), "bad", Some("good".into()))

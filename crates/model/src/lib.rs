@@ -45,7 +45,7 @@ pub mod plausibility;
 mod speeds;
 mod validate;
 
-pub use error::{short, ModelError, ModelErrors, ModelWarning};
+pub use error::{exact, short, ModelError, ModelErrors, ModelWarning};
 
 /// The most nodes a shaft may have (1000 beam elements, 6006 DOF): its subsystem matrices are
 /// dense, four n×n matrices of 1.15 GB together at this size; shaft models of 10–200 elements

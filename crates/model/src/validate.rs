@@ -80,7 +80,7 @@ fn bound(x: f64) -> String {
     if (x - FRAC_PI_2).abs() < 1e-15 {
         "pi/2".to_string()
     } else {
-        format!("{x}")
+        crate::error::exact(x)
     }
 }
 
@@ -213,7 +213,7 @@ impl Ctx<'_> {
                     self.at(
                         path,
                         v,
-                        format!("{key} must be in {interval}, found {x}"),
+                        format!("{key} must be in {interval}, found {}", crate::error::exact(x)),
                         Some(format!("{what} in {interval}")),
                     );
                 }
@@ -671,7 +671,7 @@ impl Ctx<'_> {
                         "nodes must be strictly increasing: nodes[{i}] = {b} is not greater than nodes[{}] = {a}",
                         i - 1
                     ),
-                    Some(format!("a position greater than {a} m")),
+                    Some(format!("a position greater than {} m", crate::error::exact(a))),
                 );
             }
         }
@@ -773,7 +773,7 @@ impl Ctx<'_> {
                         &k(&sp, "inner_diameter"),
                         v,
                         format!("inner_diameter must be smaller than outer_diameter ({inner} >= {outer})"),
-                        Some(format!("an inner diameter below {outer} m")),
+                        Some(format!("an inner diameter below {} m", crate::error::exact(outer))),
                     );
                 }
             }
@@ -934,7 +934,7 @@ impl Ctx<'_> {
                         &k(p, "inner_diameter"),
                         v,
                         format!("inner_diameter must be smaller than outer_diameter ({inner} >= {outer})"),
-                        Some(format!("an inner diameter below {outer} m")),
+                        Some(format!("an inner diameter below {} m", crate::error::exact(outer))),
                     );
                 }
             }
@@ -1048,7 +1048,7 @@ impl Ctx<'_> {
                         &k(p, "bore_diameter"),
                         v,
                         format!("bore_diameter must be smaller than the pitch diameter ({bore_diameter} >= {pitch})"),
-                        Some(format!("a bore below {pitch} m")),
+                        Some(format!("a bore below {} m", crate::error::exact(pitch))),
                     );
                 }
             }
@@ -1252,7 +1252,7 @@ impl Ctx<'_> {
                 &k(p, "wall_thickness"),
                 &d.wall_thickness,
                 format!("wall_thickness must be less than half of the smallest outer dimension ({wall} >= {half})"),
-                Some(format!("a wall thickness below {half} m")),
+                Some(format!("a wall thickness below {} m", crate::error::exact(half))),
             );
         }
         let material = self.material(materials, &k(p, "material"), &d.material);
@@ -1566,7 +1566,7 @@ impl Ctx<'_> {
                     format!(
                         "element_diameter must be smaller than pitch_diameter ({element_diameter} >= {pitch_diameter})"
                     ),
-                    Some(format!("a diameter below {pitch_diameter} m")),
+                    Some(format!("a diameter below {} m", crate::error::exact(pitch_diameter))),
                 );
             }
         }
@@ -1731,7 +1731,11 @@ impl Ctx<'_> {
             self.at(
                 &path,
                 &m.driven,
-                format!("{pair} have different normal modules ({} m and {} m)", ga.normal_module, gb.normal_module),
+                format!(
+                    "{pair} have different normal modules ({} m and {} m)",
+                    crate::error::exact(ga.normal_module),
+                    crate::error::exact(gb.normal_module)
+                ),
                 Some("gears with equal normal_module".into()),
             );
         }
