@@ -398,7 +398,7 @@ pub(crate) fn check_declared(
             return Err(at(ErrorKind::TooLarge {
                 what,
                 declared,
-                reason: format!("more than the largest accepted dimension {max_dim} (ReadOptions::max_dimension)"),
+                reason: format!("more than the largest accepted dimension {max_dim}"),
             }));
         }
     }
@@ -406,11 +406,7 @@ pub(crate) fn check_declared(
         return Err(at(ErrorKind::NotSquare { nrows, ncols, why: "symmetric storage needs a square matrix" }));
     }
     if options.require_square && nrows != ncols {
-        return Err(at(ErrorKind::NotSquare {
-            nrows,
-            ncols,
-            why: "FE matrices must be square (ReadOptions::require_square)",
-        }));
+        return Err(at(ErrorKind::NotSquare { nrows, ncols, why: "FE matrices must be square" }));
     }
     let Some(nnz) = nnz else { return Ok(()) };
     let positions = positions(nrows, ncols, symmetry);
@@ -429,7 +425,7 @@ pub(crate) fn check_declared(
             what: "the number of rows",
             declared: nrows,
             reason: format!(
-                "but only {nnz} {} declared: a square FE matrix has an entry on every diagonal position, so it needs at least as many entries as rows (ReadOptions::require_square)",
+                "but only {nnz} {} declared: a square FE matrix has an entry on every diagonal position, so it needs at least as many entries as rows",
                 if nnz == 1 { "entry is" } else { "entries are" }
             ),
         }));
@@ -690,11 +686,7 @@ pub(crate) fn check_entries(
         return Err(err(
             name,
             h.size_line,
-            ErrorKind::NotSquare {
-                nrows: h.nrows,
-                ncols: h.ncols,
-                why: "a symmetry check needs a square matrix (set ReadOptions::symmetry_tolerance = None)",
-            },
+            ErrorKind::NotSquare { nrows: h.nrows, ncols: h.ncols, why: "a symmetry check needs a square matrix" },
         ));
     }
     if tolerance.is_none() && strictly_sorted(&t.rows, &t.cols) {

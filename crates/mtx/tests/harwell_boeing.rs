@@ -149,6 +149,6 @@ fn bad_pointers_indices_values_and_truncation() {
     ));
     assert_eq!(
         e.to_string(),
-        "bad.rsa:3: the number of rows is 1000000000000, more than the largest accepted dimension 2147483647 (ReadOptions::max_dimension)"
+        "bad.rsa:3: the number of rows is 1000000000000, more than the largest accepted dimension 2147483647"
     );
 }

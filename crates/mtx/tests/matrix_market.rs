@@ -300,7 +300,7 @@ fn bad_size_line() {
     let (e, f) = bad("size4.mtx", "%%MatrixMarket matrix coordinate real general\n0 0 0\n");
     assert_message(&e, &f, 2, None, "the matrix is declared 0 × 0; a matrix needs at least one row and one column");
     let (e, f) = bad("size5.mtx", "%%MatrixMarket matrix coordinate real general\n3 2 6\n");
-    assert_message(&e, &f, 2, None, "the matrix is 3 × 2; FE matrices must be square (ReadOptions::require_square)");
+    assert_message(&e, &f, 2, None, "the matrix is 3 × 2; FE matrices must be square");
 }
 
 #[test]
@@ -448,7 +448,7 @@ fn declared_rows_out_of_proportion_are_refused() {
         &f,
         2,
         None,
-        "the number of rows is 1000, but only 2 entries are declared: a square FE matrix has an entry on every diagonal position, so it needs at least as many entries as rows (ReadOptions::require_square)",
+        "the number of rows is 1000, but only 2 entries are declared: a square FE matrix has an entry on every diagonal position, so it needs at least as many entries as rows",
     );
     // Fine for a general sparse matrix.
     let opts = ReadOptions { require_square: false, ..ReadOptions::default() };
@@ -465,7 +465,7 @@ fn declared_dimension_1e12_is_refused_before_allocation() {
         &f,
         2,
         None,
-        "the number of rows is 1000000000000, more than the largest accepted dimension 2147483647 (ReadOptions::max_dimension)",
+        "the number of rows is 1000000000000, more than the largest accepted dimension 2147483647",
     );
     // Entries out of proportion to the file: 10^12 declared in a 60-byte file.
     // Storage is not reserved for them; the reader reads what is there.
