@@ -77,12 +77,11 @@ impl<'a> GearboxSystem<'a> {
         // sign (the event time is the bracket's far end).
         let mut at = 0;
         for b in &self.gearbox.bearings {
-            let n = b.bearing.element_count();
-            b.bearing.deflections(t, &b.relative_displacement(&y[..m]), &mut self.deflections[..n]);
-            for (flag, &d) in self.loaded[at..at + n].iter_mut().zip(&self.deflections[..n]) {
+            let deflections = b.element_deflections(t, &y[..m], &mut self.deflections);
+            for (flag, &d) in self.loaded[at..at + deflections.len()].iter_mut().zip(deflections) {
                 *flag = d > 0.0;
             }
-            at += n;
+            at += deflections.len();
         }
     }
 }
@@ -131,10 +130,8 @@ impl System for GearboxSystem<'_> {
             g[2 * k + 1] = b;
         }
         for (b, &offset) in self.gearbox.bearings.iter().zip(&self.bearing_offsets) {
-            let n = b.bearing.element_count();
-            let delta = b.relative_displacement(&y[..m]);
-            b.bearing.deflections(t, &delta, &mut self.deflections[..n]);
-            g[offset..offset + n].copy_from_slice(&self.deflections[..n]);
+            let deflections = b.element_deflections(t, &y[..m], &mut self.deflections);
+            g[offset..offset + deflections.len()].copy_from_slice(deflections);
         }
     }
 

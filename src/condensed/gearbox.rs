@@ -180,9 +180,15 @@ impl BearingCoupling {
     /// Rolling elements in contact (deflection > 0) at displacement x and time t; `scratch`
     /// holds at least one value per element (no allocation here).
     pub fn loaded_elements(&self, t: f64, x: &[f64], scratch: &mut [f64]) -> usize {
+        self.element_deflections(t, x, scratch).iter().filter(|&&d| d > 0.0).count()
+    }
+
+    /// Every rolling element's deflection (its switching function) at x and t, in the first
+    /// `element_count` values of `scratch`.
+    pub fn element_deflections<'s>(&self, t: f64, x: &[f64], scratch: &'s mut [f64]) -> &'s [f64] {
         let n = self.bearing.element_count();
         self.bearing.deflections(t, &self.relative_displacement(x), &mut scratch[..n]);
-        scratch[..n].iter().filter(|&&d| d > 0.0).count()
+        &scratch[..n]
     }
 
     /// The full law on the inner race: Hertz contact of every element plus the damping

@@ -382,20 +382,7 @@ mod tests {
         };
         data.centre_distance = data.zero_backlash_centre_distance().unwrap();
         let geometry = MeshGeometry::new(&data).unwrap();
-        let dynamics = MeshDynamicsData {
-            stiffness_law: law,
-            stiffness: StiffnessValue::Mean(5e8),
-            stiffness_phase: 0.0,
-            backlash: 12e-6,
-            damping: 1.63e3,
-            damping_mode: mode,
-            transmission_error: vec![
-                Harmonic { amplitude: 5e-6, phase: 0.0 },
-                Harmonic { amplitude: 2.5e-6, phase: 0.0 },
-                Harmonic { amplitude: 1.66e-6, phase: 0.0 },
-            ],
-        };
-        GearMesh::new(geometry, &dynamics, 2.0 * PI * 2300.0 / 60.0).unwrap()
+        GearMesh::new(geometry, &dynamics(law, mode), 2.0 * PI * 2300.0 / 60.0).unwrap()
     }
 
     #[test]
