@@ -91,7 +91,7 @@
 //!   `a sin α_w · t`, so the pair leaves a net moment `F sin β_b · a sin α_w` and a rigid tilt of
 //!   the whole assembly deforms the mesh.
 
-use crate::error::{finite, non_negative, positive, unit_sign, CouplingError};
+use crate::error::{exact, finite, non_negative, positive, short, unit_sign, CouplingError};
 use crate::vec3::{cross, dot6, scale, wrench};
 use std::f64::consts::PI;
 
@@ -329,7 +329,7 @@ impl MeshGeometryData {
         let target = involute(basic.alpha_t) + 2.0 * self.normal_pressure_angle.tan() * shift / (zi + zj);
         if target <= 0.0 {
             return Err(CouplingError::NoMesh {
-                reason: format!("the profile shift sum {shift} is too negative (inv α_w = {target})"),
+                reason: format!("the profile shift sum {} is too negative (inv α_w = {})", exact(shift), short(target)),
             });
         }
         let alpha_w = inverse_involute(target);
@@ -456,8 +456,9 @@ impl MeshGeometry {
         if cos_alpha_w >= 1.0 {
             return Err(CouplingError::NoMesh {
                 reason: format!(
-                    "the centre distance {a} m does not exceed the sum of the base radii {} m",
-                    rb[0] + rb[1]
+                    "the centre distance {} m does not exceed the sum of the base radii {} m",
+                    exact(a),
+                    exact(rb[0] + rb[1])
                 ),
             });
         }
@@ -474,7 +475,11 @@ impl MeshGeometry {
             let name = if g == 0 { "driving" } else { "driven" };
             if tip[g] <= rb[g] {
                 return Err(CouplingError::NoMesh {
-                    reason: format!("the {name} gear's tip radius {} m is inside its base radius {} m", tip[g], rb[g]),
+                    reason: format!(
+                        "the {name} gear's tip radius {} m is inside its base radius {} m",
+                        exact(tip[g]),
+                        exact(rb[g])
+                    ),
                 });
             }
             partial[g] = (tip[g] * tip[g] - rb[g] * rb[g]).sqrt();
@@ -482,8 +487,10 @@ impl MeshGeometry {
                 return Err(CouplingError::NoMesh {
                     reason: format!(
                         "the {name} gear's tip circle (r_a = {} m) reaches past the interference point of its mate \
-                         ({} m > a sin α_w = {limit} m)",
-                        tip[g], partial[g]
+                         ({} m > a sin α_w = {} m)",
+                        short(tip[g]),
+                        exact(partial[g]),
+                        exact(limit)
                     ),
                 });
             }
@@ -491,7 +498,7 @@ impl MeshGeometry {
         let path = partial[0] + partial[1] - limit;
         if path <= 0.0 {
             return Err(CouplingError::NoMesh {
-                reason: format!("the tip circles leave no path of contact (length {path} m)"),
+                reason: format!("the tip circles leave no path of contact (length {} m)", short(path)),
             });
         }
         let beta = data.helix_angle;
