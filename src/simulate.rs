@@ -839,7 +839,7 @@ impl Simulation {
             parts.push(format!("bearing {} |F| = {size:.4e} N", b.name));
             note(size, format!("bearing {}", b.name));
         }
-        text += &format!("; state at t = {t:e} s: {}", parts.join(", "));
+        text += &format!("; state at t = {} s: {}", crate::model::short(t), parts.join(", "));
         if let Some((_, name)) = largest {
             text += &format!("; the largest coupling force is in {name}");
         }

@@ -57,7 +57,7 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
         for (i, e) in model.excitations.iter().enumerate() {
             let name = e.name.clone().unwrap_or_else(|| format!("excitation[{i}]"));
             let frequency = match e.frequency {
-                ExcitationFrequency::Fixed(hz) => format!("{hz} Hz"),
+                ExcitationFrequency::Fixed(hz) => format!("{} Hz", num(hz)),
                 ExcitationFrequency::Order(order) => format!(
                     "order {order} ({:.2} Hz at {} rpm)",
                     e.frequency.angular_frequency(model.operating.driving_speed()) / (2.0 * std::f64::consts::PI),

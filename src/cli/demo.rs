@@ -33,7 +33,10 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     // Every option is checked before the first part runs.
     for (name, v) in [("--t-end", args.t_end), ("--damping-t-end", args.damping_t_end)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(CliError::Usage(format!("{name} must be a positive time in s, got {v}")));
+            return Err(CliError::Usage(format!(
+                "{name} must be a positive time in s, got {}",
+                gearvib::model::exact(v)
+            )));
         }
     }
     let gearbox = Model::from_toml_str(GEARBOX_MODEL, "<built-in demo: examples/reference-gearbox.toml>")

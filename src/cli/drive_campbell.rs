@@ -53,7 +53,9 @@ pub fn run(args: &CampbellArgs, model: &Model, file: Option<String>, out: &std::
     };
     let fmax = match args.max_frequency {
         Some(f) if f.is_finite() && f > 0.0 => f,
-        Some(f) => return Err(CliError::Usage(format!("--max-frequency must be positive, got {f}"))),
+        Some(f) => {
+            return Err(CliError::Usage(format!("--max-frequency must be positive, got {}", gearvib::model::exact(f))))
+        }
         None if reference > 0.0 => 1.25 * reference,
         None => 1000.0,
     };

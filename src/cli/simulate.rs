@@ -236,13 +236,15 @@ fn earlier_run(dir: &Path, model: &Model, force: bool) -> Result<Restart, CliErr
     if record.speed_rpm != model.operating.speed_rpm {
         differences.push(format!(
             "the speed differs ({} rpm there, {} rpm here)",
-            record.speed_rpm, model.operating.speed_rpm
+            gearvib::model::exact(record.speed_rpm),
+            gearvib::model::exact(model.operating.speed_rpm)
         ));
     }
     if record.load_twist != model.operating.load_twist {
         differences.push(format!(
             "the load differs (Δφ = {} rad there, {} rad here)",
-            record.load_twist, model.operating.load_twist
+            gearvib::model::exact(record.load_twist),
+            gearvib::model::exact(model.operating.load_twist)
         ));
     }
     if record.excitation != excitation_of(model) {

@@ -64,7 +64,10 @@ fn cai_curves(eps: f64, phase: f64, periods: f64, points: usize) -> (Vec<f64>, V
 
 pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
     if !(args.periods > 0.0 && args.periods <= 1000.0) {
-        return Err(CliError::Usage(format!("--periods must be in (0, 1000], got {}", args.periods)));
+        return Err(CliError::Usage(format!(
+            "--periods must be in (0, 1000], got {}",
+            gearvib::model::exact(args.periods)
+        )));
     }
     let points = (400.0 * args.periods).ceil() as usize + 1;
     let mut panels = Vec::new();
@@ -102,7 +105,7 @@ pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
         None => args.contact_ratio.iter().map(|&e| (format!("ε_γ = {e}"), e, 0.0, None)).collect(),
     };
     if let Some((_, eps, ..)) = cases.iter().find(|(_, eps, ..)| !(*eps > 0.0 && *eps < 10.0)) {
-        return Err(CliError::Usage(format!("contact ratio must be in (0, 10), got {eps}")));
+        return Err(CliError::Usage(format!("contact ratio must be in (0, 10), got {}", gearvib::model::exact(*eps))));
     }
     let dir = super::output_dir(&args.out)?;
     let out = dir.path();

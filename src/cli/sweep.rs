@@ -3,6 +3,7 @@
 
 use super::{load_model_with_sets, CliError};
 use gearvib::condensed::gearbox::GearboxOptions;
+use gearvib::model::exact;
 use gearvib::sweep::store::{direction_of, Request, Store, StoredPoint};
 use gearvib::sweep::{self, Direction, Parameter, PointGearbox, PointSettings, Range};
 use gearvib_output::{write_summary, BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
@@ -163,11 +164,11 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         )));
     }
     if !(args.period_tolerance > 0.0 && args.period_tolerance < 1.0) {
-        return Err(usage(format!("--period-tolerance must lie in (0, 1), got {}", args.period_tolerance)));
+        return Err(usage(format!("--period-tolerance must lie in (0, 1), got {}", exact(args.period_tolerance))));
     }
     let damping_reference = match (args.damping_reference, &parameter) {
         (Some(b), _) if !(b.is_finite() && b > 0.0) => {
-            return Err(usage(format!("--damping-reference must be positive, got {b}")));
+            return Err(usage(format!("--damping-reference must be positive, got {}", exact(b))));
         }
         (Some(b), _) => b,
         (None, Parameter::Damping { mesh }) => {
@@ -178,7 +179,11 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let rtol = args.rtol.unwrap_or(model.analysis.rtol);
     let atol = args.atol.unwrap_or(model.analysis.atol);
     if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
-        return Err(usage(format!("--rtol must lie in (0, 1) and --atol be positive, got {rtol} and {atol}")));
+        return Err(usage(format!(
+            "--rtol must lie in (0, 1) and --atol be positive, got {} and {}",
+            exact(rtol),
+            exact(atol)
+        )));
     }
     let max_transient = args.max_transient.unwrap_or(2 * args.transient);
     if max_transient < args.transient {

@@ -40,7 +40,11 @@ pub enum GearboxError {
     Bearing { bearing: String, message: String },
     #[error("excitation `{excitation}`: {message}")]
     Excitation { excitation: String, message: String },
-    #[error("the speed can move from {from} rad/s to a finite one of the same sense, not to {to} rad/s")]
+    #[error(
+        "the speed can move from {} rad/s to a finite one of the same sense, not to {} rad/s",
+        crate::model::short(*.from),
+        crate::model::exact(*.to)
+    )]
     Speed { from: f64, to: f64 },
     #[error("the static state did not converge: residual {residual:e} N after {iterations} iterations")]
     StaticState { residual: f64, iterations: usize },

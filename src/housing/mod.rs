@@ -33,7 +33,7 @@ pub enum HousingError {
     MassNotPositiveDefinite { file: String },
     #[error("bearing seat `{seat}`: {source}")]
     Seat { seat: String, source: SeatError },
-    #[error("bearing seat `{seat}`: no housing node lies on the ring of radius {radius} m around {center:?} (nearest node at {nearest:.4} m from the axis); check the seat's centre and radius")]
+    #[error("bearing seat `{seat}`: no housing node lies on the ring of radius {} m around [{}] (nearest node at {} m from the axis); check the seat's centre and radius", crate::model::exact(*.radius), .center.iter().map(|c| crate::model::exact(*c)).collect::<Vec<_>>().join(", "), crate::model::short(*.nearest))]
     EmptyRing { seat: String, center: [f64; 3], radius: f64, nearest: f64 },
     #[error("{what}: housing node {id} does not exist (this housing's node ids run from {first} to {last})")]
     UnknownNode { what: String, id: u64, first: u64, last: u64 },

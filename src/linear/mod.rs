@@ -39,7 +39,11 @@ pub enum LinearError {
     Eigen(#[from] EigenError),
     #[error(transparent)]
     Gearbox(#[from] crate::condensed::gearbox::GearboxError),
-    #[error("the dynamic stiffness matrix is singular at {frequency_hz} Hz ({rpm} rpm): an undamped resonance")]
+    #[error(
+        "the dynamic stiffness matrix is singular at {} Hz ({} rpm): an undamped resonance",
+        crate::model::short(*.frequency_hz),
+        crate::model::short(*.rpm)
+    )]
     Singular { frequency_hz: f64, rpm: f64 },
     #[error("{0}")]
     Input(String),

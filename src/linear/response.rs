@@ -219,7 +219,10 @@ pub fn frequency_response(gearbox: &Gearbox, speeds_rpm: &[f64]) -> Result<Vec<V
         .iter()
         .map(|&rpm| {
             if !(rpm.is_finite() && rpm > 0.0) {
-                return Err(LinearError::Input(format!("the response needs speeds above 0 rpm, got {rpm}")));
+                return Err(LinearError::Input(format!(
+                    "the response needs speeds above 0 rpm, got {}",
+                    crate::model::exact(rpm)
+                )));
             }
             g.set_driving_speed(sense * rpm * 2.0 * PI / 60.0)?;
             respond(&g, rpm)

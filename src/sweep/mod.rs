@@ -217,8 +217,9 @@ fn keyed_model(model: &Model, path: &str, value: Option<f64>) -> Result<Model, S
     }
     let Some(value) = value else { return Ok(model.clone()) };
     let text = crate::model::keypath::set_number(&text, path, value).map_err(|e| SweepError::Model(e.to_string()))?;
-    let mut keyed = Model::from_toml_str_with(&text, &format!("<model with {path} = {value}>"), model.options)
-        .map_err(|e| SweepError::Model(format!("{path} = {value}: {e}")))?;
+    let shown = crate::model::exact(value);
+    let mut keyed = Model::from_toml_str_with(&text, &format!("<model with {path} = {shown}>"), model.options)
+        .map_err(|e| SweepError::Model(format!("{path} = {shown}: {e}")))?;
     // The text holds an imported housing's file names as written, relative to the model file,
     // which this text no longer has; the loaded model resolved them already, and no numeric key
     // changes them.

@@ -772,7 +772,11 @@ impl Ctx<'_> {
                     self.at(
                         &k(&sp, "inner_diameter"),
                         v,
-                        format!("inner_diameter must be smaller than outer_diameter ({inner} >= {outer})"),
+                        format!(
+                            "inner_diameter must be smaller than outer_diameter ({} >= {})",
+                            crate::error::exact(inner),
+                            crate::error::exact(outer)
+                        ),
                         Some(format!("an inner diameter below {} m", crate::error::exact(outer))),
                     );
                 }
@@ -933,7 +937,11 @@ impl Ctx<'_> {
                     self.at(
                         &k(p, "inner_diameter"),
                         v,
-                        format!("inner_diameter must be smaller than outer_diameter ({inner} >= {outer})"),
+                        format!(
+                            "inner_diameter must be smaller than outer_diameter ({} >= {})",
+                            crate::error::exact(inner),
+                            crate::error::exact(outer)
+                        ),
                         Some(format!("an inner diameter below {} m", crate::error::exact(outer))),
                     );
                 }
@@ -1047,7 +1055,11 @@ impl Ctx<'_> {
                     self.at(
                         &k(p, "bore_diameter"),
                         v,
-                        format!("bore_diameter must be smaller than the pitch diameter ({bore_diameter} >= {pitch})"),
+                        format!(
+                            "bore_diameter must be smaller than the pitch diameter ({} >= {})",
+                            crate::error::exact(bore_diameter),
+                            crate::error::exact(pitch)
+                        ),
                         Some(format!("a bore below {} m", crate::error::exact(pitch))),
                     );
                 }
@@ -1251,7 +1263,11 @@ impl Ctx<'_> {
             self.at(
                 &k(p, "wall_thickness"),
                 &d.wall_thickness,
-                format!("wall_thickness must be less than half of the smallest outer dimension ({wall} >= {half})"),
+                format!(
+                    "wall_thickness must be less than half of the smallest outer dimension ({} >= {})",
+                    crate::error::exact(wall),
+                    crate::error::exact(half)
+                ),
                 Some(format!("a wall thickness below {} m", crate::error::exact(half))),
             );
         }
@@ -1564,7 +1580,9 @@ impl Ctx<'_> {
                     &k(p, "element_diameter"),
                     v,
                     format!(
-                        "element_diameter must be smaller than pitch_diameter ({element_diameter} >= {pitch_diameter})"
+                        "element_diameter must be smaller than pitch_diameter ({} >= {})",
+                        crate::error::exact(element_diameter),
+                        crate::error::exact(pitch_diameter)
                     ),
                     Some(format!("a diameter below {} m", crate::error::exact(pitch_diameter))),
                 );
@@ -1745,7 +1763,8 @@ impl Ctx<'_> {
                 &m.driven,
                 format!(
                     "{pair} have different pressure angles ({} rad and {} rad)",
-                    ga.pressure_angle, gb.pressure_angle
+                    crate::error::exact(ga.pressure_angle),
+                    crate::error::exact(gb.pressure_angle)
                 ),
                 Some("gears with equal pressure_angle".into()),
             );
@@ -1754,7 +1773,11 @@ impl Ctx<'_> {
             self.at(
                 &path,
                 &m.driven,
-                format!("{pair} have different helix angles ({} rad and {} rad)", ga.helix_angle, gb.helix_angle),
+                format!(
+                    "{pair} have different helix angles ({} rad and {} rad)",
+                    crate::error::exact(ga.helix_angle),
+                    crate::error::exact(gb.helix_angle)
+                ),
                 Some("gears with equal helix_angle".into()),
             );
         } else if ga.helix_angle > 0.0 && ga.hand == gb.hand {
