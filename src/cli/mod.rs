@@ -235,11 +235,11 @@ pub(crate) fn with_suspects(model: &gearvib::model::Model, name: &str, message: 
 /// A gearbox error as a sentence, with the likely causes of a failed modal analysis.
 pub(crate) fn gearbox_error(model: &gearvib::model::Model, e: gearvib::condensed::gearbox::GearboxError) -> CliError {
     use gearvib::condensed::gearbox::GearboxError;
-    use gearvib::modal::EigenError;
     match &e {
-        GearboxError::Eigen(EigenError::NonFinite(name) | EigenError::NoConvergence(name)) => {
-            CliError::Usage(with_suspects(model, name, e.to_string()))
-        }
+        GearboxError::Eigen(eigen) => match eigen.subsystem_values_at_fault() {
+            Some(name) => CliError::Usage(with_suspects(model, name, e.to_string())),
+            None => CliError::Usage(e.to_string()),
+        },
         _ => CliError::Usage(e.to_string()),
     }
 }

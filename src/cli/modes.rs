@@ -3,7 +3,7 @@
 
 use super::summary::Summary;
 use super::{load_model, CliError};
-use gearvib::modal::{modal_analysis, EigenError, ModeInfo};
+use gearvib::modal::{modal_analysis, ModeInfo};
 use gearvib::model::Model;
 use gearvib::subsystem::from_model::build_subsystems;
 use gearvib_output::{write_summary, Table};
@@ -61,11 +61,9 @@ pub struct SubsystemModes {
 pub fn compute(model: &Model, count: usize) -> Result<Vec<SubsystemModes>, CliError> {
     let mut out = Vec::new();
     for s in build_subsystems(model) {
-        let basis = modal_analysis(&s, Some(count)).map_err(|e| match e {
-            EigenError::NonFinite(_) | EigenError::NoConvergence(_) => {
-                CliError::Usage(super::with_suspects(model, &s.name, e.to_string()))
-            }
-            e => CliError::Eigen(e),
+        let basis = modal_analysis(&s, Some(count)).map_err(|e| match e.subsystem_values_at_fault() {
+            Some(_) => CliError::Usage(super::with_suspects(model, &s.name, e.to_string())),
+            None => CliError::Eigen(e),
         })?;
         out.push(SubsystemModes {
             subsystem: s.name.clone(),

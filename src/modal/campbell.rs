@@ -105,7 +105,8 @@ pub fn campbell_diagram(
 ) -> Result<CampbellDiagram, EigenError> {
     let n = subsystem.dof_count();
     let label = &subsystem.name;
-    let eig = generalized_symmetric_eigen(subsystem.stiffness.as_ref(), subsystem.mass.as_ref(), label)?;
+    let eig = generalized_symmetric_eigen(subsystem.stiffness.as_ref(), subsystem.mass.as_ref(), label)
+        .map_err(|e| e.explained(subsystem.non_finite.as_ref()))?;
     let v = &eig.vectors;
     let rigid = eig.rigid_body_count;
     let modal_damping = v.transpose() * &subsystem.damping * v;

@@ -12,10 +12,41 @@ use faer::{Mat, MatRef, Par, Side};
 pub enum EigenError {
     #[error("the mass matrix of `{0}` is not positive definite (a DOF without mass or inertia?)")]
     MassNotPositiveDefinite(String),
-    #[error("the eigenvalue iteration did not converge for `{0}`")]
+    /// The dense QR iteration failed (or found no memory for its workspace): in practice only
+    /// for matrices whose entries span more than the floating-point range.
+    #[error(
+        "the eigenvalue iteration did not converge for `{0}`: its matrices are likely scaled beyond the \
+         floating-point range; `gearvib check` warns about values outside the ranges of steel machines"
+    )]
     NoConvergence(String),
     #[error("matrices of `{0}` contain non-finite entries")]
     NonFinite(String),
+    /// [`EigenError::NonFinite`] with the part and the model keys that made the entries
+    /// non-finite ([`crate::subsystem::Subsystem::non_finite`]).
+    #[error("matrices of `{subsystem}` contain non-finite entries: {cause}")]
+    NonFiniteMatrices { subsystem: String, cause: String },
+}
+
+impl EigenError {
+    /// The error with the cause of non-finite entries, when the subsystem knows it.
+    pub fn explained(self, non_finite: Option<&String>) -> EigenError {
+        match (self, non_finite) {
+            (EigenError::NonFinite(subsystem), Some(cause)) => {
+                EigenError::NonFiniteMatrices { subsystem, cause: cause.clone() }
+            }
+            (e, _) => e,
+        }
+    }
+
+    /// The subsystem a failed solve was about, when the failure lies in its values (non-finite
+    /// entries, a failed iteration): what plausibility suspects are looked up for.
+    pub fn subsystem_values_at_fault(&self) -> Option<&str> {
+        match self {
+            EigenError::NonFinite(s) | EigenError::NoConvergence(s) => Some(s),
+            EigenError::NonFiniteMatrices { subsystem, .. } => Some(subsystem),
+            EigenError::MassNotPositiveDefinite(_) => None,
+        }
+    }
 }
 
 /// Eigenvalues λ (ascending, rad²/s²) and mass-normalised eigenvectors (columns).

@@ -51,7 +51,8 @@ impl ModalBasis {
 
 /// The `count` lowest modes of `subsystem` (all if `None`).
 pub fn modal_analysis(subsystem: &Subsystem, count: Option<usize>) -> Result<ModalBasis, EigenError> {
-    let eig = generalized_symmetric_eigen(subsystem.stiffness.as_ref(), subsystem.mass.as_ref(), &subsystem.name)?;
+    let eig = generalized_symmetric_eigen(subsystem.stiffness.as_ref(), subsystem.mass.as_ref(), &subsystem.name)
+        .map_err(|e| e.explained(subsystem.non_finite.as_ref()))?;
     let n = subsystem.dof_count();
     let keep = count.unwrap_or(n).min(n);
     let kinds: Vec<DofKind> = subsystem.dofs.iter().map(|d| d.kind()).collect();

@@ -45,6 +45,9 @@ pub struct SubsystemBuilder {
     damping: Vec<(usize, usize, f64)>,
     gyroscopic: Vec<(usize, usize, f64)>,
     structural_damping: StructuralDamping,
+    /// Why the matrices are not finite: the first part that made them so, as described by
+    /// [`SubsystemBuilder::note_non_finite`].
+    non_finite: Option<String>,
 }
 
 impl SubsystemBuilder {
@@ -62,6 +65,7 @@ impl SubsystemBuilder {
             damping: Vec::new(),
             gyroscopic: Vec::new(),
             structural_damping: StructuralDamping::None,
+            non_finite: None,
         }
     }
 
@@ -80,9 +84,14 @@ impl SubsystemBuilder {
     }
 
     /// Timoshenko beam element between nodes `a` and `b` (its length is their axial distance).
-    pub fn add_beam(&mut self, a: usize, b: usize, section: &Section, material: &Material) {
+    /// Returns which of its matrices are not finite (none for sound data), so that the caller,
+    /// who knows the model keys behind `section` and `material`, can say why
+    /// ([`SubsystemBuilder::note_non_finite`]).
+    pub fn add_beam(&mut self, a: usize, b: usize, section: &Section, material: &Material) -> NonFiniteParts {
         let length = (self.node_positions[b][2] - self.node_positions[a][2]).abs();
         let e = timoshenko_element(length, section, material);
+        let bad = |m: &[[f64; 12]; 12]| m.iter().flatten().any(|v| !v.is_finite());
+        let parts = NonFiniteParts { mass: bad(&e.mass), stiffness: bad(&e.stiffness), gyroscopic: bad(&e.gyroscopic) };
         let map = |i: usize| if i < 6 { 6 * a + i } else { 6 * b + i - 6 };
         for i in 0..12 {
             for j in 0..12 {
@@ -91,6 +100,16 @@ impl SubsystemBuilder {
                 push(&mut self.stiffness, gi, gj, e.stiffness[i][j]);
                 push(&mut self.gyroscopic, gi, gj, self.speed_ratio * e.gyroscopic[i][j]);
             }
+        }
+        parts
+    }
+
+    /// Records why the matrices are not finite (the first cause noted is kept): it becomes
+    /// [`Subsystem::non_finite`] and the modal analysis reports it instead of a bare "non-finite
+    /// entries".
+    pub fn note_non_finite(&mut self, cause: impl FnOnce() -> String) {
+        if self.non_finite.is_none() {
+            self.non_finite = Some(cause());
         }
     }
 
@@ -232,6 +251,36 @@ impl SubsystemBuilder {
             modal_damping_ratios,
             gyroscopic,
             speed_ratio: self.speed_ratio,
+            non_finite: self.non_finite,
+        }
+    }
+}
+
+/// Which matrices of an element came out with non-finite entries.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NonFiniteParts {
+    pub mass: bool,
+    pub stiffness: bool,
+    pub gyroscopic: bool,
+}
+
+impl NonFiniteParts {
+    pub fn any(&self) -> bool {
+        self.mass || self.stiffness || self.gyroscopic
+    }
+
+    /// `"a non-finite stiffness matrix"`, `"non-finite mass and stiffness matrices"`, for a
+    /// message.
+    pub fn phrase(&self) -> String {
+        let names: Vec<&str> = [(self.mass, "mass"), (self.stiffness, "stiffness"), (self.gyroscopic, "gyroscopic")]
+            .iter()
+            .filter(|p| p.0)
+            .map(|p| p.1)
+            .collect();
+        match names.as_slice() {
+            [] => String::new(),
+            [one] => format!("a non-finite {one} matrix"),
+            [init @ .., last] => format!("non-finite {} and {last} matrices", init.join(", ")),
         }
     }
 }

@@ -93,6 +93,9 @@ pub struct Subsystem {
     pub gyroscopic: Mat<f64>,
     /// Signed spin of this subsystem per unit driving speed, ω_s/ω₀.
     pub speed_ratio: f64,
+    /// Why the matrices hold non-finite entries, when they do and the builder's caller could
+    /// say (the element and the model keys behind it); `None` for sound matrices.
+    pub non_finite: Option<String>,
 }
 
 impl Subsystem {
@@ -143,6 +146,7 @@ impl Subsystem {
             modal_damping_ratios: self.modal_damping_ratios.clone(),
             gyroscopic: pick(&self.gyroscopic),
             speed_ratio: self.speed_ratio,
+            non_finite: self.non_finite.clone(),
         }
     }
 }
