@@ -46,8 +46,15 @@ pub enum GearboxError {
         crate::model::exact(*.to)
     )]
     Speed { from: f64, to: f64 },
-    #[error("the static state did not converge: residual {residual:e} N after {iterations} iterations")]
-    StaticState { residual: f64, iterations: usize },
+    /// Newton found no static state (16). `diagnosis` says where the residual sits and which
+    /// couplings and keys are suspect ([`Gearbox::static_failure_diagnosis`]).
+    #[error(
+        "the static state did not converge: residual ‖R‖ = {} after {iterations} Newton iterations (static load \
+         ‖f_E‖ = {}){diagnosis}",
+        crate::model::short(*.residual),
+        crate::model::short(*.load)
+    )]
+    StaticState { residual: f64, iterations: usize, load: f64, diagnosis: String },
 }
 
 /// How many modes to keep and where to cache the housing's.
@@ -790,6 +797,134 @@ impl Gearbox {
         self.add_bearing_forces(0.0, x, out);
     }
 
+    /// Why no static state was found, as `; ...` clauses in the model's terms: where the
+    /// residual R is largest (block and mode), the coupling it pulls hardest on, and the states
+    /// of the couplings that point at a key (an unloaded bearing and its clearance, a bearing
+    /// without contact angle under an axial residual, an open mesh and its backlash, a mesh
+    /// deformed by more than a tooth depth, the load twist).
+    ///
+    /// R is the unbalanced generalised force in mass-normalised modal coordinates, so `rows·R`
+    /// at a point is the acceleration that force would give it (m/s²): comparable between
+    /// bearings and meshes, and its direction tells an axial from a radial imbalance.
+    pub fn static_failure_diagnosis(&self, x: &[f64], r: &[f64]) -> String {
+        use crate::model::{exact, short};
+        let mut clauses = Vec::new();
+        let largest = r.iter().enumerate().max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+        if let Some((i, _)) = largest {
+            if let Some(b) = self.linear.blocks.iter().find(|b| i >= b.offset && i < b.offset + b.count()) {
+                let k = i - b.offset;
+                let top = b.eigenvalues.iter().fold(0.0f64, |a, &l| a.max(l.abs()));
+                let lambda = b.eigenvalues[k];
+                let kind = if lambda.abs() <= 1e-10 * top {
+                    "a rigid-body mode: only the couplings hold it".to_string()
+                } else {
+                    format!("{} Hz", short(lambda.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)))
+                };
+                clauses.push(format!("the residual is largest in mode {} of `{}` ({kind})", k + 1, b.name));
+            }
+        }
+        // The coupling the residual pulls hardest on, by the acceleration it gives there.
+        let direction = |a: &[f64; 3]| {
+            if a[2].abs() > a[0].hypot(a[1]) {
+                "axially"
+            } else {
+                "radially"
+            }
+        };
+        let bearing_pull: Vec<[f64; 3]> = self.bearings.iter().map(|b| b.relative_displacement(r)).collect();
+        let mut pull: Vec<(f64, String)> = self
+            .bearings
+            .iter()
+            .zip(&bearing_pull)
+            .map(|(b, a)| {
+                let size = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+                (size, format!("bearing `{}` ({} m/s² between its races, {})", b.name, short(size), direction(a)))
+            })
+            .collect();
+        pull.extend(self.meshes.iter().map(|mc| {
+            let a = mc.row.value(r).abs();
+            (a, format!("mesh `{}` ({} m/s² along its line of action)", mc.name, short(a)))
+        }));
+        if let Some((size, what)) = pull.iter().max_by(|a, b| a.0.total_cmp(&b.0)) {
+            if *size > 0.0 {
+                clauses.push(format!("it pulls hardest on {what}"));
+            }
+        }
+        let mut suspects = Vec::new();
+        let mut scratch = Vec::new();
+        for (b, a) in self.bearings.iter().zip(&bearing_pull) {
+            let data = b.bearing.data();
+            let n = b.bearing.element_count();
+            scratch.resize(n, 0.0);
+            let loaded = b.loaded_elements(0.0, x, &mut scratch);
+            let delta = b.relative_displacement(x);
+            let (axial, radial) = (delta[2].abs(), delta[0].hypot(delta[1]));
+            if data.clearance < 0.0 {
+                suspects.push(format!("bearing `{}`: clearance = {} m is a preload", b.name, exact(data.clearance)));
+            }
+            // Hertz deflections are micrometres: races a millimetre apart beyond the clearance
+            // mean that nothing holds that direction.
+            let far = 1e-3 + data.clearance.max(0.0);
+            if data.contact_angle == 0.0 && (axial > far || a[2].abs() > a[0].hypot(a[1])) {
+                suspects.push(format!(
+                    "bearing `{}` has contact_angle = 0 and carries no axial load, yet its races have moved {} m \
+                     apart axially: an axial force (a helical mesh?) that nothing holds",
+                    b.name,
+                    short(axial)
+                ));
+            } else if axial.max(radial) > far {
+                suspects.push(format!(
+                    "the races of bearing `{}` have moved {} m apart {}: nothing holds that direction",
+                    b.name,
+                    short(axial.max(radial)),
+                    if axial > radial { "axially" } else { "radially" }
+                ));
+            }
+            if loaded == 0 {
+                suspects.push(format!(
+                    "bearing `{}` has none of its {n} elements in contact (clearance = {} m, radial displacement {} m)",
+                    b.name,
+                    exact(data.clearance),
+                    short(delta[0].hypot(delta[1]))
+                ));
+            }
+        }
+        for mc in &self.meshes {
+            let law = mc.mesh.law();
+            let (d, d_b) = (mc.row.value(x), mc.back_row.value(x));
+            let depth = 2.25 * mc.mesh.geometry().data().normal_module;
+            if !law.contact(d, d_b).front && !law.contact(d, d_b).back {
+                suspects.push(format!(
+                    "mesh `{}` carries no load: its deformation {} m lies inside its backlash = {} m",
+                    mc.name,
+                    short(d),
+                    exact(law.backlash())
+                ));
+            } else if d.abs() > depth {
+                suspects.push(format!(
+                    "mesh `{}` deforms by {} m, more than a tooth depth ({} m)",
+                    mc.name,
+                    short(d),
+                    short(depth)
+                ));
+            }
+        }
+        if let Some(c) = self.couplings.iter().find(|c| c.stiffness * c.sense != 0.0) {
+            let twist = c.static_torque / (c.stiffness * c.sense);
+            let torques: Vec<String> =
+                self.couplings.iter().map(|c| format!("`{}` {} N m", c.name, short(c.static_torque))).collect();
+            suspects.push(format!(
+                "operating.load_twist = {} rad (--load) loads the couplings with {}",
+                exact(twist),
+                torques.join(", ")
+            ));
+        }
+        if !suspects.is_empty() {
+            clauses.push(format!("suspects: {}", suspects.join("; ")));
+        }
+        clauses.iter().map(|c| format!("; {c}")).collect()
+    }
+
     /// Newton (Levenberg–Marquardt damped, finite-difference Jacobian) on the full coupling laws
     /// from the linear solution of (16). Rigid directions held only by contacts that are open
     /// (a free gear inside its backlash) stay where the linear solution put them.
@@ -886,7 +1021,9 @@ impl Gearbox {
         self.static_residual(&x, &mut r);
         let res = norm(&r);
         if res.is_nan() || res > accept {
-            return Err(GearboxError::StaticState { residual: res, iterations });
+            let load = norm(&self.static_load);
+            let diagnosis = self.static_failure_diagnosis(&x, &r);
+            return Err(GearboxError::StaticState { residual: res, iterations, load, diagnosis });
         }
         Ok(StaticState { x, residual: res, iterations })
     }

@@ -49,7 +49,7 @@
 //! Evaluation is allocation-free: the element pattern `(cos 2πj/N, sin 2πj/N)` is stored once
 //! and rotated by the cage angle with one `sin_cos` per call.
 
-use crate::error::{finite, non_negative, positive, CouplingError};
+use crate::error::{exact, finite, non_negative, positive, short, CouplingError};
 use std::f64::consts::PI;
 
 /// Kind of rolling element; it fixes the Hertz exponent.
@@ -412,6 +412,13 @@ impl RollingBearing {
             load_z: load[2],
             reason: reason.to_string(),
         };
+        // The keys a failed iteration points at, for its message.
+        let keys = format!(
+            "clearance = {} m, contact_angle = {} rad, contact_stiffness = {}",
+            exact(self.data.clearance),
+            exact(self.data.contact_angle),
+            exact(self.data.contact_stiffness)
+        );
         if load.iter().any(|v| !v.is_finite()) {
             return Err(fail("the load is not finite"));
         }
@@ -443,7 +450,10 @@ impl RollingBearing {
                     })
                     .fold(f64::NEG_INFINITY, f64::max);
                 if best <= 0.0 {
-                    return Err(fail("no rolling element can take load in its direction"));
+                    return Err(fail(&format!(
+                        "no rolling element can take load in its direction (contact_angle = {} rad)",
+                        exact(self.data.contact_angle)
+                    )));
                 }
                 let reach = (clearance.max(0.0) + deflection_scale) / best;
                 delta = [reach * u[0], reach * u[1], reach * u[2]];
@@ -466,7 +476,12 @@ impl RollingBearing {
                 // Levenberg–Newton step: the shift vanishes as the residual does (quadratic
                 // convergence), and keeps the system definite while few elements touch.
                 let mu = 1e-3 * stiffness_scale * (grad_norm / force_scale).min(1.0);
-                let step = solve_spd(&k, mu, &grad, dims).ok_or_else(|| fail("singular tangent stiffness"))?;
+                let step = solve_spd(&k, mu, &grad, dims).ok_or_else(|| {
+                    fail(&format!(
+                        "the tangent stiffness is singular after {iteration} Newton iterations (residual {} N; {keys})",
+                        short(grad_norm)
+                    ))
+                })?;
                 let slope = grad[0] * step[0] + grad[1] * step[1] + grad[2] * step[2];
                 let phi0 = objective(&delta);
                 let mut s = 1.0;
@@ -494,15 +509,30 @@ impl RollingBearing {
                         converged = true;
                         break;
                     }
-                    return Err(fail("the Newton iteration stalled"));
+                    return Err(fail(&format!(
+                        "the Newton iteration stalled after {iteration} iterations at a residual of {} N ({keys})",
+                        short(grad_norm)
+                    )));
                 }
                 let size = (delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2]).sqrt();
                 if !size.is_finite() || size > 1e6 * (clearance.abs() + deflection_scale) {
-                    return Err(fail("the deflection diverges: no set of contacts carries this load"));
+                    return Err(fail(&format!(
+                        "the deflection diverges ({} m after {iteration} Newton iterations): no set of contacts carries \
+                         this load ({keys})",
+                        short(size)
+                    )));
                 }
             }
             if !converged {
-                return Err(fail("no convergence in 200 Newton iterations"));
+                let (f, _) = self.force_and_tangent_stiffness(t, &delta);
+                let mut g = [f[0] + load[0], f[1] + load[1], f[2] + load[2]];
+                if dims == 2 {
+                    g[2] = 0.0;
+                }
+                return Err(fail(&format!(
+                    "no convergence in {iterations} Newton iterations: residual {} N ({keys})",
+                    short((g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt())
+                )));
             }
         }
         let mut element_deflections = vec![0.0; n];
@@ -784,6 +814,10 @@ mod tests {
             angular.static_equilibrium(0.0, [1000.0, 0.0, 0.0]),
             Err(CouplingError::NoEquilibrium { .. })
         ));
+        // The refusal names the keys that decide it, in short form.
+        let text = angular.static_equilibrium(0.0, [1e308, 0.0, 0.0]).unwrap_err().to_string();
+        assert!(text.contains("[1e308, 0, 0] N") && text.contains("contact_angle = 0.5 rad"), "{text}");
+        assert!(!text.contains("00000000"), "{text}");
         assert!(RollingBearing::new(&RollingBearingData { elements: 2, ..ball(0.0, 0.0) }, 1.0, 0.0).is_err());
         assert!(
             RollingBearing::new(&RollingBearingData { element_diameter: 0.08, ..ball(0.0, 0.0) }, 1.0, 0.0).is_err()

@@ -489,8 +489,8 @@ impl MeshGeometry {
                         "the {name} gear's tip circle (r_a = {} m) reaches past the interference point of its mate \
                          ({} m > a sin α_w = {} m)",
                         short(tip[g]),
-                        exact(partial[g]),
-                        exact(limit)
+                        short(partial[g]),
+                        short(limit)
                     ),
                 });
             }
