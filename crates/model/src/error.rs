@@ -45,12 +45,12 @@ impl ModelError {
     ) -> Self {
         let mut e = ModelError {
             file: file.to_string(),
-            key_path: key_path.into(),
+            key_path: cut_words(&key_path.into()),
             line: None,
             column: None,
             end_column: None,
-            message: message.into(),
-            expected,
+            message: cut_words(&message.into()),
+            expected: expected.map(|x| cut_words(&x)),
             snippet: None,
         };
         if let (Some(src), Some(span)) = (src, span) {
@@ -67,6 +67,40 @@ impl ModelError {
     pub fn whole_file(file: &str, message: impl Into<String>) -> Self {
         ModelError::new(file, "", None, None, message, None)
     }
+}
+
+/// Longest word (run without whitespace) that a message repeats from the file; a longer one
+/// (a megabyte-long string value or key echoed by the TOML parser) keeps its start and end.
+pub const WORD_WIDTH: usize = 64;
+
+/// `text` with every word longer than [`WORD_WIDTH`] characters cut to its first 40 and last
+/// 12 characters around `…`, so that a report stays readable whatever the file holds.
+fn cut_words(text: &str) -> String {
+    if text.len() <= WORD_WIDTH {
+        return text.to_string();
+    }
+    let mut out = String::with_capacity(text.len().min(4 * WORD_WIDTH));
+    let mut word: Vec<char> = Vec::new();
+    let flush = |word: &mut Vec<char>, out: &mut String| {
+        if word.len() > WORD_WIDTH {
+            out.extend(&word[..40]);
+            out.push('…');
+            out.extend(&word[word.len() - 12..]);
+        } else {
+            out.extend(word.iter());
+        }
+        word.clear();
+    };
+    for c in text.chars() {
+        if c.is_whitespace() {
+            flush(&mut word, &mut out);
+            out.push(c);
+        } else {
+            word.push(c);
+        }
+    }
+    flush(&mut word, &mut out);
+    out
 }
 
 /// Line/column location of a span.
@@ -381,6 +415,33 @@ mod tests {
         // Short lines are echoed whole.
         let e = error_at("x = -1", 4..6);
         assert!(e.to_string().contains("1 | x = -1\n"));
+    }
+
+    #[test]
+    fn a_megabyte_line_is_echoed_as_a_window_and_long_words_are_cut() {
+        // A 1 MB string value where a number belongs, as the parser reports it: the message
+        // repeats the value, the snippet is the whole line.
+        let value = "a".repeat(1_000_000);
+        let src = format!("x = 1\ndensity = \"{value}\" # kg/m^3\n");
+        let at = src.find('"').unwrap();
+        let message = format!("invalid type: string \"{value}\", expected a number");
+        let e =
+            ModelError::new("f.toml", "material[0].density", Some(&src), Some(at..at + value.len() + 2), message, None);
+        let text = e.to_string();
+        // Lines of a few dozen characters, not a megabyte: message, snippet and caret row.
+        assert!(text.lines().all(|l| l.chars().count() <= 120), "{}", &text[..300.min(text.len())]);
+        assert!(text.starts_with("error: invalid type: string \"aaaa"), "{text}");
+        assert!(text.contains("aaaa…aaaa") && text.contains("expected a number"), "{text}");
+        assert_eq!(e.line, Some(2));
+        // The caret row starts under the opening quote and stays within the echoed window.
+        let echoed = text.lines().nth(3).unwrap();
+        let caret = text.lines().nth(4).unwrap();
+        let col = caret.find('^').unwrap();
+        assert_eq!(echoed.chars().nth(caret[..col].chars().count()), Some('"'), "{text}");
+        // Ordinary messages are left as they are.
+        assert_eq!(cut_words("outer_diameter must be positive"), "outer_diameter must be positive");
+        let long_key = "k".repeat(200);
+        assert_eq!(cut_words(&format!("unknown field `{long_key}`")).chars().count(), "unknown field ".len() + 53);
     }
 
     #[test]
