@@ -451,3 +451,118 @@ fn a_sweep_is_locked_and_removes_what_a_killed_sweep_left() {
     child.wait().unwrap();
     refused(&o, &format!("is being written by another gearvib run (pid {}", child.id()));
 }
+
+/// No number in `text` is written out in hundreds of digits (issue 9, item 6): a run of more
+/// than 20 digits is what `{}` makes of 1e308.
+fn short_numbers(text: &str) {
+    let mut run = 0;
+    for c in text.chars() {
+        run = if c.is_ascii_digit() { run + 1 } else { 0 };
+        assert!(run <= 20, "a number in long form: {text}");
+    }
+}
+
+/// Options far outside their range are echoed in short form, as given (issue 9, item 6).
+#[test]
+fn huge_and_tiny_option_values_are_echoed_short() {
+    let dir = scratch("short-options");
+    let model = model();
+    let cases: [(Vec<&str>, &str); 4] = [
+        (vec!["campbell", &model, "--max-frequency=-1e308"], "--max-frequency must be positive, got -1e308"),
+        (vec!["stiffness", &model, "--periods", "1e308", "--out", s(&dir)], "got 1e308"),
+        (
+            vec![
+                "sweep",
+                &model,
+                "--param",
+                "rpm",
+                "--from",
+                "700",
+                "--to",
+                "800",
+                "--steps",
+                "2",
+                "--period-tolerance",
+                "1e308",
+                "--out",
+                s(&dir),
+            ],
+            "--period-tolerance must lie in (0, 1), got 1e308",
+        ),
+        (vec!["simulate", &model, "--atol=-1e-300", "--out", s(&dir)], "got -1e-300"),
+    ];
+    for (args, says) in cases {
+        let o = gearvib(&args);
+        refused(&o, says);
+        short_numbers(&stderr(&o));
+    }
+}
+
+/// The Kahraman–Singh drive as helical gears (β = 0.3 rad, centre distance widened to their
+/// transverse module) whose pinion shaft sits on two radial ball bearings (contact angle 0)
+/// and nothing else axially, with 12 modes per shaft: the mesh's axial force has no support,
+/// so there is no static state, and Newton drifts the pinion shaft along its axis.
+fn helical_pinion_without_axial_support() -> String {
+    let text = std::fs::read_to_string(model()).unwrap();
+    let rolling = |name: &str, node: &str| {
+        format!(
+            "[[bearing]]\nname = \"{name}\"\ninner = \"{node}\"\nkind = \"rolling\"\nelements = 12\nelement = \"ball\"\n\
+             contact_stiffness = 1e10\nclearance = 1e-5\ncontact_angle = 0.0\npitch_diameter = 0.09\n\
+             element_diameter = 0.012\ndamping_factor = 1e-5\n\n"
+        )
+    };
+    let (a, b) =
+        (text.find("[[bearing]]\nname = \"pinion-0\"").unwrap(), text.find("[[bearing]]\nname = \"wheel-0\"").unwrap());
+    let text = format!(
+        "{}{}{}{}",
+        &text[..a],
+        rolling("pinion-0", "pinion-shaft:0"),
+        rolling("pinion-2", "pinion-shaft:2"),
+        &text[b..]
+    );
+    let replaced = [
+        ("modes = 1\n", "modes = 12\n"),
+        ("name = \"pinion\"\n", "name = \"pinion\"\nhelix_angle = 0.3\nhand = \"right\"\n"),
+        ("name = \"wheel\"\n", "name = \"wheel\"\nhelix_angle = 0.3\nhand = \"left\"\n"),
+        ("axis = [0.18, 0.0]", "axis = [0.18842, 0.0]"),
+    ];
+    replaced.iter().fold(text, |t, (from, to)| {
+        assert!(t.contains(from), "{from}");
+        t.replacen(from, to, 1)
+    })
+}
+
+/// A static state that does not converge names the iterations, the residual in short form,
+/// where it sits and the keys at fault; non-finite matrices name the element and the key
+/// (issue 9, item 6).
+#[test]
+fn numerical_failures_name_the_keys_behind_them() {
+    let dir = scratch("numerical-failures");
+    let file = dir.join("helical.toml");
+    std::fs::write(&file, helical_pinion_without_axial_support()).unwrap();
+    let o = gearvib(&["simulate", s(&file), "--t-end", "0.001", "--out", s(&dir.join("out"))]);
+    refused(&o, "the static state did not converge: residual ‖R‖ = ");
+    let err = stderr(&o);
+    for says in [
+        "Newton iterations",
+        "the residual is largest in mode",
+        "of `pinion-shaft`",
+        "bearing `pinion-0` has contact_angle = 0 and carries no axial load",
+        "operating.load_twist = 0.25 rad",
+    ] {
+        assert!(err.contains(says), "expected `{says}` in: {err}");
+    }
+    short_numbers(&err);
+
+    let rotor = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/friswell-5.9.1.toml");
+    let text = std::fs::read_to_string(rotor).unwrap().replace("youngs_modulus = 211e9", "youngs_modulus = 1e-300");
+    let file = dir.join("soft.toml");
+    std::fs::write(&file, text).unwrap();
+    for args in [vec!["modes", s(&file)], vec!["modes", s(&file), "--uncoupled"]] {
+        let o = gearvib(&args);
+        refused(&o, "matrices of `rotor` contain non-finite entries: beam element 0 of shaft `rotor`");
+        let err = stderr(&o);
+        assert!(err.contains("youngs_modulus = 1e-300") && err.contains("material `steel`"), "{err}");
+        short_numbers(&err);
+    }
+}
