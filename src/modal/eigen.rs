@@ -10,7 +10,10 @@ use faer::{Mat, MatRef, Par, Side};
 /// Failure of a dense eigen solve.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum EigenError {
-    #[error("the mass matrix of `{0}` is not positive definite (a DOF without mass or inertia?)")]
+    #[error(
+        "the mass matrix of `{0}` is not positive definite: a DOF without mass or inertia (a zero mass or inertia \
+         of a [[body]], [[mass]] or gear?)"
+    )]
     MassNotPositiveDefinite(String),
     /// The dense QR iteration failed (or found no memory for its workspace): in practice only
     /// for matrices whose entries span more than the floating-point range.

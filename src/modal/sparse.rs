@@ -29,17 +29,22 @@ pub enum SparseEigenError {
     #[error("sparse matrices of `{label}` have inconsistent sizes: K is {k}×{k}, M is {m}×{m}")]
     SizeMismatch { label: String, k: usize, m: usize },
     #[error(
-        "K − σM of `{label}` is not positive definite for σ = {shift:e}: the mass matrix is not positive definite or the stiffness matrix has negative eigenvalues"
+        "K − σM of `{label}` is not positive definite for σ = {}: the mass matrix is not positive definite or the stiffness matrix has negative eigenvalues; `gearvib housing check` tests the matrix files (a massless DOF, a sign error in the export)",
+        crate::model::short(*.shift)
     )]
     NotPositiveDefinite { label: String, shift: f64 },
-    #[error("the LDLᵀ factorisation of K − σ'M of `{label}` for the Sturm check failed at σ' = {shift:e}")]
+    #[error(
+        "the LDLᵀ factorisation of K − σ'M of `{label}` for the Sturm check failed at σ' = {} rad²/s² (an eigenvalue right at the shift, or matrices scaled beyond the floating-point range); asking for one mode more or fewer moves the shift (housing.modes in the model, --count of `gearvib housing modes`)",
+        crate::model::short(*.shift)
+    )]
     SturmFactorization { label: String, shift: f64 },
     #[error(
-        "block Lanczos for `{label}` did not converge: {converged} of {wanted} modes below the residual tolerance after a subspace of {subspace} vectors; raise the subspace limit or loosen the tolerance"
+        "block Lanczos for `{label}` did not converge: {converged} of {wanted} modes below the residual tolerance after a subspace of {subspace} vectors; the subspace grows with the number of modes asked for, so ask for more (housing.modes in the model, --count of `gearvib housing modes`; --max-memory if that exceeds the memory limit) and keep the ones needed, or check the matrices with `gearvib housing check`"
     )]
     NoConvergence { label: String, converged: usize, wanted: usize, subspace: usize },
     #[error(
-        "the Sturm count of `{label}` finds {count} eigenvalues below {shift:e} rad²/s² but {found} were computed: modes were skipped (repeated eigenvalues?); retry with a larger block size"
+        "the Sturm count of `{label}` finds {count} eigenvalues below {} rad²/s² but {found} were computed: modes were skipped even with enlarged Lanczos blocks (many repeated eigenvalues, as in a symmetric housing?); ask for a different number of modes (housing.modes in the model, --count of `gearvib housing modes`) so that the cut does not fall inside a group of repeated ones",
+        crate::model::short(*.shift)
     )]
     MissedModes { label: String, count: usize, found: usize, shift: f64 },
     #[error("sparse factorisation of `{label}` failed: {message}")]
@@ -519,4 +524,32 @@ fn residuals(
             r2.sqrt() / kv2.sqrt().max(sigma.abs() * mv2.sqrt()).max(f64::MIN_POSITIVE)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a failed reduction suggests is something a CLI user can change (the number of
+    /// modes, the memory limit, the matrix files), never a field of [`SparseEigenOptions`];
+    /// shifts print short.
+    #[test]
+    fn failures_suggest_what_the_command_line_can_change() {
+        let label = || "housing".to_string();
+        let errors = [
+            SparseEigenError::NoConvergence { label: label(), converged: 3, wanted: 40, subspace: 240 },
+            SparseEigenError::MissedModes { label: label(), count: 41, found: 40, shift: 1.0 / 3.0 * 1e300 },
+            SparseEigenError::SturmFactorization { label: label(), shift: 1e308 },
+            SparseEigenError::NotPositiveDefinite { label: label(), shift: -1e-300 },
+        ];
+        for e in errors {
+            let text = e.to_string();
+            assert!(text.contains("`housing`"), "{text}");
+            assert!(text.contains("housing.modes") || text.contains("gearvib housing check"), "{text}");
+            for library in ["block size", "subspace limit", "loosen the tolerance", "retries", "max_subspace"] {
+                assert!(!text.contains(library), "{library}: {text}");
+            }
+            assert!(!text.contains("00000000"), "{text}");
+        }
+    }
 }

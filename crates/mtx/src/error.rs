@@ -288,7 +288,7 @@ pub enum ErrorKind {
         col: u64,
     },
     /// Two entries for the same position.
-    #[error("duplicate entry ({row}, {col}): it was already given on line {first_line}. Duplicates are refused because FE exports never repeat an entry; ReadOptions::duplicates = Sum adds them up")]
+    #[error("duplicate entry ({row}, {col}): it was already given on line {first_line}. Duplicates are refused because FE exports never repeat an entry: export the matrix again, assembled (one entry per position)")]
     Duplicate {
         /// Row (1-based).
         row: u64,
@@ -316,7 +316,7 @@ pub enum ErrorKind {
         size_line: u64,
     },
     /// General storage of a matrix that should be symmetric but is not.
-    #[error("the matrix is not symmetric: a({row}, {col}) = {a_ij:e} ({line_ij}) but a({col}, {row}) = {a_ji:e} ({line_ji}); |difference| = {diff:e} exceeds the tolerance {tolerance:e} × max|a| = {limit:e}. This is the worst pair; relax ReadOptions::symmetry_tolerance or set it to None for unsymmetric matrices")]
+    #[error("the matrix is not symmetric: a({row}, {col}) = {a_ij:e} ({line_ij}) but a({col}, {row}) = {a_ji:e} ({line_ji}); |difference| = {diff:e} exceeds the tolerance {tolerance:e} × max|a| = {limit:e}. This is the worst pair: FE mass, stiffness and damping matrices are symmetric, so check the export (a wrong matrix, or rows and columns swapped in one block)")]
     Asymmetric {
         /// Row of the first entry (1-based).
         row: u64,

@@ -333,7 +333,7 @@ fn duplicate_entries_name_both_lines() {
         &f,
         7,
         None,
-        "duplicate entry (2, 1): it was already given on line 4. Duplicates are refused because FE exports never repeat an entry; ReadOptions::duplicates = Sum adds them up",
+        "duplicate entry (2, 1): it was already given on line 4. Duplicates are refused because FE exports never repeat an entry: export the matrix again, assembled (one entry per position)",
     );
     // The same file with summing: (2,1) = 1 + 3.
     let opts = ReadOptions { duplicates: Duplicates::Sum, ..ReadOptions::default() };
@@ -367,7 +367,7 @@ fn asymmetry_of_general_storage_reports_the_worst_pair() {
         &f,
         7,
         None,
-        "the matrix is not symmetric: a(3, 2) = 2e0 (line 7) but a(2, 3) = 4e0 (line 8); |difference| = 2e0 exceeds the tolerance 1e-8 × max|a| = 1e-7. This is the worst pair; relax ReadOptions::symmetry_tolerance or set it to None for unsymmetric matrices",
+        "the matrix is not symmetric: a(3, 2) = 2e0 (line 7) but a(2, 3) = 4e0 (line 8); |difference| = 2e0 exceeds the tolerance 1e-8 × max|a| = 1e-7. This is the worst pair: FE mass, stiffness and damping matrices are symmetric, so check the export (a wrong matrix, or rows and columns swapped in one block)",
     );
     // A partner that is not stored counts as 0.
     let text = "%%MatrixMarket matrix coordinate real general\n2 2 3\n1 1 1\n1 2 0.5\n2 2 1\n";
