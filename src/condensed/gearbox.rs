@@ -1028,3 +1028,17 @@ impl Gearbox {
         Ok(StaticState { x, residual: res, iterations })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Speeds far outside any drive's print in short form, not in 309 digits.
+    #[test]
+    fn speed_errors_print_numbers_short() {
+        let text = GearboxError::Speed { from: 1e308, to: -1e-300 }.to_string();
+        assert_eq!(text, "the speed can move from 1e308 rad/s to a finite one of the same sense, not to -1e-300 rad/s");
+        let text = crate::linear::LinearError::Singular { frequency_hz: 1e308, rpm: 1.0 / 3.0 }.to_string();
+        assert!(text.contains("at 1e308 Hz (0.333333 rpm)"), "{text}");
+    }
+}
