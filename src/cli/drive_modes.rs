@@ -86,7 +86,7 @@ pub fn run(args: &ModesArgs, model: &Model, count: usize, out: Option<&std::path
         drive.size(),
         drive.blocks.iter().map(|b| format!("{} {}", b.name, b.count)).collect::<Vec<_>>().join(", "),
         drive.rigid_body_count,
-        model.operating.speed_rpm
+        gearvib::model::short(model.operating.speed_rpm)
     );
     say!(
         "  {:>4} {:>12} {:>12} {:>9}  {:<10} {:<12} {:>6}  kinetic energy per subsystem ({}), couplings' strain",
@@ -106,10 +106,10 @@ pub fn run(args: &ModesArgs, model: &Model, count: usize, out: Option<&std::path
             .map_or((f64::NAN, f64::NAN, "-"), |d| (d.damped_frequency_hz, d.damping_ratio, d.class.whirl.as_str()));
         let shares: Vec<String> = r.undamped.class.kinetic_shares.iter().map(|e| format!("{e:.3}")).collect();
         say!(
-            "  {:>4} {:>12.3} {:>12.3} {:>9.2e}  {:<10} {:<12} {:>6}  {}  {:.3}",
+            "  {:>4} {:>12} {:>12} {:>9.2e}  {:<10} {:<12} {:>6}  {}  {:.3}",
             r.mode,
-            r.undamped_frequency_hz,
-            fd,
+            super::table_number(r.undamped_frequency_hz, 3),
+            super::table_number(fd, 3),
             zeta,
             r.undamped.class.kind,
             r.undamped.class.dominant,

@@ -232,6 +232,16 @@ pub(crate) fn with_suspects(model: &gearvib::model::Model, name: &str, message: 
     }
 }
 
+/// `x` with `decimals` decimals for a table column, in exponent form from 1e9 on (a model off
+/// by orders of magnitude would otherwise print frequencies in hundreds of digits).
+pub(crate) fn table_number(x: f64, decimals: usize) -> String {
+    if x.is_finite() && x.abs() >= 1e9 {
+        format!("{x:.decimals$e}")
+    } else {
+        format!("{x:.decimals$}")
+    }
+}
+
 /// A gearbox error as a sentence, with the likely causes of a failed modal analysis.
 pub(crate) fn gearbox_error(model: &gearvib::model::Model, e: gearvib::condensed::gearbox::GearboxError) -> CliError {
     use gearvib::condensed::gearbox::GearboxError;

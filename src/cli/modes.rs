@@ -84,9 +84,9 @@ pub fn print(results: &[SubsystemModes]) {
         for (k, m) in r.modes.iter().enumerate() {
             let kind = serde_json::to_value(m.kind).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
             say!(
-                "  {:>4} {:>14.4}  {:<11} {:>8.3} {:>8.3} {:>8.3}",
+                "  {:>4} {:>14}  {:<11} {:>8.3} {:>8.3} {:>8.3}",
                 k + 1,
-                m.frequency_hz,
+                super::table_number(m.frequency_hz, 4),
                 kind,
                 m.lateral_share,
                 m.axial_share,
