@@ -361,7 +361,7 @@ impl Gearbox {
             Some(h) => {
                 let count = options.housing_modes.or(model.housing.as_ref().map(|h| h.modes)).unwrap_or(100);
                 let modes = h.reduce(count, options.cache.as_ref())?;
-                Some(builder.add_sparse(&h.name, &modes.modes, h.damping.as_ref()))
+                Some(builder.add_sparse(&h.name, &modes.modes, h.damping.as_ref(), &h.structural_damping))
             }
             None => None,
         };

@@ -17,7 +17,7 @@ pub mod gearbox;
 use crate::housing::seat::SeatLink;
 use crate::modal::sparse::SparseModes;
 use crate::modal::ModalBasis;
-use crate::subsystem::Subsystem;
+use crate::subsystem::{StructuralDamping, Subsystem};
 use faer::sparse::SparseColMat;
 use faer::Mat;
 
@@ -252,17 +252,40 @@ impl CondensedBuilder {
         self.blocks.len() - 1
     }
 
-    /// A sparse subsystem (housing) with its lowest modes; `damping` is its FE damping matrix,
-    /// if any. A stator has no gyroscopic term (ω = 0).
-    pub fn add_sparse(&mut self, name: &str, modes: &SparseModes, damping: Option<&SparseColMat<usize, f64>>) -> usize {
+    /// A sparse subsystem (housing) with its lowest modes: `VᵀBV` of its damping matrix, if
+    /// any (an imported one and the supports' dampers), plus its structural damping in the
+    /// retained modes — `2ζ_kω_k` for modal ratios, `α + βω_k²` for Rayleigh damping, which is
+    /// `Vᵀ(αM + βK)V` exactly because the modes are mass-normalised (`VᵀMV = I`, `VᵀKV = Λ`)
+    /// and so needs neither a matrix product nor the matrices. A stator has no gyroscopic term
+    /// (ω = 0).
+    pub fn add_sparse(
+        &mut self,
+        name: &str,
+        modes: &SparseModes,
+        damping: Option<&SparseColMat<usize, f64>>,
+        structural: &StructuralDamping,
+    ) -> usize {
         let m = modes.eigenvalues.len();
-        let damping = match damping {
+        let mut damping = match damping {
             Some(b) => {
                 let bv = b.as_ref() * modes.vectors.as_ref();
                 modes.vectors.transpose() * bv
             }
             None => Mat::zeros(m, m),
         };
+        for (k, &lambda) in modes.eigenvalues.iter().enumerate() {
+            // λ of a rigid-body mode (a housing without supports) is round-off around 0: no
+            // stiffness-proportional or modal damping (αM still damps its absolute velocity).
+            let lambda = lambda.max(0.0);
+            damping[(k, k)] += match structural {
+                StructuralDamping::None => 0.0,
+                StructuralDamping::Proportional { alpha, beta } => alpha + beta * lambda,
+                StructuralDamping::Modal { ratios } if !ratios.is_empty() => {
+                    2.0 * ratios[k.min(ratios.len() - 1)] * lambda.sqrt()
+                }
+                StructuralDamping::Modal { .. } => 0.0,
+            };
+        }
         self.blocks.push(ModalBlock {
             name: name.into(),
             offset: self.next_offset(),

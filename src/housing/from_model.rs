@@ -8,6 +8,7 @@
 
 use super::{HousingError, HousingSubsystem};
 use crate::model::{HousingSource, Model, SeatLocation, SupportLocation};
+use crate::subsystem::StructuralDamping;
 use gearvib_solid::{BoreSpec, HousingParams, Material, ZWall};
 
 /// The housing of `model`, if it has one.
@@ -97,7 +98,8 @@ pub fn build_housing(model: &Model) -> Result<Option<HousingSubsystem>, HousingE
                 .map(|n| n.id)
                 .ok_or(HousingError::NodesRequired("a support by position".into()))?,
         };
-        housing.add_support(id, support.stiffness)?;
+        housing.add_support(id, support.stiffness, support.damping)?;
     }
+    housing.structural_damping = StructuralDamping::from(&h.damping);
     Ok(Some(housing))
 }

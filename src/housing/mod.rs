@@ -15,6 +15,7 @@ pub mod seat;
 
 use crate::modal::cache::{CacheOutcome, ModeCache};
 use crate::modal::sparse::{SparseEigenError, SparseEigenOptions, SparseModes};
+use crate::subsystem::StructuralDamping;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::Side;
 use gearvib_mtx::{MtxError, NodeTable, ReadOptions, SparseMatrix, Symmetry};
@@ -67,7 +68,13 @@ pub struct HousingSubsystem {
     pub mass: SparseColMat<usize, f64>,
     /// Stiffness including the supports to the frame.
     pub stiffness: SparseColMat<usize, f64>,
+    /// Damping matrix: the imported one, plus the supports' dampers (added like their
+    /// stiffness to K); `None` when neither exists.
     pub damping: Option<SparseColMat<usize, f64>>,
+    /// Structural damping applied in the retained modes (modal ratios, or Rayleigh α + βω_k²),
+    /// on top of the projection of [`HousingSubsystem::damping`]. Not part of the matrices,
+    /// so it does not enter the reduced-basis cache key: changing it reuses the cached modes.
+    pub structural_damping: StructuralDamping,
     pub nodes: Vec<HousingNode>,
     pub seats: Vec<NamedSeat>,
 }
@@ -94,6 +101,19 @@ pub fn read_matrix(path: &Path) -> Result<SparseMatrix, MtxError> {
 fn faer_from_triplets(n: usize, t: &[(usize, usize, f64)]) -> SparseColMat<usize, f64> {
     let triplets: Vec<Triplet<usize, usize, f64>> = t.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
     SparseColMat::try_new_from_triplets(n, n, &triplets).expect("indices checked by the reader")
+}
+
+/// `a` with `values` added on its diagonal at the given indices (a new matrix: faer's sparse
+/// matrices have a fixed structure).
+fn add_diagonal(a: &SparseColMat<usize, f64>, values: &[(usize, f64)]) -> SparseColMat<usize, f64> {
+    let (cp, ri, v) = (a.symbolic().col_ptr(), a.symbolic().row_idx(), a.val());
+    let mut t: Vec<Triplet<usize, usize, f64>> = values.iter().map(|&(d, x)| Triplet::new(d, d, x)).collect();
+    for j in 0..a.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            t.push(Triplet::new(ri[p], j, v[p]));
+        }
+    }
+    SparseColMat::try_new_from_triplets(a.nrows(), a.ncols(), &t).expect("indices in range")
 }
 
 /// Lower triangle of a full symmetric faer matrix as a Matrix Market matrix.
@@ -158,6 +178,7 @@ impl HousingSubsystem {
             mass: g.mass.to_faer_full(),
             stiffness: g.stiffness_with_supports().to_faer_full(),
             damping: None,
+            structural_damping: StructuralDamping::None,
             nodes,
             seats,
         })
@@ -194,6 +215,7 @@ impl HousingSubsystem {
             mass: mass_matrix,
             stiffness: faer_from_triplets(n, &k.to_full_triplets()),
             damping: b.map(|b| faer_from_triplets(n, &b.to_full_triplets())),
+            structural_damping: StructuralDamping::None,
             nodes: table
                 .map(|t| {
                     t.nodes().iter().map(|n| HousingNode { id: n.id, position: n.position, dofs: n.dofs }).collect()
@@ -246,24 +268,25 @@ impl HousingSubsystem {
         Ok(())
     }
 
-    /// Adds a spring to the frame (translational and, where the node has them, rotational DOF).
-    pub fn add_support(&mut self, id: u64, stiffness: [f64; 6]) -> Result<(), HousingError> {
+    /// Adds a spring and damper to the frame (translational and, where the node has them,
+    /// rotational DOF): the stiffness goes into K, the damping into the damping matrix (created
+    /// when the housing has none), each on the diagonal of the node's DOF.
+    pub fn add_support(&mut self, id: u64, stiffness: [f64; 6], damping: [f64; 6]) -> Result<(), HousingError> {
         let node = self.node(id, "housing support")?.clone();
-        let mut t = Vec::new();
-        for (c, k) in stiffness.iter().enumerate() {
-            if let (Some(d), true) = (node.dofs[c], *k != 0.0) {
-                t.push(Triplet::new(d, d, *k));
-            }
-        }
-        let (cp, ri, v) =
-            (self.stiffness.symbolic().col_ptr(), self.stiffness.symbolic().row_idx(), self.stiffness.val());
-        for j in 0..self.stiffness.ncols() {
-            for p in cp[j]..cp[j + 1] {
-                t.push(Triplet::new(ri[p], j, v[p]));
-            }
-        }
         let n = self.dof_count();
-        self.stiffness = SparseColMat::try_new_from_triplets(n, n, &t).expect("indices in range");
+        let diagonal = |values: &[f64; 6]| -> Vec<(usize, f64)> {
+            values.iter().enumerate().filter_map(|(c, &v)| node.dofs[c].filter(|_| v != 0.0).map(|d| (d, v))).collect()
+        };
+        let (k, c) = (diagonal(&stiffness), diagonal(&damping));
+        if !k.is_empty() {
+            self.stiffness = add_diagonal(&self.stiffness, &k);
+        }
+        if !c.is_empty() {
+            self.damping = Some(match &self.damping {
+                Some(b) => add_diagonal(b, &c),
+                None => add_diagonal(&SparseColMat::try_new_from_triplets(n, n, &[]).expect("empty"), &c),
+            });
+        }
         Ok(())
     }
 

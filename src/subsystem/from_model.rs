@@ -9,7 +9,7 @@
 use super::builder::LinearSupport;
 use super::disc::DiscInertia;
 use super::{Material, Section, StructuralDamping, Subsystem, SubsystemBuilder, SubsystemKind};
-use crate::model::{BearingModel, Damping, Endpoint, Model, NodeId, NodeRef};
+use crate::model::{BearingModel, Endpoint, Model, NodeId, NodeRef};
 
 /// The rotating and lumped subsystems of the model, shafts first, then bodies (the order of
 /// [`NodeRef::subsystem`]). The housing, a stator from FE matrices, is built separately.
@@ -43,12 +43,7 @@ pub fn build_subsystems(model: &Model) -> Vec<Subsystem> {
                 b.add_disc(g.node, &inertia);
             }
         }
-        b.set_structural_damping(match &shaft.damping {
-            Damping::None => StructuralDamping::None,
-            Damping::Rayleigh { alpha, beta } => StructuralDamping::Proportional { alpha: *alpha, beta: *beta },
-            Damping::ModalRatio(z) => StructuralDamping::Modal { ratios: vec![*z] },
-            Damping::ModalRatios(z) => StructuralDamping::Modal { ratios: z.clone() },
-        });
+        b.set_structural_damping(StructuralDamping::from(&shaft.damping));
         add_attachments(model, si, &mut b);
         out.push(b.build());
     }

@@ -69,6 +69,19 @@ pub enum StructuralDamping {
     Modal { ratios: Vec<f64> },
 }
 
+impl From<&crate::model::Damping> for StructuralDamping {
+    /// The model's `damping = { ... }` (of a shaft or the housing).
+    fn from(d: &crate::model::Damping) -> Self {
+        use crate::model::Damping;
+        match d {
+            Damping::None => StructuralDamping::None,
+            Damping::Rayleigh { alpha, beta } => StructuralDamping::Proportional { alpha: *alpha, beta: *beta },
+            Damping::ModalRatio(z) => StructuralDamping::Modal { ratios: vec![*z] },
+            Damping::ModalRatios(z) => StructuralDamping::Modal { ratios: z.clone() },
+        }
+    }
+}
+
 /// A linear subsystem of eq. (1) in its own coordinates.
 #[derive(Debug, Clone)]
 pub struct Subsystem {

@@ -180,7 +180,7 @@ pub struct ShaftDef {
     pub gear: Vec<GearDef>,
 }
 
-/// `damping = { ... }` of a shaft: Rayleigh (`alpha`, `beta`) or modal (`modal_ratio` or
+/// `damping = { ... }` of a shaft or the housing: Rayleigh (`alpha`, `beta`) or modal (`modal_ratio` or
 /// `modal_ratios`). All keys are optional here; validation enforces exactly one family, which
 /// gives a far clearer message than an untagged serde enum ("data did not match any variant").
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq, Default)]
@@ -669,6 +669,10 @@ pub struct HousingDef {
     /// Number of retained modes, >= 1, default 100.
     #[serde(default, deserialize_with = "de_opt_int", skip_serializing_if = "Option::is_none")]
     pub modes: Option<Int>,
+    /// Structural damping of the housing in its retained modes (the shafts' forms: modal
+    /// ratios or Rayleigh); default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<Spanned<DampingDef>>,
     /// `[[housing.seat]]`
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub seat: Vec<SeatDef>,

@@ -477,6 +477,7 @@ static HOUSING: Schema = Schema {
         ("generated", Sub(&GENERATED)),
         ("imported", Sub(&IMPORTED)),
         ("modes", Count),
+        ("damping", Sub(&DAMPING)),
         ("seat", Tables(&SEAT, Select::Name)),
         ("support", Tables(&SUPPORT, Select::Index)),
     ],

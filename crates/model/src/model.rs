@@ -81,7 +81,7 @@ pub struct Material {
     pub poisson_ratio: f64,
 }
 
-/// Damping of a shaft subsystem (SPEC §2: proportional or modal).
+/// Structural damping of a shaft or the housing (SPEC §2: proportional or modal).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum Damping {
     /// No structural damping.
@@ -568,6 +568,11 @@ pub struct Housing {
     pub source: HousingSource,
     /// Number of retained modes m_s.
     pub modes: usize,
+    /// Structural damping in the retained modes: modal ratios ζ_k (2ζ_kω_k on the diagonal of
+    /// the modal damping) or Rayleigh α + βω_k² (the modes are mass-normalised, so αM + βK is
+    /// diagonal in them), added to the projection of an imported damping matrix and of the
+    /// supports' dampers.
+    pub damping: Damping,
     /// Bearing seats (referenced as `"<housing>:<seat>"`; [`NodeId::Seat`] indexes this).
     pub seats: Vec<Seat>,
     /// Supports to the fixed frame.

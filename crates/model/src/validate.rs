@@ -1131,6 +1131,10 @@ impl Ctx<'_> {
             Some(m) => self.int_min("housing.modes", m, 1, "number of modes"),
             None => 100,
         };
+        let damping = match &d.damping {
+            Some(dd) => self.damping("housing.damping", dd),
+            None => Damping::None,
+        };
         let mut seat_names = NameSet::new("seat");
         let mut seats = Vec::new();
         for (i, s) in d.seat.iter().enumerate() {
@@ -1233,6 +1237,7 @@ impl Ctx<'_> {
                 nodes: PathBuf::new(),
             })),
             modes,
+            damping,
             seats,
             supports,
         }
