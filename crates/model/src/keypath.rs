@@ -1267,18 +1267,25 @@ mod tests {
                 }
             }
         }
-        // Every table of the schema is probed above (none is left out of `pairs`).
-        fn count(schema: &Schema) -> usize {
-            1 + schema
-                .fields
-                .iter()
-                .map(|(_, f)| match f {
-                    Sub(s) | Tables(s, _) => count(s),
-                    _ => 0,
-                })
-                .sum::<usize>()
+        // Every table of the schema is probed above (none is left out of `pairs`). A schema
+        // used at several places (`DAMPING`: shafts and housing) is one table type, counted once.
+        fn collect(schema: &'static Schema, seen: &mut Vec<*const Schema>) {
+            if seen.contains(&(schema as *const Schema)) {
+                return;
+            }
+            seen.push(schema);
+            for (_, f) in schema.fields {
+                if let Sub(s) | Tables(s, _) = f {
+                    collect(s, seen);
+                }
+            }
         }
-        assert_eq!(count(&TOP), pairs.len());
+        let mut seen = Vec::new();
+        collect(&TOP, &mut seen);
+        assert_eq!(seen.len(), pairs.len());
+        for &(name, schema, _) in pairs {
+            assert!(seen.contains(&(schema as *const Schema)), "{name} is not reachable from the top");
+        }
     }
 
     #[test]
