@@ -667,3 +667,108 @@ fn check_lists_the_unbalances_with_their_force() {
     let expected = gearvib::model::short(1e-4 * omega * omega);
     assert!(line.contains("pinion-shaft:1") && line.contains(&expected), "{line} (expected {expected} N)");
 }
+
+/// The 1-based line of the first line of `text` that is exactly `line`.
+fn line_of(text: &str, line: &str) -> usize {
+    text.lines().position(|l| l.trim() == line).unwrap_or_else(|| panic!("no line `{line}`")) + 1
+}
+
+/// `check` refuses a mesh that `simulate` would refuse: with the driven shaft at 159 mm
+/// instead of 150 mm from the driving one, the tip circles of both stages (radii 50 + 108 mm
+/// for G1, 64 + 94 mm for G2: 158 mm each) no longer overlap, so there is no path of contact.
+/// Plausibility refuses that as a contact ratio below 1; with plausibility off that is only
+/// a warning, and `check` still refuses both meshes, each at its `[[mesh]]` table's name,
+/// exactly as `simulate` does.
+#[test]
+fn check_refuses_meshes_without_a_path_of_contact() {
+    let dir = scratch("check-no-mesh");
+    std::fs::create_dir_all(&dir).unwrap();
+    let original = std::fs::read_to_string(example("reference-gearbox.toml")).unwrap();
+    let text = original.replace("axis = [0.15, 0.0]", "axis = [0.159, 0.0]");
+    assert_ne!(text, original, "the driven shaft's axis was moved");
+    let path = dir.join("no-path-of-contact.toml");
+    std::fs::write(&path, &text).unwrap();
+    let p = path.to_str().unwrap();
+    let out = gearvib(&["check", "--no-plausibility", p]);
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(1), "{stdout}\n{stderr}");
+    assert!(!stdout.contains("is valid"), "{stdout}");
+    for (i, mesh) in ["G1", "G2"].iter().enumerate() {
+        let says = format!("mesh `{mesh}`: the gears cannot mesh: the tip circles leave no path of contact");
+        assert!(stderr.contains(&says), "{says}: {stderr}");
+        let at = format!("{p}:{}:8 (mesh[{i}])", line_of(&text, &format!("name = \"{mesh}\"")));
+        assert!(stderr.contains(&at), "{at}: {stderr}");
+    }
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    // `simulate` refuses the model for the same reason (the housing is the reference gearbox's,
+    // from the shared test cache).
+    let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache");
+    let sim = gearvib(&[
+        "simulate",
+        "--no-plausibility",
+        p,
+        "--t-end",
+        "0.001",
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&sim.stderr);
+    assert_eq!(sim.status.code(), Some(1), "{err}");
+    assert!(err.contains("the tip circles leave no path of contact"), "{err}");
+}
+
+/// `check` refuses a generated housing whose bores overlap, which the generator would find
+/// only while meshing: a 40 mm bore 50 mm from B1's 72 mm bore in the same front wall (the
+/// mesh blocks around them, r + max(0.3 r, h/2), need 76 mm) — and it also touches B3's block
+/// at 150 mm (0.0553 + 0.029 > 0.1). The error names the seat's `ring` with its line, and the
+/// seats whose bores it overlaps.
+#[test]
+fn check_refuses_overlapping_bores_of_a_generated_housing() {
+    let dir = scratch("check-bores");
+    std::fs::create_dir_all(&dir).unwrap();
+    let ring = "ring = { center = [0.05, 0.0, 0.01], radius = 0.02 }";
+    let text = std::fs::read_to_string(example("reference-gearbox.toml")).unwrap()
+        + &format!("\n[[housing.seat]]\nname = \"oil-gauge\"\n{ring}\n");
+    let path = dir.join("overlapping-bores.toml");
+    std::fs::write(&path, &text).unwrap();
+    let p = path.to_str().unwrap();
+    let out = gearvib(&["check", p]);
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(1), "{stdout}\n{stderr}");
+    assert!(!stdout.contains("is valid"), "{stdout}");
+    assert!(stderr.contains("seat `oil-gauge`: the generated housing cannot mesh its bore"), "{stderr}");
+    let at = format!("{p}:{}:8 (housing.seat[4].ring)", line_of(&text, ring));
+    assert!(stderr.contains(&at), "{at}: {stderr}");
+    for other in ["B1", "B3"] {
+        assert!(
+            stderr.contains(&format!("a bore farther from the bore of seat `{other}` in the same wall")),
+            "{stderr}"
+        );
+    }
+    assert!(stderr.contains("due to 2 errors"), "{stderr}");
+}
+
+/// `check` lists the housing with its size, retained modes and damping, the shafts' damping,
+/// and every housing support with its stiffness and damping.
+#[test]
+fn check_lists_the_housing_damping_and_supports() {
+    let dir = scratch("check-housing");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(example("reference-gearbox.toml")).unwrap()
+        + "\n[[housing.support]]\nnode = 12\nstiffness = [1e6, 0, 0, 0, 0, 0]\ndamping = [0, 250, 0, 0, 0, 0]\n";
+    let path = dir.join("supported.toml");
+    std::fs::write(&path, &text).unwrap();
+    let out = gearvib(&["check", path.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    let housing = stdout.lines().find(|l| l.trim_start().starts_with("housing ")).unwrap();
+    assert!(housing.contains("generated 0.5 x 0.4 x 0.3 m, walls 0.02 m"), "{housing}");
+    assert!(housing.contains("reduced to 100 modes, damping modal ratio 0.02"), "{housing}");
+    assert!(stdout.contains("driving          damping modal ratio 0.01"), "{stdout}");
+    assert!(
+        stdout.contains("support[0]       node 12: stiffness [1e6, 0, 0, 0, 0, 0], damping [0, 250, 0, 0, 0, 0]"),
+        "{stdout}"
+    );
+}

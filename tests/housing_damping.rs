@@ -204,7 +204,15 @@ fn modes_reports_the_housing_damping_ratio() {
     let text = housing_alone("damping = { modal_ratio = 0.02 }").to_toml_string();
     std::fs::write(&path, text).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_gearvib"))
-        .args(["modes", path.to_str().unwrap(), "--no-cache", "--count", "12", "--out", dir.join("out").to_str().unwrap()])
+        .args([
+            "modes",
+            path.to_str().unwrap(),
+            "--no-cache",
+            "--count",
+            "12",
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -2,7 +2,10 @@
 
 use super::{load_model, CliError};
 use gearvib::model::file::{CouplingSide, RollingElement};
-use gearvib::model::{BearingModel, ExcitationFrequency, MeshStiffness, Model};
+use gearvib::model::{
+    BearingModel, Damping, ExcitationFrequency, HousingSource, MeshStiffness, Model, ModelError, ModelErrors,
+    SupportLocation,
+};
 use gearvib::subsystem::from_model::{build_subsystems, inter_subsystem_couplings};
 use std::path::PathBuf;
 
@@ -22,6 +25,11 @@ pub struct CheckArgs {
 pub fn run(args: &CheckArgs) -> Result<(), CliError> {
     args.memory.apply();
     let model = load_model(&args.model, !args.no_plausibility)?;
+    let src = std::fs::read_to_string(&args.model).ok();
+    let refused = setup_errors(&model, &args.model.display().to_string(), src.as_deref());
+    if !refused.is_empty() {
+        return Err(CliError::Model(ModelErrors(refused)));
+    }
     let subsystems = build_subsystems(&model);
     say!("model `{}` ({}) is valid", model.name, args.model.display());
     if let Some(d) = &model.description {
@@ -42,9 +50,25 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
         total += s.dof_count();
     }
     if let Some(h) = &model.housing {
-        say!("  {:<16} housing (FE matrices: reduced to {} modes)", h.name, h.modes);
+        let source = match &h.source {
+            HousingSource::Generated(g) => format!(
+                "generated {} x {} x {} m, walls {} m, elements {} m",
+                num(g.width),
+                num(g.height),
+                num(g.length),
+                num(g.wall_thickness),
+                num(g.element_size)
+            ),
+            HousingSource::Imported(files) => format!("imported from {}", files.mass.display()),
+        };
+        say!("  {:<16} housing {source}: reduced to {} modes, damping {}", h.name, h.modes, damping_label(&h.damping));
     }
     say!("  total {total} DOF in the rotating and lumped subsystems");
+    for s in &model.shafts {
+        if s.damping != Damping::None {
+            say!("  {:<16} damping {}", s.name, damping_label(&s.damping));
+        }
+    }
     list_inertias(&model);
     list_couplings(&model);
     let couplings = inter_subsystem_couplings(&model);
@@ -255,6 +279,24 @@ fn list_couplings(model: &Model) {
             );
         }
     }
+    if let Some(h) = model.housing.as_ref().filter(|h| !h.supports.is_empty()) {
+        say!("housing supports to the frame ([x, y, z, rx, ry, rz]):");
+        let list = |v: &[f64; 6]| v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ");
+        for (i, sp) in h.supports.iter().enumerate() {
+            let at = match sp.location {
+                SupportLocation::Node(id) => format!("node {id}"),
+                SupportLocation::Position(p) => {
+                    format!("the node nearest to [{}, {}, {}] m", num(p[0]), num(p[1]), num(p[2]))
+                }
+            };
+            say!(
+                "  {:<16} {at}: stiffness [{}], damping [{}]",
+                format!("support[{i}]"),
+                list(&sp.stiffness),
+                list(&sp.damping)
+            );
+        }
+    }
     if !model.meshes.is_empty() {
         say!("meshes (driving -> driven gear):");
         for m in &model.meshes {
@@ -290,4 +332,107 @@ fn list_couplings(model: &Model) {
             num(c.torsional_damping)
         );
     }
+}
+
+/// A shaft's or the housing's structural damping, as written in the model.
+fn damping_label(d: &Damping) -> String {
+    match d {
+        Damping::None => "none".into(),
+        Damping::Rayleigh { alpha, beta } => format!("Rayleigh alpha = {} 1/s, beta = {} s", num(*alpha), num(*beta)),
+        Damping::ModalRatio(z) => format!("modal ratio {}", num(*z)),
+        Damping::ModalRatios(z) => {
+            format!(
+                "modal ratios [{}] (the last for further modes)",
+                z.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+            )
+        }
+    }
+}
+
+/// What `simulate` (and every command that condenses the drive) would refuse in a valid model,
+/// found without building the drive: a `[[mesh]]` whose gears cannot mesh (no path of
+/// contact, tip interference, centre distance not above the base radii: the mesh geometry is
+/// built as `simulate` builds it) and a generated housing that cannot be meshed (bores outside
+/// the walls or overlapping: the generator's parameter check, which runs without meshing).
+/// Each error names the key and, with the source text, its line.
+fn setup_errors(model: &Model, label: &str, src: Option<&str>) -> Vec<ModelError> {
+    let f = &model.source;
+    let mut errors = Vec::new();
+    for (i, m) in model.meshes.iter().enumerate() {
+        if let Err(e) = gearvib::couplings::build_mesh(model, i) {
+            // Validation keeps the meshes in file order; look the table up by name all the same.
+            let j = f.mesh.iter().position(|d| d.name.get_ref() == &m.name).unwrap_or(i);
+            let span = f.mesh.get(j).map(|d| d.name.span());
+            errors.push(ModelError::new(
+                label,
+                format!("mesh[{j}]"),
+                src,
+                span,
+                format!("{e}; `simulate` would refuse it"),
+                Some(
+                    "gears that can mesh: tip circles that overlap between the base circles' tangents (teeth, \
+                     normal_module, addendum_coefficient, profile_shift, and the shafts' axes that set the centre \
+                     distance)"
+                        .into(),
+                ),
+            ));
+        }
+    }
+    let (Some(params), Some(h), Some(hdef)) =
+        (gearvib::housing::from_model::generated_params(model), model.housing.as_ref(), f.housing.as_ref())
+    else {
+        return errors;
+    };
+    // The generator's bores are the ring seats in seat order.
+    let rings: Vec<usize> = h
+        .seats
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| matches!(s.location, gearvib::model::SeatLocation::Ring { .. }))
+        .map(|(k, _)| k)
+        .collect();
+    let seat_of_bore = |text: &str| -> String {
+        let mut text = text.to_string();
+        for (b, &k) in rings.iter().enumerate().rev() {
+            text = text.replace(&format!("bores[{b}]"), &format!("the bore of seat `{}`", h.seats[k].name));
+        }
+        text
+    };
+    for p in params.validate() {
+        let bore = p
+            .name
+            .strip_prefix("bores[")
+            .and_then(|r| r.split_once(']'))
+            .and_then(|(b, rest)| Some((b.parse::<usize>().ok()?, rest.trim_start_matches('.').to_string())));
+        let located = bore.and_then(|(b, field)| {
+            let k = *rings.get(b)?;
+            let ring = hdef.get_ref().seat.get(k)?.ring.as_ref()?;
+            Some((k, field, ring.span()))
+        });
+        let (path, span, message) = match located {
+            Some((k, field, span)) => {
+                let what =
+                    if field.is_empty() { "its bore".to_string() } else { format!("its bore's {field} = {}", p.value) };
+                (
+                    format!("housing.seat[{k}].ring"),
+                    span,
+                    format!(
+                        "seat `{}`: the generated housing cannot mesh {what}; `simulate` would refuse it",
+                        h.seats[k].name
+                    ),
+                )
+            }
+            None => (
+                "housing.generated".to_string(),
+                hdef.get_ref().generated.as_ref().map_or(hdef.span(), |g| g.span()),
+                format!(
+                    "the generated housing cannot be meshed: its `{}` = {}; `simulate` would refuse it",
+                    p.name, p.value
+                ),
+            ),
+        };
+        errors.push(ModelError::new(label, path, src, Some(span), message, Some(seat_of_bore(&p.expected))));
+    }
+    errors.sort_by_key(|e| (e.line.unwrap_or(usize::MAX), e.column.unwrap_or(0)));
+    errors
 }
