@@ -766,7 +766,7 @@ fn check_lists_the_housing_damping_and_supports() {
     let housing = stdout.lines().find(|l| l.trim_start().starts_with("housing ")).unwrap();
     assert!(housing.contains("generated 0.5 x 0.4 x 0.3 m, walls 0.02 m"), "{housing}");
     assert!(housing.contains("reduced to 100 modes, damping modal ratio 0.02"), "{housing}");
-    assert!(stdout.contains("driving          damping modal ratio 0.01"), "{stdout}");
+    assert!(stdout.contains("14 beam elements, damping modal ratio 0.01"), "{stdout}");
     assert!(
         stdout.contains("support[0]       node 12: stiffness [1e6, 0, 0, 0, 0, 0], damping [0, 250, 0, 0, 0, 0]"),
         "{stdout}"

@@ -118,9 +118,12 @@ outer_diameter = 0.02
 fn a_billion_rolling_elements_are_refused_at_validation() {
     let model = edited_example("reference-gearbox.toml", "elements = 20", "elements = 1000000000");
     let e = refused(&["check", &model]);
+    // The line of the edited key in the edited file (the example's line numbers move when it
+    // gains a key above its first bearing).
+    let line = std::fs::read_to_string(&model).unwrap().lines().position(|l| l == "elements = 1000000000").unwrap() + 1;
     assert!(
         e.contains("elements must be at most 10000, found 1000000000")
-            && e.contains(".toml:132:12 (bearing[0].elements)"),
+            && e.contains(&format!(".toml:{line}:12 (bearing[0].elements)")),
         "{e}"
     );
 }

@@ -1,7 +1,8 @@
 //! Long runs (issue "Dynamics", Must show): the reference gearbox at the paper's operating point
-//! (2300 rpm, Δφ = 0.03 rad) runs 10⁴ mesh periods of G1 (11.3 s simulated, ~1.7 M steps and
-//! ~170 000 located switches) and stays bounded — where the paper's own integration went
-//! unstable after 0.076 s. About 90–130 s on 2 cores; sampled once per mesh period.
+//! (2300 rpm, Δφ = 0.03 rad) runs 10⁴ mesh periods of G1 (11.3 s simulated; measured with the
+//! housing damped at ζ = 2 %: 1.10 M steps, 10 mesh and 34 550 bearing switches) and stays
+//! bounded — where the paper's own integration went unstable after 0.076 s. About 90–220 s on
+//! 2 cores; sampled once per mesh period.
 
 mod common;
 

@@ -38,9 +38,11 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
     say!("subsystems:");
     let mut total = 0;
     for s in &subsystems {
-        let elements = model.shafts.iter().find(|sh| sh.name == s.name).map_or(0, |sh| sh.elements.len());
+        let shaft = model.shafts.iter().find(|sh| sh.name == s.name);
+        let elements = shaft.map_or(0, |sh| sh.elements.len());
+        let damping = shaft.map_or(String::new(), |sh| format!(", damping {}", damping_label(&sh.damping)));
         say!(
-            "  {:<16} {:<7} {:>4} nodes {:>5} DOF {:>4} beam elements",
+            "  {:<16} {:<7} {:>4} nodes {:>5} DOF {:>4} beam elements{damping}",
             s.name,
             format!("{:?}", s.kind).to_lowercase(),
             s.node_count(),
@@ -64,11 +66,6 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
         say!("  {:<16} housing {source}: reduced to {} modes, damping {}", h.name, h.modes, damping_label(&h.damping));
     }
     say!("  total {total} DOF in the rotating and lumped subsystems");
-    for s in &model.shafts {
-        if s.damping != Damping::None {
-            say!("  {:<16} damping {}", s.name, damping_label(&s.damping));
-        }
-    }
     list_inertias(&model);
     list_couplings(&model);
     let couplings = inter_subsystem_couplings(&model);
