@@ -83,3 +83,40 @@ fn simulation_adapter_does_not_allocate_while_stepping() {
     assert_eq!(after - before, 0, "the adapter allocated {} times in 1000 steps' calls", after - before);
     assert!(g.iter().all(|v| v.is_finite()));
 }
+
+/// A support dashpot makes the housing's modal damping a dense 100 × 100 block (VᵀCV couples
+/// its modes), which the structured right-hand side applies as a dense block: still no
+/// allocation. The dashpot changes neither K nor M, so the cached reduction is reused.
+#[test]
+fn right_hand_side_with_a_damped_housing_support_does_not_allocate() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
+    use gearvib::model::{Support, SupportLocation};
+    let mut model = common::reference_model();
+    let housing = model.housing.as_mut().unwrap();
+    housing.supports.push(Support {
+        location: SupportLocation::Node(12),
+        stiffness: [0.0; 6],
+        damping: [250.0, 250.0, 250.0, 0.0, 0.0, 0.0],
+    });
+    let cache =
+        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
+    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
+    let (gearbox, state) = Gearbox::from_model(&model, &options).unwrap();
+    let block = gearbox.linear.blocks.iter().find(|b| b.name == "housing").unwrap();
+    let (o, n) = (block.offset, block.count());
+    let coupled = (0..n).any(|i| (0..n).any(|j| i != j && gearbox.linear.damping[(o + i, o + j)] != 0.0));
+    assert!(coupled, "the dashpot couples the housing modes");
+    let m = gearbox.size();
+    let mut y = common::at_rest(&state.x);
+    y[m + o] = 1e-3;
+    let mut dy = vec![0.0; 2 * m];
+    gearbox.rhs(0.0, &y, &mut dy);
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for k in 0..1000 {
+        gearbox.rhs(1e-5 * k as f64, &y, &mut dy);
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(after - before, 0, "the right-hand side allocated {} times in 1000 calls", after - before);
+    assert!(dy.iter().all(|v| v.is_finite()));
+}
