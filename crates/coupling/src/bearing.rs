@@ -1,4 +1,4 @@
-//! Rolling-element bearing coupling (SPEC §6; seed eq. (3), (4)).
+//! Rolling-element bearing coupling (SPEC §6; seed eq. (3), (4), the paper's F^ax).
 //!
 //! N rolling elements sit at `θ_j(t) = θ₀ + 2πj/N + ω_cage t` (angles in the fixed frame), with
 //! the cage speed of rolling without slip on both races,
@@ -20,6 +20,40 @@
 //! inner race along `−w_j`, `w_j = (cos θ_j cos α, sin θ_j cos α, sin α)`, and on the outer race
 //! along `+w_j`. A negative clearance is a preload.
 //!
+//! # Axial load ([`AxialLaw`])
+//!
+//! The law above is [`AxialLaw::OneSided`], the default: with α = 0 it carries no axial force
+//! at all (a floating bearing: an NU cylindrical roller bearing, a ball bearing whose outer ring
+//! slides in its seat), with α > 0 it is one row of angular-contact elements, which carries the
+//! inner race's displacement towards +z only (a single angular-contact ball or tapered roller
+//! bearing; its partner in an O or X arrangement would be a second bearing). Two more laws fix
+//! the shaft axially in both directions:
+//!
+//! * [`AxialLaw::Locating`], for α > 0: every element has a contact line at +α and one at −α,
+//!   `δ⁺_j = (Δx cos θ_j + Δy sin θ_j) cos α + Δz sin α − c_r` along
+//!   `w⁺_j = (cos θ_j cos α, sin θ_j cos α, +sin α)` and `δ⁻_j` with `−Δz sin α` along `w⁻_j`
+//!   (z component −sin α), each a Hertz contact of its own. That is exactly a double-row
+//!   angular-contact bearing or a duplex pair (element j stands for one ball of each row, k_c
+//!   for one ball), and the standard fixed-contact-angle approximation of a deep-groove ball
+//!   bearing at its free contact angle `α₀ = arccos(1 − P_d/(2A))`, `A = (f_i + f_o − 1) D`
+//!   (P_d the diametral clearance, f_i, f_o the groove radii per ball diameter, typically
+//!   0.52–0.53: α₀ ≈ 10–20° for normal clearance). Its limits as a deep-groove model: under a
+//!   purely radial load both lines of an element carry (a real ball touches each race once), so
+//!   the radial stiffness is higher than the groove geometry gives; and the axial play it gives,
+//!   `2 c_r / sin α`, is the groove geometry's `2 A sin α₀` only approximately. With α = 0 the
+//!   lines are radial and carry no axial force at zero axial load (zero axial stiffness there),
+//!   so it is refused.
+//! * [`AxialLaw::Ribs`], for rollers with α = 0 (NJ, NUP, NF): the radial contacts as above plus
+//!   the two ribs as unilateral linear contacts `δ_± = ±Δz − c_a/2` with the axial stiffness
+//!   k_a (N/m, all rollers against one rib together), c_a the **total** axial play (the
+//!   catalogue's axial internal clearance: the inner ring moves c_a/2 either way before it
+//!   touches a rib). Force on the inner race `∓k_a δ_±` along z while δ_± > 0.
+//!
+//! Every contact (element line, rib) has its own deflection as switching function
+//! ([`RollingBearing::deflections`], [`RollingBearing::contact_count`] of them: N, 2N or N + 2),
+//! so event location sees every contact change; the loaded flags of
+//! [`RollingBearing::force_on_branch`] follow the same order.
+//!
 //! # Which force the condensed model uses
 //!
 //! Seed eq. (3) writes the bearing force on the inner race as `−K_B Δ − B_B Δ̇ + f_rem` with
@@ -31,8 +65,8 @@
 //! with the constant K_B (it does not vanish with loss of contact, as in the paper).
 //!
 //! The Hertz force is continuous at every contact switch, and so is its tangent stiffness
-//! (`e k_c δ^{e−1} → 0`); the switching functions δ_j ([`RollingBearing::deflections`]) are for
-//! event location and bookkeeping, not for holding a branch.
+//! (`e k_c δ^{e−1} → 0`); a rib's force is continuous, its stiffness jumps by k_a. The
+//! switching functions are for event location and bookkeeping, not for holding a branch.
 //!
 //! # Which element-passing frequency
 //!
@@ -72,6 +106,24 @@ impl RollingElementKind {
     }
 }
 
+/// How a bearing carries axial load (module docs, "Axial load").
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum AxialLaw {
+    /// One contact line per element at +α: no axial force for α = 0 (floating bearing), one
+    /// angular-contact row carrying the inner race's +z displacement for α > 0.
+    #[default]
+    OneSided,
+    /// Two contact lines per element at ±α (α > 0): axially located in both directions.
+    Locating,
+    /// Radial contacts (α = 0) plus two unilateral linear rib contacts `±Δz − c_a/2`.
+    Ribs {
+        /// k_a of each rib contact, N/m (> 0).
+        stiffness: f64,
+        /// Total axial play c_a, m (≥ 0; c_a/2 on either side).
+        clearance: f64,
+    },
+}
+
 /// Input of [`RollingBearing::new`]: plain numbers, SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RollingBearingData {
@@ -93,6 +145,8 @@ pub struct RollingBearingData {
     pub damping_factor: f64,
     /// Angle θ₀ of element 0 at t = 0, rad.
     pub initial_angle: f64,
+    /// How axial load is carried.
+    pub axial: AxialLaw,
 }
 
 /// Load distribution of a bearing in static equilibrium ([`RollingBearing::static_equilibrium`]).
@@ -100,18 +154,29 @@ pub struct RollingBearingData {
 pub struct BearingEquilibrium {
     /// Relative displacement Δ = u_inner − u_outer, m.
     pub deflection: [f64; 3],
-    /// δ_j of every element (negative = no contact), m.
+    /// The deflection of every contact (negative = no contact), m, in the order of
+    /// [`RollingBearing::deflections`]: the N elements' (+) lines first, then the − lines or the
+    /// two ribs.
     pub element_deflections: Vec<f64>,
-    /// Q_j of every element, N.
+    /// The load of every contact, N, in the same order.
     pub element_loads: Vec<f64>,
-    /// Number of elements with Q_j > 0.
+    /// Number of rolling elements with a loaded contact line (ribs not counted).
     pub loaded_elements: usize,
-    /// max_j Q_j, N.
+    /// max Q over the contacts, N.
     pub max_element_load: f64,
     /// Tangent stiffness at Δ, N/m: K_B of seed eq. (3).
     pub tangent_stiffness: [[f64; 3]; 3],
     /// Newton iterations used.
     pub iterations: usize,
+}
+
+/// The force law of one contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ContactLaw {
+    /// `k_c δ^e`.
+    Hertz,
+    /// `k δ` (a rib).
+    Linear(f64),
 }
 
 /// One rolling-element bearing for one shaft speed.
@@ -148,6 +213,33 @@ impl RollingBearing {
                 value: alpha,
                 expected: "an angle in [0, π/2) rad",
             });
+        }
+        match data.axial {
+            AxialLaw::OneSided => {}
+            AxialLaw::Locating => {
+                if alpha == 0.0 {
+                    return Err(CouplingError::InvalidParameter {
+                        name: "contact_angle",
+                        value: alpha,
+                        expected: "a contact angle > 0 for a locating bearing: with α = 0 the contact lines \
+                                   are radial and carry no axial force at zero axial load (zero axial \
+                                   stiffness); give the free contact angle α₀ = arccos(1 − P_d/(2A)), \
+                                   A = (f_i + f_o − 1) D",
+                    });
+                }
+            }
+            AxialLaw::Ribs { stiffness, clearance } => {
+                positive("axial_stiffness", stiffness)?;
+                non_negative("axial_clearance", clearance)?;
+                if alpha != 0.0 {
+                    return Err(CouplingError::InvalidParameter {
+                        name: "contact_angle",
+                        value: alpha,
+                        expected: "0 for rib contacts (an angular-contact bearing locates by its contact \
+                                   lines: AxialLaw::Locating)",
+                    });
+                }
+            }
         }
         let d_m = positive("pitch_diameter", data.pitch_diameter)?;
         let d = positive("element_diameter", data.element_diameter)?;
@@ -197,6 +289,46 @@ impl RollingBearing {
     /// Number of rolling elements N.
     pub fn element_count(&self) -> usize {
         self.pattern.len()
+    }
+
+    /// Number of contacts, each with its own switching function: N (one line per element), 2N
+    /// (locating: a + and a − line per element) or N + 2 (the radial lines and two ribs).
+    pub fn contact_count(&self) -> usize {
+        let n = self.pattern.len();
+        match self.data.axial {
+            AxialLaw::OneSided => n,
+            AxialLaw::Locating => 2 * n,
+            AxialLaw::Ribs { .. } => n + 2,
+        }
+    }
+
+    /// Whether the bearing can carry an axial force at all (some contact has a z component).
+    pub fn carries_axial_load(&self) -> bool {
+        self.sin_alpha > 0.0 || matches!(self.data.axial, AxialLaw::Ribs { .. })
+    }
+
+    /// What contact `index` (in the order of [`Self::deflections`]) is, for messages.
+    pub fn contact_name(&self, index: usize) -> String {
+        let n = self.pattern.len();
+        match (self.data.axial, index) {
+            (_, j) if j < n && matches!(self.data.axial, AxialLaw::Locating) => format!("element {j} + line"),
+            (_, j) if j < n => format!("element {j}"),
+            (AxialLaw::Locating, j) if j < 2 * n => format!("element {} − line", j - n),
+            (AxialLaw::Ribs { .. }, j) if j == n => "+z rib".to_string(),
+            (AxialLaw::Ribs { .. }, j) if j == n + 1 => "−z rib".to_string(),
+            (_, j) => format!("contact {j}"),
+        }
+    }
+
+    /// Rolling elements with a contact line in contact, from the contacts' deflections (as
+    /// [`Self::deflections`] writes them): an element counts once whichever of its lines
+    /// carries; ribs are not elements.
+    pub fn loaded_elements(&self, deflections: &[f64]) -> usize {
+        let n = self.pattern.len();
+        match self.data.axial {
+            AxialLaw::Locating => (0..n).filter(|&j| deflections[j] > 0.0 || deflections[n + j] > 0.0).count(),
+            _ => deflections[..n].iter().filter(|&&d| d > 0.0).count(),
+        }
     }
 
     /// Hertz exponent e.
@@ -256,6 +388,41 @@ impl RollingBearing {
         [cos_theta * self.cos_alpha, sin_theta * self.cos_alpha, self.sin_alpha]
     }
 
+    /// Calls `visit(index, w, δ, law)` for every contact at t and Δ, in the order of
+    /// [`Self::deflections`] (δ = w·Δ − clearance; the force on the inner race is `−Q(δ) w`).
+    /// The + lines' δ is computed exactly as the one-sided law always was, so the default law's
+    /// results do not change by a bit.
+    #[inline(always)]
+    fn for_each_contact(&self, t: f64, delta: &[f64; 3], mut visit: impl FnMut(usize, &[f64; 3], f64, ContactLaw)) {
+        let cage = self.cage(t);
+        let c = self.data.clearance;
+        let n = self.pattern.len();
+        let locating = matches!(self.data.axial, AxialLaw::Locating);
+        for (j, &e) in self.pattern.iter().enumerate() {
+            let w = self.direction(cage, e);
+            let radial = w[0] * delta[0] + w[1] * delta[1];
+            visit(j, &w, radial + w[2] * delta[2] - c, ContactLaw::Hertz);
+            if locating {
+                let w_minus = [w[0], w[1], -w[2]];
+                visit(n + j, &w_minus, radial - w[2] * delta[2] - c, ContactLaw::Hertz);
+            }
+        }
+        if let AxialLaw::Ribs { stiffness, clearance } = self.data.axial {
+            let half = 0.5 * clearance;
+            visit(n, &[0.0, 0.0, 1.0], delta[2] - half, ContactLaw::Linear(stiffness));
+            visit(n + 1, &[0.0, 0.0, -1.0], -delta[2] - half, ContactLaw::Linear(stiffness));
+        }
+    }
+
+    /// `(Q(δ), dQ/dδ)` of a contact for δ > 0.
+    #[inline(always)]
+    fn contact_load(&self, law: ContactLaw, delta: f64) -> (f64, f64) {
+        match law {
+            ContactLaw::Hertz => self.hertz(delta),
+            ContactLaw::Linear(k) => (k * delta, k),
+        }
+    }
+
     /// `(k_c δ^e, e k_c δ^{e−1})` for δ > 0: sqrt for balls instead of `powf`.
     #[inline]
     fn hertz(&self, delta: f64) -> (f64, f64) {
@@ -274,73 +441,65 @@ impl RollingBearing {
         }
     }
 
-    /// Writes δ_j(t, Δ) of every element into `out` (length N): the switching functions of
-    /// the bearing (contact is lost where δ_j changes sign from + to −).
+    /// Writes the deflection of every contact at (t, Δ) into `out` (length
+    /// [`Self::contact_count`]): the switching functions of the bearing (contact is lost where
+    /// one changes sign from + to −). Order: the elements' (+) lines δ_j, then for a locating
+    /// bearing the − lines δ⁻_j, for rib contacts the +z and the −z rib.
     ///
     /// # Panics
-    /// If `out.len()` is not the number of elements (a programming error of the caller).
+    /// If `out.len()` is not the number of contacts (a programming error of the caller).
     pub fn deflections(&self, t: f64, delta: &[f64; 3], out: &mut [f64]) {
-        assert_eq!(out.len(), self.pattern.len(), "one switching function per rolling element");
-        let cage = self.cage(t);
-        for (o, &e) in out.iter_mut().zip(&self.pattern) {
-            let w = self.direction(cage, e);
-            *o = w[0] * delta[0] + w[1] * delta[1] + w[2] * delta[2] - self.data.clearance;
-        }
+        assert_eq!(out.len(), self.contact_count(), "one switching function per contact");
+        self.for_each_contact(t, delta, |i, _, d, _| out[i] = d);
     }
 
-    /// Elastic force of the elements on the inner race, `−Σ_j Q_j w_j`, N (the outer race gets
-    /// the opposite).
+    /// Elastic force of the contacts on the inner race, `−Σ Q w`, N (the outer race gets the
+    /// opposite).
     #[inline]
     pub fn force(&self, t: f64, delta: &[f64; 3]) -> [f64; 3] {
-        let cage = self.cage(t);
         let mut f = [0.0; 3];
-        for &e in &self.pattern {
-            let w = self.direction(cage, e);
-            let d = w[0] * delta[0] + w[1] * delta[1] + w[2] * delta[2] - self.data.clearance;
+        self.for_each_contact(t, delta, |_, w, d, law| {
             if d > 0.0 {
-                let (q, _) = self.hertz(d);
+                let (q, _) = self.contact_load(law, d);
                 for k in 0..3 {
                     f[k] -= q * w[k];
                 }
             }
-        }
+        });
         f
     }
 
-    /// [`Self::force`] with each element held on a branch of its law, as the integrator needs
-    /// between located contact switches: element j (in the order of [`Self::deflections`])
-    /// acts if `loaded[j]`, whatever the sign of its deflection, with the odd extension
-    /// `Q = k_c sign(δ)|δ|^e` of the Hertz law (C¹ through δ = 0); an unloaded element carries
-    /// nothing even where δ > 0. Away from the switches this is [`Self::force`]; inside a trial
-    /// step that crosses a switch it keeps the law smooth, so the step is rejected for its
-    /// accuracy and not for the kink (the crossing is located and the step cut there).
+    /// [`Self::force`] with each contact held on a branch of its law, as the integrator needs
+    /// between located contact switches: contact i (in the order of [`Self::deflections`])
+    /// acts if `loaded[i]`, whatever the sign of its deflection, with the odd extension
+    /// `Q = k_c sign(δ)|δ|^e` of the Hertz law (C¹ through δ = 0; a rib's linear law extends
+    /// itself); an unloaded contact carries nothing even where δ > 0. Away from the switches
+    /// this is [`Self::force`]; inside a trial step that crosses a switch it keeps the law
+    /// smooth, so the step is rejected for its accuracy and not for the kink (the crossing is
+    /// located and the step cut there).
     #[inline]
     pub fn force_on_branch(&self, t: f64, delta: &[f64; 3], loaded: &[bool]) -> [f64; 3] {
-        let cage = self.cage(t);
         let mut f = [0.0; 3];
-        for (&e, _) in self.pattern.iter().zip(loaded).filter(|(_, &on)| on) {
-            let w = self.direction(cage, e);
-            let d = w[0] * delta[0] + w[1] * delta[1] + w[2] * delta[2] - self.data.clearance;
-            let q = if d >= 0.0 { self.hertz(d).0 } else { -self.hertz(-d).0 };
-            for k in 0..3 {
-                f[k] -= q * w[k];
+        self.for_each_contact(t, delta, |i, w, d, law| {
+            if loaded[i] {
+                let q = if d >= 0.0 { self.contact_load(law, d).0 } else { -self.contact_load(law, -d).0 };
+                for k in 0..3 {
+                    f[k] -= q * w[k];
+                }
             }
-        }
+        });
         f
     }
 
-    /// [`Self::force`] and the tangent stiffness `K = −∂f/∂Δ = Σ_{δ_j>0} e k_c δ_j^{e−1} w_j w_jᵀ`
-    /// (symmetric, positive semi-definite), N/m.
+    /// [`Self::force`] and the tangent stiffness `K = −∂f/∂Δ = Σ_{δ>0} Q'(δ) w wᵀ` (symmetric,
+    /// positive semi-definite), N/m.
     #[inline]
     pub fn force_and_tangent_stiffness(&self, t: f64, delta: &[f64; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
-        let cage = self.cage(t);
         let mut f = [0.0; 3];
         let mut stiffness = [[0.0; 3]; 3];
-        for &e in &self.pattern {
-            let w = self.direction(cage, e);
-            let d = w[0] * delta[0] + w[1] * delta[1] + w[2] * delta[2] - self.data.clearance;
+        self.for_each_contact(t, delta, |_, w, d, law| {
             if d > 0.0 {
-                let (q, kt) = self.hertz(d);
+                let (q, kt) = self.contact_load(law, d);
                 for r in 0..3 {
                     f[r] -= q * w[r];
                     for c in 0..3 {
@@ -348,7 +507,7 @@ impl RollingBearing {
                     }
                 }
             }
-        }
+        });
         (f, stiffness)
     }
 
@@ -381,17 +540,19 @@ impl RollingBearing {
         b
     }
 
-    /// `U(Δ) = Σ k_c ⟨δ_j⟩^{e+1}/(e+1)`, the elastic energy whose gradient is `−F(Δ)`.
+    /// `U(Δ) = Σ ∫₀^⟨δ⟩ Q`: `k_c ⟨δ⟩^{e+1}/(e+1)` per Hertz contact, `k ⟨δ⟩²/2` per rib; the
+    /// elastic energy whose gradient is `−F(Δ)`.
     fn energy(&self, t: f64, delta: &[f64; 3]) -> f64 {
-        let cage = self.cage(t);
         let mut u = 0.0;
-        for &e in &self.pattern {
-            let w = self.direction(cage, e);
-            let d = w[0] * delta[0] + w[1] * delta[1] + w[2] * delta[2] - self.data.clearance;
+        self.for_each_contact(t, delta, |_, _, d, law| {
             if d > 0.0 {
-                u += self.hertz(d).0 * d / (self.exponent + 1.0);
+                let exponent = match law {
+                    ContactLaw::Hertz => self.exponent,
+                    ContactLaw::Linear(_) => 1.0,
+                };
+                u += self.contact_load(law, d).0 * d / (exponent + 1.0);
             }
-        }
+        });
         u
     }
 
@@ -400,11 +561,11 @@ impl RollingBearing {
     /// of time t.
     ///
     /// Newton's method on Δ, globalised as the minimisation of the convex energy
-    /// `U(Δ) − loadᵀΔ` (the Hertz law is the gradient of a convex potential, so the
+    /// `U(Δ) − loadᵀΔ` (every contact law is the gradient of a convex potential, so the
     /// equilibrium is unique where it exists, and a descent step with backtracking always
-    /// makes progress). With α = 0 the axial direction carries nothing: Δz stays 0 and an axial
-    /// load is refused. A load that no set of contacts can carry (e.g. a purely radial load on
-    /// one angular-contact row) fails with [`CouplingError::NoEquilibrium`].
+    /// makes progress). A bearing that carries no axial force (α = 0, one-sided) keeps Δz = 0
+    /// and refuses an axial load. A load that no set of contacts can carry (e.g. a purely
+    /// radial load on one angular-contact row) fails with [`CouplingError::NoEquilibrium`].
     pub fn static_equilibrium(&self, t: f64, load: [f64; 3]) -> Result<BearingEquilibrium, CouplingError> {
         let fail = |reason: &str| CouplingError::NoEquilibrium {
             load_x: load[0],
@@ -415,7 +576,7 @@ impl RollingBearing {
         if load.iter().any(|v| !v.is_finite()) {
             return Err(fail("the load is not finite"));
         }
-        let dims = if self.sin_alpha > 0.0 { 3 } else { 2 };
+        let dims = if self.carries_axial_load() { 3 } else { 2 };
         if dims == 2 && load[2] != 0.0 {
             return Err(fail("an axial load on a bearing with zero contact angle"));
         }
@@ -423,7 +584,10 @@ impl RollingBearing {
         let n = self.pattern.len();
         let k_c = self.data.contact_stiffness;
         let e = self.exponent;
-        let clearance = self.data.clearance;
+        let clearance = match self.data.axial {
+            AxialLaw::Ribs { clearance: axial, .. } => self.data.clearance.max(0.5 * axial),
+            _ => self.data.clearance,
+        };
         let mut delta = [0.0; 3];
         let mut iterations = 0;
         if load_norm > 0.0 || clearance < 0.0 {
@@ -433,15 +597,10 @@ impl RollingBearing {
             let stiffness_scale = e * k_c * deflection_scale.powf(e - 1.0) * n as f64 / 4.0;
             if load_norm > 0.0 {
                 let u = [load[0] / load_norm, load[1] / load_norm, load[2] / load_norm];
-                let cage = self.cage(t);
-                let best = self
-                    .pattern
-                    .iter()
-                    .map(|&el| {
-                        let w = self.direction(cage, el);
-                        w[0] * u[0] + w[1] * u[1] + w[2] * u[2]
-                    })
-                    .fold(f64::NEG_INFINITY, f64::max);
+                let mut best = f64::NEG_INFINITY;
+                self.for_each_contact(t, &[0.0; 3], |_, w, _, _| {
+                    best = best.max(w[0] * u[0] + w[1] * u[1] + w[2] * u[2]);
+                });
                 if best <= 0.0 {
                     return Err(fail("no rolling element can take load in its direction"));
                 }
@@ -505,11 +664,15 @@ impl RollingBearing {
                 return Err(fail("no convergence in 200 Newton iterations"));
             }
         }
-        let mut element_deflections = vec![0.0; n];
+        let mut element_deflections = vec![0.0; self.contact_count()];
         self.deflections(t, &delta, &mut element_deflections);
-        let element_loads: Vec<f64> =
-            element_deflections.iter().map(|&d| if d > 0.0 { self.hertz(d).0 } else { 0.0 }).collect();
-        let loaded_elements = element_loads.iter().filter(|&&q| q > 0.0).count();
+        let mut element_loads = vec![0.0; element_deflections.len()];
+        self.for_each_contact(t, &delta, |i, _, d, law| {
+            if d > 0.0 {
+                element_loads[i] = self.contact_load(law, d).0;
+            }
+        });
+        let loaded_elements = self.loaded_elements(&element_deflections);
         let max_element_load = element_loads.iter().copied().fold(0.0, f64::max);
         Ok(BearingEquilibrium {
             deflection: delta,
@@ -577,6 +740,7 @@ mod tests {
             element_diameter: 0.011,
             damping_factor: 1e-5,
             initial_angle: 0.1,
+            axial: AxialLaw::OneSided,
         }
     }
 
@@ -788,5 +952,171 @@ mod tests {
         assert!(
             RollingBearing::new(&RollingBearingData { element_diameter: 0.08, ..ball(0.0, 0.0) }, 1.0, 0.0).is_err()
         );
+    }
+
+    fn locating_ball(clearance: f64, alpha: f64) -> RollingBearing {
+        RollingBearing::new(&RollingBearingData { axial: AxialLaw::Locating, ..ball(clearance, alpha) }, 100.0, 0.0)
+            .unwrap()
+    }
+
+    fn ribbed_roller(clearance: f64, stiffness: f64, axial_play: f64) -> RollingBearing {
+        let data = RollingBearingData {
+            element_kind: RollingElementKind::Roller,
+            axial: AxialLaw::Ribs { stiffness, clearance: axial_play },
+            ..ball(clearance, 0.0)
+        };
+        RollingBearing::new(&data, 100.0, 0.0).unwrap()
+    }
+
+    /// A pure axial Δz on a locating ball bearing loads the N lines on one side equally, each by
+    /// `δ = Δz sin α − c_r`, the others not at all: `F_z = ∓N k_c (|Δz| sin α − c_r)^{3/2} sin α`
+    /// and no radial force (the N equal loads along w_j cancel radially: Σ cos θ_j = 0).
+    #[test]
+    fn a_locating_ball_bearing_under_pure_axial_displacement_follows_the_closed_form() {
+        let (c_r, alpha) = (2e-6, 0.26);
+        let b = locating_ball(c_r, alpha);
+        assert_eq!(b.contact_count(), 40);
+        assert!(b.carries_axial_load());
+        for dz in [12e-6, -12e-6] {
+            let f = b.force(0.003, &[0.0, 0.0, dz]);
+            let d = dz.abs() * alpha.sin() - c_r;
+            let expected = -dz.signum() * 20.0 * 1.0e10 * d.powf(1.5) * alpha.sin();
+            // 20 terms of ~1e2 N: round-off 1e-14 of the total.
+            assert!((f[2] - expected).abs() <= 1e-12 * expected.abs(), "{dz}: {} vs {expected}", f[2]);
+            assert!(f[0].abs() <= 1e-12 * expected.abs() && f[1].abs() <= 1e-12 * expected.abs());
+            // Exactly the lines on the compressed side touch.
+            let mut defl = [0.0; 40];
+            b.deflections(0.003, &[0.0, 0.0, dz], &mut defl);
+            let (plus, minus) = defl.split_at(20);
+            let (loaded, open) = if dz > 0.0 { (plus, minus) } else { (minus, plus) };
+            assert!(loaded.iter().all(|&x| (x - d).abs() < 1e-18) && open.iter().all(|&x| x < 0.0));
+            assert_eq!(b.loaded_elements(&defl), 20);
+        }
+        // Inside the axial play (|Δz| sin α < c_r) nothing touches.
+        assert_eq!(b.force(0.0, &[0.0, 0.0, 0.9 * c_r / alpha.sin()]), [0.0; 3]);
+    }
+
+    /// Mirror symmetry z → −z of the locating law: F(Δx, Δy, −Δz) = (Fx, Fy, −Fz) at any Δ, and
+    /// so a pure ±Δz gives ∓F_z. The one-sided law has no such symmetry.
+    #[test]
+    fn the_locating_laws_are_symmetric_in_the_axial_direction() {
+        let bearings = [locating_ball(2e-6, 0.3), ribbed_roller(2e-6, 3e8, 4e-6)];
+        for b in &bearings {
+            for delta in [[7e-6, -3e-6, 9e-6], [0.0, 0.0, 15e-6], [-2e-6, 5e-6, 4e-6]] {
+                let f = b.force(0.011, &delta);
+                let g = b.force(0.011, &[delta[0], delta[1], -delta[2]]);
+                let scale = f.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+                // The same terms summed in another order: round-off 1e-15 of the largest.
+                assert!((f[0] - g[0]).abs() <= 1e-13 * scale && (f[1] - g[1]).abs() <= 1e-13 * scale);
+                assert!((f[2] + g[2]).abs() <= 1e-13 * scale, "{f:?} {g:?}");
+            }
+        }
+        let one_sided = RollingBearing::new(&ball(2e-6, 0.3), 100.0, 0.0).unwrap();
+        assert!(one_sided.force(0.0, &[0.0, 0.0, 15e-6])[2] < 0.0);
+        assert_eq!(one_sided.force(0.0, &[0.0, 0.0, -15e-6]), [0.0; 3]);
+    }
+
+    /// The rib contacts: free inside ±c_a/2, then ∓k_a(|Δz| − c_a/2) on the inner race; no
+    /// radial force from a pure axial displacement.
+    #[test]
+    fn rib_contacts_are_two_unilateral_linear_springs() {
+        let (k_a, play) = (3e8, 4e-6);
+        let b = ribbed_roller(5e-6, k_a, play);
+        assert_eq!(b.contact_count(), 22);
+        assert_eq!(b.force(0.0, &[0.0, 0.0, 0.49 * play]), [0.0; 3]);
+        for dz in [7e-6, -7e-6] {
+            let f = b.force(0.0, &[0.0, 0.0, dz]);
+            let expected = -dz.signum() * k_a * (dz.abs() - 0.5 * play);
+            assert!((f[2] - expected).abs() <= 1e-15 * expected.abs() && f[0] == 0.0 && f[1] == 0.0);
+            let k = b.tangent_stiffness(0.0, &[0.0, 0.0, dz]);
+            assert_eq!(k[2][2], k_a);
+        }
+        let mut d = [0.0; 22];
+        b.deflections(0.0, &[0.0, 0.0, 3e-6], &mut d);
+        assert_eq!([d[20], d[21]], [3e-6 - 2e-6, -3e-6 - 2e-6]);
+        assert_eq!(b.loaded_elements(&d), 0, "ribs are not rolling elements");
+        assert_eq!((b.contact_name(20).as_str(), b.contact_name(21).as_str()), ("+z rib", "−z rib"));
+    }
+
+    /// The tangent stiffness of the new laws against central differences of their force, at a
+    /// state with both line families (or a rib) loaded.
+    #[test]
+    fn the_locating_laws_tangent_stiffness_is_the_derivative_of_their_force() {
+        let bearings = [locating_ball(2e-6, 0.3), ribbed_roller(2e-6, 3e8, 4e-6)];
+        for b in &bearings {
+            let (t, delta) = (0.003, [9e-6, -4e-6, 5e-6]);
+            let mut defl = vec![0.0; b.contact_count()];
+            b.deflections(t, &delta, &mut defl);
+            let n = b.element_count();
+            assert!(defl[..n].iter().any(|&d| d > 0.0) && defl[n..].iter().any(|&d| d > 0.0), "both families");
+            let (_, k) = b.force_and_tangent_stiffness(t, &delta);
+            for c in 0..3 {
+                let h = 1e-11;
+                let (mut p, mut m) = (delta, delta);
+                p[c] += h;
+                m[c] -= h;
+                let (fp, fm) = (b.force(t, &p), b.force(t, &m));
+                for r in 0..3 {
+                    let fd = -(fp[r] - fm[r]) / (2.0 * h);
+                    // As in the one-sided test: truncation ≪ 1e-6, rounding ~1e-1 N/m. No
+                    // contact switches within ±h here (every |δ| ≫ 1e-11 m).
+                    assert!((fd - k[r][c]).abs() < 1e-6 * (k[r][r].abs() + 1.0), "{r}{c}: {fd} vs {}", k[r][c]);
+                }
+            }
+            assert!(defl.iter().all(|d| d.abs() > 1e-9));
+            for r in 0..3 {
+                for c in 0..3 {
+                    assert!((k[r][c] - k[c][r]).abs() <= 1e-15 * k[0][0]);
+                }
+            }
+        }
+    }
+
+    /// Action = reaction and energy: the force on the inner race is minus the gradient of the
+    /// elastic energy (so the outer race, which gets −F, sees the reaction), checked by finite
+    /// differences of U; the static equilibrium balances a combined load with the axial part in
+    /// either sense, and the held-branch force is the law on the branch of the deflections.
+    #[test]
+    fn the_locating_laws_derive_from_an_energy_and_carry_axial_load_both_ways() {
+        let bearings = [locating_ball(2e-6, 0.3), ribbed_roller(2e-6, 3e8, 4e-6)];
+        for b in &bearings {
+            let (t, delta) = (0.002, [6e-6, 2e-6, -7e-6]);
+            let f = b.force(t, &delta);
+            for c in 0..3 {
+                let h = 1e-10;
+                let (mut p, mut m) = (delta, delta);
+                p[c] += h;
+                m[c] -= h;
+                let grad = (b.energy(t, &p) - b.energy(t, &m)) / (2.0 * h);
+                // U ~ 1e-2 J: rounding ε·U/h ~ 1e-8 N, truncation h²·|F''| ≪ 1e-6 N.
+                assert!((grad + f[c]).abs() < 1e-6 * (1.0 + f[c].abs()), "{c}: {grad} vs {}", f[c]);
+            }
+            let mut defl = vec![0.0; b.contact_count()];
+            b.deflections(t, &delta, &mut defl);
+            let loaded: Vec<bool> = defl.iter().map(|&d| d > 0.0).collect();
+            assert_eq!(b.force_on_branch(t, &delta, &loaded), f);
+            for axial in [2500.0, -2500.0] {
+                let load = [1800.0, -600.0, axial];
+                let eq = b.static_equilibrium(t, load).unwrap();
+                let f = b.force(t, &eq.deflection);
+                for k in 0..3 {
+                    assert!((f[k] + load[k]).abs() < 1e-9 * 3000.0, "{axial}: {f:?}");
+                }
+                assert!(eq.deflection[2].signum() == axial.signum() && eq.iterations < 60);
+            }
+        }
+    }
+
+    #[test]
+    fn a_locating_ball_bearing_needs_a_contact_angle_and_ribs_need_a_stiffness() {
+        let zero = RollingBearingData { axial: AxialLaw::Locating, ..ball(2e-6, 0.0) };
+        let message = RollingBearing::new(&zero, 1.0, 0.0).unwrap_err().to_string();
+        assert!(message.contains("zero axial stiffness") && message.contains("arccos"), "{message}");
+        for (stiffness, clearance) in [(0.0, 1e-6), (1e8, -1e-6), (f64::NAN, 0.0)] {
+            let data = RollingBearingData { axial: AxialLaw::Ribs { stiffness, clearance }, ..ball(2e-6, 0.0) };
+            assert!(RollingBearing::new(&data, 1.0, 0.0).is_err());
+        }
+        let angular_ribs = RollingBearingData { axial: AxialLaw::Ribs { stiffness: 1e8, clearance: 0.0 }, ..ball(2e-6, 0.2) };
+        assert!(RollingBearing::new(&angular_ribs, 1.0, 0.0).is_err());
     }
 }

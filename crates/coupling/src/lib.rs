@@ -45,7 +45,7 @@ mod error;
 pub mod mesh;
 mod vec3;
 
-pub use bearing::{BearingEquilibrium, RollingBearing, RollingBearingData, RollingElementKind};
+pub use bearing::{AxialLaw, BearingEquilibrium, RollingBearing, RollingBearingData, RollingElementKind};
 pub use error::CouplingError;
 pub use mesh::{
     cai_mean_stiffness, cai_pair_stiffness, cai_single_pair_stiffness, inverse_involute, involute, BacklashLaw,

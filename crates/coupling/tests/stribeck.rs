@@ -11,7 +11,7 @@
 //! clearance). For a finite Z the exact reference is the discrete sum over the elements, which
 //! the tests compute independently (closed form for zero clearance, bisection with clearance).
 
-use gearvib_coupling::{RollingBearing, RollingBearingData, RollingElementKind};
+use gearvib_coupling::{AxialLaw, RollingBearing, RollingBearingData, RollingElementKind};
 use std::f64::consts::PI;
 
 const K_C: f64 = 1.0e10;
@@ -29,6 +29,7 @@ fn bearing(elements: usize, kind: RollingElementKind, clearance: f64) -> Rolling
         damping_factor: 0.0,
         // Element 0 on the load line (the symmetric arrangement of the references).
         initial_angle: 0.0,
+        axial: AxialLaw::OneSided,
     };
     RollingBearing::new(&data, 150.0, 0.0).unwrap()
 }
