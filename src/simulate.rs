@@ -1,7 +1,8 @@
 //! Time integration of the condensed gear drive (SPEC §8): the [`Gearbox`] as a switching
 //! system for `gearvib-ode`'s DOP853 — every mesh's GD = 0 and GD = −c and every rolling
-//! element's δ = 0 are switching functions located by the integrator, Cai's stiffness jumps
-//! are scheduled step boundaries, and within a step each mesh stays on one branch of its law.
+//! bearing contact's δ = 0 (each element line, each rib) are switching functions located by
+//! the integrator, Cai's stiffness jumps are scheduled step boundaries, and within a step each
+//! mesh stays on one branch of its law.
 //!
 //! Architecture invariant: the integrator knows nothing of gears; this module is the adapter.
 
@@ -16,9 +17,9 @@ use gearvib_ode::{
 pub struct GearboxSystem<'a> {
     pub gearbox: &'a Gearbox,
     branch: Vec<(Contact, PairSet)>,
-    /// Per rolling element (bearing after bearing): in contact on the current branch.
+    /// Per rolling-bearing contact (bearing after bearing): in contact on the current branch.
     loaded: Vec<bool>,
-    /// Number of switching functions per bearing (one per rolling element).
+    /// Offset of each bearing's switching functions (one per contact: element lines, ribs).
     bearing_offsets: Vec<usize>,
     /// Located switches per mesh regime entered: [normal, interruption, inverse] per mesh (the
     /// regime at the start is not counted).
@@ -38,13 +39,13 @@ impl<'a> GearboxSystem<'a> {
         let mut at = 2 * gearbox.meshes.len();
         for b in &gearbox.bearings {
             offsets.push(at);
-            at += b.bearing.element_count();
+            at += b.bearing.contact_count();
         }
-        let max_elements = gearbox.bearings.iter().map(|b| b.bearing.element_count()).max().unwrap_or(0);
+        let max_elements = gearbox.bearings.iter().map(|b| b.bearing.contact_count()).max().unwrap_or(0);
         let mut s = Self {
             gearbox,
             branch: vec![(Contact::NONE, PairSet { youngest: 0, count: 0 }); gearbox.meshes.len()],
-            loaded: vec![false; gearbox.bearings.iter().map(|b| b.bearing.element_count()).sum()],
+            loaded: vec![false; gearbox.bearings.iter().map(|b| b.bearing.contact_count()).sum()],
             bearing_offsets: offsets,
             regime_entries: vec![[0; 3]; gearbox.meshes.len()],
             bearing_switches: 0,
@@ -101,8 +102,8 @@ impl GearboxSystem<'_> {
             return format!("mesh {} {what}", self.gearbox.meshes[index / 2].name);
         }
         for (b, &offset) in self.gearbox.bearings.iter().zip(&self.bearing_offsets) {
-            if index >= offset && index < offset + b.bearing.element_count() {
-                return format!("bearing {} element {} contact", b.name, index - offset);
+            if index >= offset && index < offset + b.bearing.contact_count() {
+                return format!("bearing {} {} contact", b.name, b.bearing.contact_name(index - offset));
             }
         }
         format!("switching function {index}")
@@ -119,7 +120,7 @@ impl System for GearboxSystem<'_> {
     }
 
     fn switching_count(&self) -> usize {
-        2 * self.gearbox.meshes.len() + self.gearbox.bearings.iter().map(|b| b.bearing.element_count()).sum::<usize>()
+        2 * self.gearbox.meshes.len() + self.gearbox.bearings.iter().map(|b| b.bearing.contact_count()).sum::<usize>()
     }
 
     fn switching(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
@@ -613,7 +614,7 @@ impl<'a> Recorder<'a> {
         }
         let x = &y[..self.m];
         for (b, count) in self.gearbox.bearings.iter().zip(&mut self.loaded_at_start) {
-            self.deflections.resize(self.deflections.len().max(b.bearing.element_count()), 0.0);
+            self.deflections.resize(self.deflections.len().max(b.bearing.contact_count()), 0.0);
             *count = Some(b.loaded_elements(t, x, &mut self.deflections));
         }
     }

@@ -362,7 +362,7 @@ fn every_right_hand_side_adds_the_excitation_and_the_static_state_ignores_it() {
                 // Every rolling element on the side of contact it is on at y.
                 let mut loaded = Vec::new();
                 for b in &gearbox.bearings {
-                    let mut d = vec![0.0; b.bearing.element_count()];
+                    let mut d = vec![0.0; b.bearing.contact_count()];
                     b.bearing.deflections(t, &b.relative_displacement(&y[..m]), &mut d);
                     loaded.extend(d.iter().map(|&d| d > 0.0));
                 }

@@ -18,12 +18,12 @@ use crate::modal::cache::ModeCache;
 use crate::modal::sparse::SparseEigenError;
 use crate::modal::{modal_analysis, EigenError};
 use crate::model::file::{CouplingSide, RollingElement};
-use crate::model::{BearingModel, Endpoint as ModelEndpoint, Model, NodeId, NodeRef};
+use crate::model::{AxialSupport, BearingModel, Endpoint as ModelEndpoint, Model, NodeId, NodeRef};
 use crate::subsystem::from_model::build_subsystems;
 use crate::subsystem::DofLabel;
 use faer::Mat;
 use gearvib_coupling::mesh::{Contact, Flank, FlankEvaluation, GearMesh, PairSet};
-use gearvib_coupling::{RollingBearing, RollingBearingData, RollingElementKind};
+use gearvib_coupling::{AxialLaw, RollingBearing, RollingBearingData, RollingElementKind};
 
 /// Why the condensed gearbox could not be built or solved.
 #[derive(Debug, thiserror::Error)]
@@ -44,6 +44,164 @@ pub enum GearboxError {
     Speed { from: f64, to: f64 },
     #[error("the static state did not converge: residual {residual:e} N after {iterations} iterations")]
     StaticState { residual: f64, iterations: usize },
+    /// A shaft that nothing holds axially carries an axial load (a helical mesh, an axial
+    /// excitation): its static state would slide it until that load vanished.
+    #[error(
+        "shaft `{shaft}` is axially free, but {load} loads it axially: no bearing or spring holds its \
+         axial position (rolling bearings with axial = \"free\", the default at contact_angle = 0, carry no \
+         axial force), so its static state would slide it until that load vanished; {hint}"
+    )]
+    AxiallyFree {
+        shaft: String,
+        /// What loads it, e.g. "helical mesh `G1`".
+        load: String,
+        /// What to do, naming the shaft's bearings.
+        hint: String,
+    },
+}
+
+/// The hint of [`GearboxError::AxiallyFree`] for shaft `s`: which bearings could locate it.
+fn axial_hint(model: &Model, s: usize) -> String {
+    let on_shaft = |r: &NodeRef| r.subsystem == s;
+    let names: Vec<&str> = model
+        .bearings
+        .iter()
+        .filter(|b| on_shaft(&b.inner) || node_of(&b.outer).is_some_and(on_shaft))
+        .map(|b| b.name.as_str())
+        .collect();
+    let what = "axial = \"locating\" (a ball bearing with its free contact angle as contact_angle, a roller \
+                bearing with axial_stiffness and axial_clearance)";
+    if names.is_empty() {
+        format!("give it a bearing with {what}, or a bearing or spring with axial stiffness")
+    } else {
+        format!("set {what} on one of its bearings ({})", names.join(", "))
+    }
+}
+
+/// Shafts that carry an axial load but that no bearing or spring of the model holds axially,
+/// judged from the model alone (no condensation: what `gearvib check` can afford). A shaft is
+/// loaded axially by a mesh of one of its gears with a helix angle ≠ 0 or by an excitation
+/// along uz on one of its nodes; it is held by a rolling bearing whose `axial` is not "free",
+/// a linear bearing with kzz > 0 or a spring with an axial stiffness > 0 at one of its nodes.
+/// [`Gearbox::from_model`] decides on the condensed operator itself (the same verdict for
+/// every model these rules describe).
+pub fn axially_free_shafts(model: &Model) -> Vec<GearboxError> {
+    let mut found = Vec::new();
+    for (s, shaft) in model.shafts.iter().enumerate() {
+        let on_shaft = |r: &NodeRef| r.subsystem == s;
+        let touches = |a: &NodeRef, b: &ModelEndpoint| on_shaft(a) || node_of(b).is_some_and(on_shaft);
+        let held = model.bearings.iter().any(|b| {
+            touches(&b.inner, &b.outer)
+                && match &b.model {
+                    BearingModel::Linear(l) => l.kzz > 0.0,
+                    BearingModel::Rolling(r) => r.axial != AxialSupport::Free,
+                }
+        }) || model.springs.iter().any(|sp| touches(&sp.node, &sp.to) && sp.stiffness[2] > 0.0);
+        if held {
+            continue;
+        }
+        let mesh = model.meshes.iter().find(|m| {
+            [m.driving, m.driven]
+                .iter()
+                .any(|g| g.shaft == s && model.shafts[g.shaft].gears[g.gear].helix_angle != 0.0)
+        });
+        let load = match mesh {
+            Some(m) => Some(format!("helical mesh `{}`", m.name)),
+            None => model.excitations.iter().enumerate().find(|(_, e)| on_shaft(&e.node) && e.component.index() == 2).map(
+                |(i, e)| format!("excitation `{}`", e.name.clone().unwrap_or_else(|| format!("excitation[{i}]"))),
+            ),
+        };
+        if let Some(load) = load {
+            found.push(GearboxError::AxiallyFree { shaft: shaft.name.clone(), load, hint: axial_hint(model, s) });
+        }
+    }
+    found
+}
+
+/// Refuses a shaft whose rigid axial translation meets no stiffness in the condensed linear
+/// operator while a helical mesh or an excitation loads it along that translation.
+///
+/// For each shaft whose modal basis contains its rigid axial translation t (all uz = 1), the
+/// translation's modal coordinates are `a = Vᵀ M t` (exact then: `V a = t`), and `aᵀ K a` is
+/// the axial stiffness that holds it, N/m. `K` here is the operator without the rolling
+/// bearings and without the meshes' own `k̄ (c·a)²` (a mesh couples two shafts, it does not
+/// hold them); a rolling bearing holds the shaft if its law carries axial load at all. The
+/// shaft is free if the rest is below 1e-9 of the helical mesh's own axial stiffness
+/// `k̄ (c·a)²` (for an excitation alone, of the stiffest retained mode's): a rigid mode's
+/// round-off is ~1e-13 of that, the softest plausible axial restraint (1e3 N/m against a mesh's
+/// 1e7 N/m) 1e-4.
+#[allow(clippy::too_many_arguments)]
+fn check_axial_restraint(
+    model: &Model,
+    subsystems: &[crate::subsystem::Subsystem],
+    bases: &[crate::modal::ModalBasis],
+    offsets: &[usize],
+    stiffness: &Mat<f64>,
+    meshes: &[MeshCoupling],
+    bearings: &[BearingCoupling],
+    excitations: &[HarmonicLoad],
+) -> Result<(), GearboxError> {
+    let m = stiffness.nrows();
+    for (s, shaft) in model.shafts.iter().enumerate() {
+        let (sub, basis, offset) = (&subsystems[s], &bases[s], offsets[s]);
+        let n = sub.dof_count();
+        let axial: Vec<bool> = sub.dofs.iter().map(|d| matches!(d, DofLabel::Node { component: 2, .. })).collect();
+        let mt: Vec<f64> =
+            (0..n).map(|i| (0..n).filter(|&j| axial[j]).map(|j| sub.mass[(i, j)]).sum::<f64>()).collect();
+        let mass: f64 = (0..n).filter(|&i| axial[i]).map(|i| mt[i]).sum();
+        if mass <= 0.0 {
+            continue;
+        }
+        let k = basis.vectors.ncols();
+        let mut a = vec![0.0; m];
+        for j in 0..k {
+            a[offset + j] = (0..n).map(|i| basis.vectors[(i, j)] * mt[i]).sum();
+        }
+        // ‖t − V a‖²_M = tᵀMt − ‖a‖² (V is M-orthonormal): not in the basis means the shaft
+        // itself holds the translation (a spring to the ground inside it).
+        let captured: f64 = a.iter().map(|v| v * v).sum();
+        if captured < (1.0 - 1e-6) * mass {
+            continue;
+        }
+        let a_norm = captured.sqrt();
+        let row_norm = |row: &CouplingRow| {
+            row.pieces.iter().flat_map(|(_, c)| c.iter()).map(|v| v * v).sum::<f64>().sqrt()
+        };
+        let mut load = None;
+        let mut mesh_axial = 0.0;
+        let mut q = 0.0;
+        for i in 0..k {
+            for j in 0..k {
+                q += a[offset + i] * stiffness[(offset + i, offset + j)] * a[offset + j];
+            }
+        }
+        for mc in meshes {
+            let along = mc.row.value(&a);
+            q -= mc.mesh.mean_stiffness() * along * along;
+            if along.abs() > 1e-9 * row_norm(&mc.row) * a_norm {
+                mesh_axial += mc.mesh.mean_stiffness() * along * along;
+                load.get_or_insert_with(|| format!("helical mesh `{}`", mc.name));
+            }
+        }
+        for e in excitations {
+            if e.row.value(&a).abs() > 1e-9 * row_norm(&e.row) * a_norm {
+                load.get_or_insert_with(|| format!("excitation `{}`", e.name));
+            }
+        }
+        let Some(load) = load else { continue };
+        let held_by_bearing = bearings
+            .iter()
+            .any(|b| b.bearing.carries_axial_load() && b.relative_displacement(&a)[2].abs() > 0.5);
+        let k_ref = if mesh_axial > 0.0 {
+            mesh_axial
+        } else {
+            (0..k).map(|i| stiffness[(offset + i, offset + i)]).fold(0.0, f64::max) * captured
+        };
+        if !held_by_bearing && q <= 1e-9 * k_ref {
+            return Err(GearboxError::AxiallyFree { shaft: shaft.name.clone(), load, hint: axial_hint(model, s) });
+        }
+    }
+    Ok(())
 }
 
 /// How many modes to keep and where to cache the housing's.
@@ -177,16 +335,19 @@ impl BearingCoupling {
         [ui[0] - uo[0], ui[1] - uo[1], ui[2] - uo[2]]
     }
 
-    /// Rolling elements in contact (deflection > 0) at displacement x and time t; `scratch`
-    /// holds at least one value per element (no allocation here).
+    /// Rolling elements in contact (a contact line with deflection > 0; ribs not counted) at
+    /// displacement x and time t; `scratch` holds at least one value per contact (no
+    /// allocation here).
     pub fn loaded_elements(&self, t: f64, x: &[f64], scratch: &mut [f64]) -> usize {
-        self.element_deflections(t, x, scratch).iter().filter(|&&d| d > 0.0).count()
+        let deflections = self.element_deflections(t, x, scratch);
+        self.bearing.loaded_elements(deflections)
     }
 
-    /// Every rolling element's deflection (its switching function) at x and t, in the first
-    /// `element_count` values of `scratch`.
+    /// Every contact's deflection (its switching function: one per rolling element, two for a
+    /// locating bearing's ±α lines, plus two for ribs) at x and t, in the first
+    /// `RollingBearing::contact_count` values of `scratch`.
     pub fn element_deflections<'s>(&self, t: f64, x: &[f64], scratch: &'s mut [f64]) -> &'s [f64] {
-        let n = self.bearing.element_count();
+        let n = self.bearing.contact_count();
         self.bearing.deflections(t, &self.relative_displacement(x), &mut scratch[..n]);
         &scratch[..n]
     }
@@ -340,6 +501,15 @@ fn bearing_data(b: &crate::model::RollingBearing) -> RollingBearingData {
         element_diameter: b.element_diameter,
         damping_factor: b.damping_factor,
         initial_angle: b.initial_angle,
+        // "free" (α = 0) and "one-sided" (α > 0) are the one-line law of SPEC §6 as it always
+        // was; "locating" is the ±α lines, or the ribs of a roller bearing with α = 0.
+        axial: match b.axial {
+            AxialSupport::Free | AxialSupport::OneSided => AxialLaw::OneSided,
+            AxialSupport::Locating if b.contact_angle == 0.0 && b.element == RollingElement::Roller => {
+                AxialLaw::Ribs { stiffness: b.axial_stiffness, clearance: b.axial_clearance }
+            }
+            AxialSupport::Locating => AxialLaw::Locating,
+        },
     }
 }
 
@@ -514,6 +684,8 @@ impl Gearbox {
             }
             _ => Vec::new(),
         };
+        let offsets: Vec<usize> = blocks.iter().map(|&b| builder.block_offset(b)).collect();
+        check_axial_restraint(model, &subsystems, &bases, &offsets, &base.stiffness, &meshes, &bearings, &excitations)?;
         let m = base.size();
         let housing_nodes = housing.as_ref().map(|h| h.nodes.clone()).unwrap_or_default();
         let mut gearbox = Gearbox {
@@ -668,8 +840,8 @@ impl Gearbox {
     }
 
     /// [`Gearbox::rhs`] with each mesh held on a fixed branch (flank contact and Cai pair set)
-    /// and each rolling element on its side of contact (`loaded`: one flag per element, the
-    /// bearings' elements one after another), as the integrator requires between located
+    /// and each rolling-bearing contact on its side (`loaded`: one flag per contact, the
+    /// bearings' contacts one after another), as the integrator requires between located
     /// switches (SPEC §8).
     pub fn rhs_on_branch(&self, t: f64, y: &[f64], dy: &mut [f64], branch: &[(Contact, PairSet)], loaded: &[bool]) {
         let (x, v, acc) = self.structured_part(t, y, dy);
@@ -678,7 +850,7 @@ impl Gearbox {
         }
         let mut at = 0;
         for b in &self.bearings {
-            let n = b.bearing.element_count();
+            let n = b.bearing.contact_count();
             b.add_force(b.force_on_branch(t, x, v, &loaded[at..at + n]), acc);
             at += n;
         }

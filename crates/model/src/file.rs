@@ -389,6 +389,20 @@ pub enum BearingKind {
     Rolling,
 }
 
+/// How a rolling bearing carries axial load (docs/model-reference.md, section 7).
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[serde(rename_all = "kebab-case")]
+pub enum AxialSupport {
+    /// No axial force (floating bearing: NU/N cylindrical roller bearing, ball bearing with a
+    /// sliding outer ring); contact_angle must be 0.
+    Free,
+    /// Located in both directions: contact lines at +alpha and -alpha (balls, angular-contact
+    /// pairs, contact_angle > 0) or rib contacts (rollers with contact_angle = 0: NJ, NUP).
+    Locating,
+    /// One angular-contact row (contact_angle > 0): carries the inner race's +z displacement only.
+    OneSided,
+}
+
 /// Rolling element type: fixes the Hertz exponent.
 #[derive(Serialize, Deserialize, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[serde(rename_all = "lowercase")]
@@ -490,6 +504,16 @@ pub struct BearingDef {
     /// Rolling: angle theta_0 of element 0, rad, default 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_angle: Option<Num>,
+    /// Rolling: how axial load is carried; default `"free"` for contact_angle = 0 and
+    /// `"one-sided"` for contact_angle > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial: Option<Spanned<AxialSupport>>,
+    /// Rolling, locating roller bearing (ribs): axial stiffness k_a of one rib contact, N/m, > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_stiffness: Option<Num>,
+    /// Rolling, locating roller bearing (ribs): total axial play c_a, m, >= 0, default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_clearance: Option<Num>,
 }
 
 /// The keys of a linear bearing (besides `name`, `inner`, `outer`, `kind`).
@@ -507,6 +531,9 @@ pub(crate) const ROLLING_BEARING_KEYS: &[&str] = &[
     "element_diameter",
     "damping_factor",
     "initial_angle",
+    "axial",
+    "axial_stiffness",
+    "axial_clearance",
 ];
 
 /// Time dependence of the mesh stiffness (SPEC §5).

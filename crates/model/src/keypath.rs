@@ -417,6 +417,9 @@ static BEARING: Schema = Schema {
         ("element_diameter", Float),
         ("damping_factor", Float),
         ("initial_angle", Float),
+        ("axial", Text("an axial law (\"free\", \"locating\" or \"one-sided\")")),
+        ("axial_stiffness", Float),
+        ("axial_clearance", Float),
     ],
     variants: Some(Variants {
         selector: "kind",

@@ -20,7 +20,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{ModelError, ModelErrors, ModelWarning};
-pub use crate::file::{BearingKind, CouplingSide, DampingMode, Hand, ModelFile, RollingElement, StiffnessModel};
+pub use crate::file::{
+    AxialSupport, BearingKind, CouplingSide, DampingMode, Hand, ModelFile, RollingElement, StiffnessModel,
+};
 pub use crate::plausibility::ValidateOptions;
 
 /// A resolved, validated model (see the module docs for numbering conventions).
@@ -399,6 +401,12 @@ pub struct RollingBearing {
     pub damping_factor: f64,
     /// theta_0, rad.
     pub initial_angle: f64,
+    /// How axial load is carried (resolved: the file's `axial`, or its default from alpha).
+    pub axial: AxialSupport,
+    /// k_a of each rib contact, N/m: > 0 for a locating roller bearing with alpha = 0, else 0.
+    pub axial_stiffness: f64,
+    /// Total axial play c_a of the rib contacts, m (0 unless ribs).
+    pub axial_clearance: f64,
 }
 
 impl RollingBearing {

@@ -1438,7 +1438,7 @@ impl Ctx<'_> {
             ("krx", b.krx.as_ref().map(|v| v.span())),
             ("kry", b.kry.as_ref().map(|v| v.span())),
         ];
-        let rolling: [(&str, Option<Range<usize>>); 10] = [
+        let rolling: [(&str, Option<Range<usize>>); 13] = [
             ("elements", b.elements.as_ref().map(|v| v.span())),
             ("element", b.element.as_ref().map(|v| v.span())),
             ("contact_stiffness", b.contact_stiffness.as_ref().map(|v| v.span())),
@@ -1449,6 +1449,9 @@ impl Ctx<'_> {
             ("element_diameter", b.element_diameter.as_ref().map(|v| v.span())),
             ("damping_factor", b.damping_factor.as_ref().map(|v| v.span())),
             ("initial_angle", b.initial_angle.as_ref().map(|v| v.span())),
+            ("axial", b.axial.as_ref().map(|v| v.span())),
+            ("axial_stiffness", b.axial_stiffness.as_ref().map(|v| v.span())),
+            ("axial_clearance", b.axial_clearance.as_ref().map(|v| v.span())),
         ];
         let (wrong, wrong_kind, right_kind, allowed): (&KeySpans, &str, &str, &[&str]) = match kind {
             BearingKind::Linear => (&rolling, "rolling", "linear", LINEAR_BEARING_KEYS),
@@ -1572,6 +1575,8 @@ impl Ctx<'_> {
         }
         let damping_factor = self.opt(p, "damping_factor", &b.damping_factor, 0.0, Rule::NonNegative, "factor in s");
         let initial_angle = self.opt(p, "initial_angle", &b.initial_angle, 0.0, Rule::Finite, "angle in rad");
+        let element = b.element.as_ref().map(|e| *e.get_ref());
+        let (axial, axial_stiffness, axial_clearance) = self.axial_law(p, b, element, contact_angle);
         if missing {
             return None;
         }
@@ -1585,7 +1590,107 @@ impl Ctx<'_> {
             element_diameter,
             damping_factor,
             initial_angle,
+            axial,
+            axial_stiffness,
+            axial_clearance,
         })
+    }
+
+    /// The rolling bearing's axial law (`axial`, `axial_stiffness`, `axial_clearance`): the
+    /// default keeps what contact_angle always meant (0: axially free, > 0: one angular-contact
+    /// row); a law that cannot carry what it claims is refused with the reason.
+    fn axial_law(
+        &mut self,
+        p: &str,
+        b: &BearingDef,
+        element: Option<RollingElement>,
+        alpha: f64,
+    ) -> (AxialSupport, f64, f64) {
+        let name = b.name.get_ref();
+        let law = match &b.axial {
+            Some(a) => *a.get_ref(),
+            None if alpha > 0.0 => AxialSupport::OneSided,
+            None => AxialSupport::Free,
+        };
+        let ribs = law == AxialSupport::Locating && alpha == 0.0 && element == Some(RollingElement::Roller);
+        if let Some(a) = &b.axial {
+            match law {
+                AxialSupport::Free if alpha > 0.0 => self.at(
+                    &k(p, "axial"),
+                    a,
+                    format!(
+                        "rolling bearing `{name}` has axial = \"free\" but contact_angle = {} rad: an angular-contact \
+                         bearing carries axial load along its contact lines",
+                        crate::error::exact(alpha)
+                    ),
+                    Some("axial = \"one-sided\" or \"locating\", or contact_angle = 0 for a floating bearing".into()),
+                ),
+                AxialSupport::OneSided if alpha == 0.0 => self.at(
+                    &k(p, "axial"),
+                    a,
+                    format!(
+                        "rolling bearing `{name}` has axial = \"one-sided\" but contact_angle = 0: radial contact \
+                         lines carry no axial force"
+                    ),
+                    Some("a contact_angle > 0 (one angular-contact row), or axial = \"locating\"".into()),
+                ),
+                AxialSupport::Locating if alpha == 0.0 && element == Some(RollingElement::Ball) => self.at(
+                    &k(p, "axial"),
+                    a,
+                    format!(
+                        "rolling bearing `{name}` is a locating ball bearing with contact_angle = 0: its contact \
+                         lines are then radial, so it has zero axial stiffness at zero axial load and the shaft's \
+                         axial position is undetermined"
+                    ),
+                    Some(
+                        "the bearing's free contact angle as contact_angle: alpha0 = arccos(1 - P_d/(2A)), \
+                         A = (f_i + f_o - 1) D (P_d the diametral clearance, f_i, f_o the groove radii per ball \
+                         diameter, typically 0.52-0.53; about 0.17-0.35 rad for a deep-groove ball bearing with \
+                         normal clearance)"
+                            .into(),
+                    ),
+                ),
+                AxialSupport::Locating if ribs && b.axial_stiffness.is_none() => self.at(
+                    &k(p, "axial_stiffness"),
+                    a,
+                    format!(
+                        "rolling bearing `{name}` is a locating roller bearing with contact_angle = 0: its ribs \
+                         carry the axial load and need `axial_stiffness`"
+                    ),
+                    Some("`axial_stiffness` in N/m (the ribs' axial contact stiffness, e.g. 1e8-1e9 N/m) and \
+                          optionally `axial_clearance`, the total axial play in m"
+                        .into()),
+                ),
+                _ => {}
+            }
+        }
+        let mut stiffness = 0.0;
+        let mut clearance = 0.0;
+        for (key, value) in [("axial_stiffness", &b.axial_stiffness), ("axial_clearance", &b.axial_clearance)] {
+            let Some(v) = value else { continue };
+            if ribs {
+                if key == "axial_stiffness" {
+                    stiffness = self.num(&k(p, key), v, Rule::Positive, "stiffness in N/m");
+                } else {
+                    clearance = self.num(&k(p, key), v, Rule::NonNegative, "total axial play in m");
+                }
+            } else {
+                self.at(
+                    &k(p, key),
+                    v,
+                    format!(
+                        "`{key}` belongs to the rib contacts of a locating roller bearing with contact_angle = 0, \
+                         which rolling bearing `{name}` is not"
+                    ),
+                    Some(
+                        "no `axial_stiffness`/`axial_clearance` here (an angular-contact bearing carries axial \
+                         load by its contact lines), or axial = \"locating\" on a roller bearing"
+                            .into(),
+                    ),
+                );
+            }
+        }
+        (law, stiffness, clearance)
     }
 
     fn gear_lookup(&mut self, path: &str, v: &Str, shafts: &[Shaft]) -> Option<GearRef> {
