@@ -2,6 +2,7 @@
 
 use super::{load_model, CliError};
 use gearvib::model::file::{CouplingSide, RollingElement};
+use gearvib::condensed::gearbox::axially_free_shafts;
 use gearvib::model::{BearingModel, ExcitationFrequency, MeshStiffness, Model};
 use gearvib::subsystem::from_model::{build_subsystems, inter_subsystem_couplings};
 use std::path::PathBuf;
@@ -22,6 +23,16 @@ pub struct CheckArgs {
 pub fn run(args: &CheckArgs) -> Result<(), CliError> {
     args.memory.apply();
     let model = load_model(&args.model, !args.no_plausibility)?;
+    // A shaft under axial load (helical mesh, axial excitation) that no bearing or spring holds
+    // axially has no static state; `check` judges it from the model (without condensing), as
+    // `Gearbox::from_model` would refuse it.
+    let mut free = axially_free_shafts(&model).into_iter();
+    if let Some(first) = free.next() {
+        for more in free {
+            eprintln!("error: {more}");
+        }
+        return Err(first.into());
+    }
     let subsystems = build_subsystems(&model);
     say!("model `{}` ({}) is valid", model.name, args.model.display());
     if let Some(d) = &model.description {
