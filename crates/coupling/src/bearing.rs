@@ -37,7 +37,7 @@
 //!   for one ball), and the standard fixed-contact-angle approximation of a deep-groove ball
 //!   bearing at its free contact angle `α₀ = arccos(1 − P_d/(2A))`, `A = (f_i + f_o − 1) D`
 //!   (P_d the diametral clearance, f_i, f_o the groove radii per ball diameter, typically
-//!   0.52–0.53: α₀ ≈ 10–20° for normal clearance). Its limits as a deep-groove model: under a
+//!   0.52–0.53: α₀ ≈ 8–12° for normal or C3 clearance). Its limits as a deep-groove model: under a
 //!   purely radial load both lines of an element carry (a real ball touches each race once), so
 //!   the radial stiffness is higher than the groove geometry gives; and the axial play it gives,
 //!   `2 c_r / sin α`, is the groove geometry's `2 A sin α₀` only approximately. With α = 0 the

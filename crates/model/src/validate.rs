@@ -1645,8 +1645,8 @@ impl Ctx<'_> {
                     Some(
                         "the bearing's free contact angle as contact_angle: alpha0 = arccos(1 - P_d/(2A)), \
                          A = (f_i + f_o - 1) D (P_d the diametral clearance, f_i, f_o the groove radii per ball \
-                         diameter, typically 0.52-0.53; about 0.17-0.35 rad for a deep-groove ball bearing with \
-                         normal clearance)"
+                         diameter, typically 0.52-0.53; about 0.15-0.25 rad for a deep-groove ball bearing with \
+                         normal or C3 clearance)"
                             .into(),
                     ),
                 ),

@@ -300,7 +300,8 @@ fn each_error_names_the_path_and_what_would_do() {
             "bearing.B1.kxx",
             "`bearing.B1.kxx`: `kxx` is not a key of a table with kind = \"rolling\"; its numeric keys are \
              `elements`, `contact_stiffness`, `clearance`, `diametral_clearance`, `contact_angle`, \
-             `pitch_diameter`, `element_diameter`, `damping_factor`, `initial_angle`",
+             `pitch_diameter`, `element_diameter`, `damping_factor`, `initial_angle`, `axial_stiffness`, \
+             `axial_clearance`",
         ),
         (
             "mesh.G1 .backlash",
