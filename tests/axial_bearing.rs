@@ -9,55 +9,22 @@
 //! the driven shaft B3 a locating deep-groove ball bearing at its free contact angle 0.2 rad;
 //! B2 and B4 stay floating (axial = "free", the default).
 
+mod common;
+
+use common::{HELICAL_RIB_PLAY as RIB_PLAY, HELICAL_RIB_STIFFNESS as RIB_STIFFNESS};
 use gearvib::condensed::gearbox::{axially_free_shafts, Gearbox, GearboxError, GearboxOptions};
 use gearvib::model::Model;
 use gearvib::simulate::{simulate, SimulationOptions};
 use std::path::Path;
 
 const HELIX: f64 = 0.2617993877991494; // 15°
-const RIB_STIFFNESS: f64 = 5e8;
-const RIB_PLAY: f64 = 20e-6;
 
-/// The reference gearbox's text, housing removed, G1 and G2 helical; `locating` adds the two
-/// locating bearings.
 fn helical_text(locating: bool) -> String {
-    drive_text(locating, HELIX)
+    common::helical_reference_text(locating, HELIX)
 }
 
-/// [`helical_text`] for any helix angle (0: the reference's spur gears, at its 150 mm).
 fn drive_text(locating: bool, helix: f64) -> String {
-    let reference =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap();
-    let start = reference.find("[housing]").unwrap();
-    let end = reference.find("[[bearing]]").unwrap();
-    let mut text = format!("{}{}", &reference[..start], &reference[end..]);
-    for seat in ["B1", "B2", "B3", "B4"] {
-        text = text.replace(&format!("outer = \"housing:{seat}\""), "outer = \"ground\"");
-    }
-    for (gear, hand) in [("G1-pinion", "right"), ("G1-wheel", "left"), ("G2-pinion", "right"), ("G2-idler", "left")] {
-        let name = format!("name = \"{gear}\"\n");
-        text = text.replace(&name, &format!("{name}helix_angle = {helix}\nhand = \"{hand}\"\n"));
-    }
-    // Both stages have 75 teeth in all: the helical centre distance 75 m_n/(2 cos β).
-    let centre = 75.0 * 0.004 / (2.0 * helix.cos());
-    text = text.replace("axis = [0.15, 0.0]", &format!("axis = [{centre}, 0.0]"));
-    if locating {
-        text = text.replace(
-            "name = \"B1\"\n",
-            &format!(
-                "name = \"B1\"\naxial = \"locating\"\naxial_stiffness = {RIB_STIFFNESS}\naxial_clearance = {RIB_PLAY}\n"
-            ),
-        );
-        let b3 = text.find("name = \"B3\"").unwrap();
-        let b3_end = b3 + text[b3..].find("[[bearing]]").unwrap();
-        let block = text[b3..b3_end]
-            .replace("element = \"roller\"", "element = \"ball\"\naxial = \"locating\"\ncontact_angle = 0.2")
-            .replace("elements = 20", "elements = 12")
-            .replace("contact_stiffness = 4.5e9", "contact_stiffness = 1.2e10")
-            .replace("element_diameter = 0.009", "element_diameter = 0.0127");
-        text.replace_range(b3..b3_end, &block);
-    }
-    text
+    common::helical_reference_text(locating, helix)
 }
 
 fn model(locating: bool) -> Model {
@@ -85,7 +52,10 @@ fn locating_bearings_balance_the_helical_mesh_s_axial_force() {
     let model = model(true);
     let (gearbox, state) = Gearbox::from_model(&model, &options()).unwrap_or_else(|e| panic!("{e}"));
     let scale = gearbox.static_load.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
-    eprintln!("static state: residual {:e} N (load scale {scale:e}) after {} iterations", state.residual, state.iterations);
+    eprintln!(
+        "static state: residual {:e} N (load scale {scale:e}) after {} iterations",
+        state.residual, state.iterations
+    );
     let g1 = &gearbox.meshes[0];
     let geometry = g1.mesh.geometry();
     let d = g1.row.value(&state.x);
@@ -178,8 +148,8 @@ fn an_axially_free_helical_drive_is_refused() {
         .collect();
     assert_eq!(found, ["driving", "driven"]);
     // One locating bearing on the driving shaft only: the driven shaft is still free.
-    let text = helical_text(false)
-        .replace("name = \"B1\"\n", "name = \"B1\"\naxial = \"locating\"\naxial_stiffness = 5e8\n");
+    let text =
+        helical_text(false).replace("name = \"B1\"\n", "name = \"B1\"\naxial = \"locating\"\naxial_stiffness = 5e8\n");
     let half = Model::from_toml_str(&text, "half.toml").unwrap();
     match Gearbox::from_model(&half, &options()) {
         Err(GearboxError::AxiallyFree { shaft, .. }) => assert_eq!(shaft, "driven"),
@@ -202,6 +172,9 @@ fn an_axially_free_helical_drive_is_refused() {
     std::fs::write(&file, helical_text(true)).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_gearvib")).arg("check").arg(&file).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("axial locating (ribs: k_a = 5e8 N/m, axial play 2e-5 m)"), "{stdout}");
+    assert!(stdout.contains("axial locating (contact lines at +alpha and -alpha)") && stdout.contains("axial free"));
 }
 
 /// A locating ball bearing at α = 0 is refused at validation with the reason.

@@ -83,3 +83,37 @@ fn simulation_adapter_does_not_allocate_while_stepping() {
     assert_eq!(after - before, 0, "the adapter allocated {} times in 1000 steps' calls", after - before);
     assert!(g.iter().all(|v| v.is_finite()));
 }
+
+/// The locating laws (a ribbed roller bearing, a ball bearing with ±α lines: 2N + N + 2
+/// contacts) on the helical copy of the reference gearbox: the right-hand side, the
+/// branch-held one and the switching functions still allocate nothing.
+#[test]
+fn locating_bearings_do_not_allocate() {
+    let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    use gearvib_ode::System;
+    let text = common::helical_reference_text(true, 0.2617993877991494);
+    let model = gearvib::model::Model::from_toml_str(&text, "helical.toml").unwrap();
+    let options = gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: None };
+    let (gearbox, state) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    let m = gearbox.size();
+    let mut y = common::at_rest(&state.x);
+    y[m + 3] = 1e-3;
+    let mut system = gearvib::simulate::GearboxSystem::new(&gearbox, 0.0, &y);
+    let contacts: usize = gearbox.bearings.iter().map(|b| b.bearing.contact_count()).sum();
+    assert_eq!(contacts, 22 + 20 + 24 + 20);
+    let mut dy = vec![0.0; 2 * m];
+    let mut g = vec![0.0; system.switching_count()];
+    system.rhs(0.0, &y, &mut dy);
+    system.switching(0.0, &y, &mut g);
+    gearbox.rhs(0.0, &y, &mut dy);
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for k in 0..1000 {
+        let t = 1e-5 * k as f64;
+        system.rhs(t, &y, &mut dy);
+        system.switching(t, &y, &mut g);
+        gearbox.rhs(t, &y, &mut dy);
+    }
+    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    assert_eq!(after - before, 0, "allocated {} times in 1000 steps' calls", after - before);
+    assert!(g.iter().all(|v| v.is_finite()) && dy.iter().all(|v| v.is_finite()));
+}

@@ -1,9 +1,9 @@
 //! `gearvib check MODEL`: validate and summarise a model file.
 
 use super::{load_model, CliError};
-use gearvib::model::file::{CouplingSide, RollingElement};
 use gearvib::condensed::gearbox::axially_free_shafts;
-use gearvib::model::{BearingModel, ExcitationFrequency, MeshStiffness, Model};
+use gearvib::model::file::{CouplingSide, RollingElement};
+use gearvib::model::{AxialSupport, BearingModel, ExcitationFrequency, MeshStiffness, Model};
 use gearvib::subsystem::from_model::{build_subsystems, inter_subsystem_couplings};
 use std::path::PathBuf;
 
@@ -230,7 +230,7 @@ fn list_couplings(model: &Model) {
             }
             BearingModel::Rolling(r) => format!(
                 "rolling, {} {}s, k_c = {} N/m^{}, clearance = {} m per element (diametral {} m), \
-                 alpha = {} rad, d_m = {} m, D = {} m, beta_B = {} s",
+                 alpha = {} rad, d_m = {} m, D = {} m, beta_B = {} s, axial {}",
                 r.elements,
                 match r.element {
                     RollingElement::Ball => "ball",
@@ -246,7 +246,17 @@ fn list_couplings(model: &Model) {
                 num(r.contact_angle),
                 num(r.pitch_diameter),
                 num(r.element_diameter),
-                num(r.damping_factor)
+                num(r.damping_factor),
+                match r.axial {
+                    AxialSupport::Free => "free".to_string(),
+                    AxialSupport::OneSided => "one-sided (carries the inner race's +z displacement)".to_string(),
+                    AxialSupport::Locating if r.axial_stiffness > 0.0 => format!(
+                        "locating (ribs: k_a = {} N/m, axial play {} m)",
+                        num(r.axial_stiffness),
+                        num(r.axial_clearance)
+                    ),
+                    AxialSupport::Locating => "locating (contact lines at +alpha and -alpha)".to_string(),
+                }
             ),
         };
         say!("  {:<16} {ends}: {details}", b.name);

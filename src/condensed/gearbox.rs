@@ -101,15 +101,15 @@ pub fn axially_free_shafts(model: &Model) -> Vec<GearboxError> {
             continue;
         }
         let mesh = model.meshes.iter().find(|m| {
-            [m.driving, m.driven]
-                .iter()
-                .any(|g| g.shaft == s && model.shafts[g.shaft].gears[g.gear].helix_angle != 0.0)
+            [m.driving, m.driven].iter().any(|g| g.shaft == s && model.shafts[g.shaft].gears[g.gear].helix_angle != 0.0)
         });
         let load = match mesh {
             Some(m) => Some(format!("helical mesh `{}`", m.name)),
-            None => model.excitations.iter().enumerate().find(|(_, e)| on_shaft(&e.node) && e.component.index() == 2).map(
-                |(i, e)| format!("excitation `{}`", e.name.clone().unwrap_or_else(|| format!("excitation[{i}]"))),
-            ),
+            None => {
+                model.excitations.iter().enumerate().find(|(_, e)| on_shaft(&e.node) && e.component.index() == 2).map(
+                    |(i, e)| format!("excitation `{}`", e.name.clone().unwrap_or_else(|| format!("excitation[{i}]"))),
+                )
+            }
         };
         if let Some(load) = load {
             found.push(GearboxError::AxiallyFree { shaft: shaft.name.clone(), load, hint: axial_hint(model, s) });
@@ -164,9 +164,8 @@ fn check_axial_restraint(
             continue;
         }
         let a_norm = captured.sqrt();
-        let row_norm = |row: &CouplingRow| {
-            row.pieces.iter().flat_map(|(_, c)| c.iter()).map(|v| v * v).sum::<f64>().sqrt()
-        };
+        let row_norm =
+            |row: &CouplingRow| row.pieces.iter().flat_map(|(_, c)| c.iter()).map(|v| v * v).sum::<f64>().sqrt();
         let mut load = None;
         let mut mesh_axial = 0.0;
         let mut q = 0.0;
@@ -189,9 +188,8 @@ fn check_axial_restraint(
             }
         }
         let Some(load) = load else { continue };
-        let held_by_bearing = bearings
-            .iter()
-            .any(|b| b.bearing.carries_axial_load() && b.relative_displacement(&a)[2].abs() > 0.5);
+        let held_by_bearing =
+            bearings.iter().any(|b| b.bearing.carries_axial_load() && b.relative_displacement(&a)[2].abs() > 0.5);
         let k_ref = if mesh_axial > 0.0 {
             mesh_axial
         } else {

@@ -88,3 +88,48 @@ kyy = {bearing}
         half = j / 2.0
     )
 }
+
+/// k_a of the ribbed B1 in [`helical_reference_text`], N/m.
+pub const HELICAL_RIB_STIFFNESS: f64 = 5e8;
+/// Total axial play c_a of the ribbed B1 in [`helical_reference_text`], m.
+pub const HELICAL_RIB_PLAY: f64 = 20e-6;
+
+/// The reference gearbox's text without its housing (bearings to the ground) and with the helix
+/// angle `helix` (rad; 0 gives the spur reference at its 150 mm) on G1 and G2, the driven shaft
+/// at the helical centre distance; `locating` makes B1 a locating NUP roller bearing (ribs,
+/// [`HELICAL_RIB_STIFFNESS`], [`HELICAL_RIB_PLAY`]) and B3 a locating deep-groove ball bearing
+/// at its free contact angle 0.2 rad (tests/axial_bearing.rs).
+pub fn helical_reference_text(locating: bool, helix: f64) -> String {
+    let reference =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml")).unwrap();
+    let start = reference.find("[housing]").unwrap();
+    let end = reference.find("[[bearing]]").unwrap();
+    let mut text = format!("{}{}", &reference[..start], &reference[end..]);
+    for seat in ["B1", "B2", "B3", "B4"] {
+        text = text.replace(&format!("outer = \"housing:{seat}\""), "outer = \"ground\"");
+    }
+    for (gear, hand) in [("G1-pinion", "right"), ("G1-wheel", "left"), ("G2-pinion", "right"), ("G2-idler", "left")] {
+        let name = format!("name = \"{gear}\"\n");
+        text = text.replace(&name, &format!("{name}helix_angle = {helix}\nhand = \"{hand}\"\n"));
+    }
+    // Both stages have 75 teeth in all: the helical centre distance 75 m_n/(2 cos β).
+    let centre = 75.0 * 0.004 / (2.0 * helix.cos());
+    text = text.replace("axis = [0.15, 0.0]", &format!("axis = [{centre}, 0.0]"));
+    if locating {
+        text = text.replace(
+            "name = \"B1\"\n",
+            &format!(
+                "name = \"B1\"\naxial = \"locating\"\naxial_stiffness = {HELICAL_RIB_STIFFNESS}\naxial_clearance = {HELICAL_RIB_PLAY}\n"
+            ),
+        );
+        let b3 = text.find("name = \"B3\"").unwrap();
+        let b3_end = b3 + text[b3..].find("[[bearing]]").unwrap();
+        let block = text[b3..b3_end]
+            .replace("element = \"roller\"", "element = \"ball\"\naxial = \"locating\"\ncontact_angle = 0.2")
+            .replace("elements = 20", "elements = 12")
+            .replace("contact_stiffness = 4.5e9", "contact_stiffness = 1.2e10")
+            .replace("element_diameter = 0.009", "element_diameter = 0.0127");
+        text.replace_range(b3..b3_end, &block);
+    }
+    text
+}

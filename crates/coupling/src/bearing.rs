@@ -310,13 +310,13 @@ impl RollingBearing {
     /// What contact `index` (in the order of [`Self::deflections`]) is, for messages.
     pub fn contact_name(&self, index: usize) -> String {
         let n = self.pattern.len();
-        match (self.data.axial, index) {
-            (_, j) if j < n && matches!(self.data.axial, AxialLaw::Locating) => format!("element {j} + line"),
-            (_, j) if j < n => format!("element {j}"),
-            (AxialLaw::Locating, j) if j < 2 * n => format!("element {} − line", j - n),
-            (AxialLaw::Ribs { .. }, j) if j == n => "+z rib".to_string(),
-            (AxialLaw::Ribs { .. }, j) if j == n + 1 => "−z rib".to_string(),
-            (_, j) => format!("contact {j}"),
+        match self.data.axial {
+            AxialLaw::Locating if index < n => format!("element {index} + line"),
+            AxialLaw::Locating if index < 2 * n => format!("element {} − line", index - n),
+            AxialLaw::Ribs { .. } if index == n => "+z rib".to_string(),
+            AxialLaw::Ribs { .. } if index == n + 1 => "−z rib".to_string(),
+            _ if index < n => format!("element {index}"),
+            _ => format!("contact {index}"),
         }
     }
 
@@ -1036,6 +1036,9 @@ mod tests {
         assert_eq!([d[20], d[21]], [3e-6 - 2e-6, -3e-6 - 2e-6]);
         assert_eq!(b.loaded_elements(&d), 0, "ribs are not rolling elements");
         assert_eq!((b.contact_name(20).as_str(), b.contact_name(21).as_str()), ("+z rib", "−z rib"));
+        assert_eq!(b.contact_name(3), "element 3");
+        let l = locating_ball(2e-6, 0.3);
+        assert_eq!((l.contact_name(3).as_str(), l.contact_name(23).as_str()), ("element 3 + line", "element 3 − line"));
     }
 
     /// The tangent stiffness of the new laws against central differences of their force, at a
@@ -1116,7 +1119,45 @@ mod tests {
             let data = RollingBearingData { axial: AxialLaw::Ribs { stiffness, clearance }, ..ball(2e-6, 0.0) };
             assert!(RollingBearing::new(&data, 1.0, 0.0).is_err());
         }
-        let angular_ribs = RollingBearingData { axial: AxialLaw::Ribs { stiffness: 1e8, clearance: 0.0 }, ..ball(2e-6, 0.2) };
+        let angular_ribs =
+            RollingBearingData { axial: AxialLaw::Ribs { stiffness: 1e8, clearance: 0.0 }, ..ball(2e-6, 0.2) };
         assert!(RollingBearing::new(&angular_ribs, 1.0, 0.0).is_err());
+    }
+
+    /// The default law is SPEC §6's formula evaluated exactly as before the axial laws came:
+    /// δ_j = w_j·Δ − c_r summed left to right, `F = −Σ k_c δ_j^e w_j`, `K = Σ e k_c δ_j^{e−1} w_j w_jᵀ`
+    /// — bit for bit, so every existing model keeps its results.
+    #[test]
+    fn the_default_law_is_the_one_line_formula_bit_for_bit() {
+        for kind in [RollingElementKind::Ball, RollingElementKind::Roller] {
+            for alpha in [0.0, 0.35] {
+                let data = RollingBearingData { element_kind: kind, ..ball(1.5e-6, alpha) };
+                let b = RollingBearing::new(&data, 120.0, 0.0).unwrap();
+                for (t, delta) in [(0.0, [4e-6, -2e-6, 3e-6]), (0.0137, [-7e-6, 1e-6, 8e-6]), (0.5, [1e-5, 1e-5, 0.0])]
+                {
+                    let phi = (data.initial_angle + b.cage_speed() * t).rem_euclid(2.0 * PI);
+                    let (sp, cp) = phi.sin_cos();
+                    let (mut f, mut k) = ([0.0; 3], [[0.0; 3]; 3]);
+                    for j in 0..data.elements {
+                        let (s, c) = (2.0 * PI * j as f64 / data.elements as f64).sin_cos();
+                        let (ct, st) = (cp * c - sp * s, sp * c + cp * s);
+                        let w = [ct * alpha.cos(), st * alpha.cos(), alpha.sin()];
+                        let d = w[0] * delta[0] + w[1] * delta[1] + w[2] * delta[2] - data.clearance;
+                        if d > 0.0 {
+                            let (q, kt) = b.hertz(d);
+                            for r in 0..3 {
+                                f[r] -= q * w[r];
+                                for cc in 0..3 {
+                                    k[r][cc] += kt * w[r] * w[cc];
+                                }
+                            }
+                        }
+                    }
+                    assert_eq!(b.force(t, &delta), f);
+                    assert_eq!(b.force_and_tangent_stiffness(t, &delta), (f, k));
+                    assert_eq!(b.contact_count(), data.elements);
+                }
+            }
+        }
     }
 }

@@ -1657,9 +1657,11 @@ impl Ctx<'_> {
                         "rolling bearing `{name}` is a locating roller bearing with contact_angle = 0: its ribs \
                          carry the axial load and need `axial_stiffness`"
                     ),
-                    Some("`axial_stiffness` in N/m (the ribs' axial contact stiffness, e.g. 1e8-1e9 N/m) and \
+                    Some(
+                        "`axial_stiffness` in N/m (the ribs' axial contact stiffness, e.g. 1e8-1e9 N/m) and \
                           optionally `axial_clearance`, the total axial play in m"
-                        .into()),
+                            .into(),
+                    ),
                 ),
                 _ => {}
             }
