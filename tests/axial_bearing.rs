@@ -160,6 +160,24 @@ fn an_axially_free_helical_drive_is_refused() {
     let spur = Model::from_toml_str(&drive_text(false, 0.0), "spur.toml").unwrap();
     assert!(axially_free_shafts(&spur).is_empty());
     assert!(Gearbox::from_model(&spur, &options()).is_ok());
+    // An axial excitation loads a shaft axially as well: refused on the spur drive, accepted
+    // once B1 locates the driving shaft.
+    let shaker = "\n[[excitation]]\nname = \"shaker\"\nnode = \"driving:7\"\ncomponent = \"uz\"\namplitude = 50.0\n\
+                  frequency_hz = 80.0\n";
+    let spur_text = drive_text(false, 0.0);
+    let shaken = Model::from_toml_str(&format!("{spur_text}{shaker}"), "shaken.toml").unwrap();
+    match Gearbox::from_model(&shaken, &options()) {
+        Err(GearboxError::AxiallyFree { shaft, load, .. }) => {
+            assert_eq!((shaft.as_str(), load.as_str()), ("driving", "excitation `shaker`"))
+        }
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("an axially free shaft under an axial excitation was accepted"),
+    }
+    assert_eq!(axially_free_shafts(&shaken).len(), 1);
+    let located = spur_text.replace("name = \"B1\"\n", "name = \"B1\"\naxial = \"locating\"\naxial_stiffness = 5e8\n");
+    let located = Model::from_toml_str(&format!("{located}{shaker}"), "located.toml").unwrap();
+    assert!(axially_free_shafts(&located).is_empty());
+    Gearbox::from_model(&located, &options()).unwrap_or_else(|e| panic!("{e}"));
 
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("axial-bearing");
     std::fs::create_dir_all(&dir).unwrap();
