@@ -195,6 +195,50 @@ fn an_axially_free_helical_drive_is_refused() {
     assert!(stdout.contains("axial locating (contact lines at +alpha and -alpha)") && stdout.contains("axial free"));
 }
 
+/// An O arrangement of two tapered roller bearings (α = 0.25 rad) locates the driving shaft:
+/// B1 "one-sided" carries the inner race's +z displacement, B2 "one-sided-reverse" the −z one.
+/// The mesh pushes the pinion towards +z; B1 takes that force and, as every textbook
+/// arrangement of single angular-contact rows does, the axial force that B2's radial load
+/// induces in B2 (a radial load on an inclined row needs an axial reaction): B2 pushes the
+/// shaft towards +z, B1 back towards −z with the sum of both.
+#[test]
+fn an_o_arrangement_of_one_sided_bearings_locates_the_shaft() {
+    let text = helical_text(true)
+        .replacen(
+            &format!("axial = \"locating\"\naxial_stiffness = {RIB_STIFFNESS}\naxial_clearance = {RIB_PLAY}\n"),
+            "axial = \"one-sided\"\ncontact_angle = 0.25\n",
+            1,
+        )
+        .replacen("name = \"B2\"\n", "name = \"B2\"\naxial = \"one-sided-reverse\"\ncontact_angle = 0.25\n", 1);
+    let model = Model::from_toml_str(&text, "o-arrangement.toml").unwrap_or_else(|e| panic!("{e}"));
+    let (gearbox, state) = Gearbox::from_model(&model, &options()).unwrap_or_else(|e| panic!("{e}"));
+    let g1 = &gearbox.meshes[0];
+    let f_n = g1.mesh.law().force_at(g1.mesh.mean_stiffness(), g1.row.value(&state.x), 0.0);
+    let axial_pinion = g1.mesh.geometry().nodal_forces(f_n).driving[2];
+    assert!(axial_pinion > 0.0, "the mesh pushes the pinion towards +z here");
+    let fz = |k: usize| {
+        let b = &gearbox.bearings[k];
+        b.bearing.force(0.0, &b.relative_displacement(&state.x))[2]
+    };
+    eprintln!(
+        "O arrangement: mesh {axial_pinion:.3} N, B1 {:.3} N, B2 {:.3} N, balance {:e} N, residual {:e} N \
+         after {} iterations",
+        fz(0),
+        fz(1),
+        fz(0) + fz(1) + axial_pinion,
+        state.residual,
+        state.iterations
+    );
+    // As in the locating test the balance is off by the Newton residual's component along the
+    // shaft's rigid axial translation a, |aᵀR| ≤ ‖a‖‖R‖ with ‖a‖ = √(shaft mass) < 3 √kg; the
+    // Newton iteration stops here at ‖R‖ ≈ 2e-4 N (stagnation below 1e-6 of the load, the 10/9
+    // Hertz law at the load-zone boundaries), and the balance is measured at 2e-5 N.
+    let balance = fz(0) + fz(1) + axial_pinion;
+    assert!(balance.abs() <= 3.0 * state.residual + 1e-10 * axial_pinion, "axial balance {balance:e} N");
+    assert!(fz(1) > 0.0, "B2 (reversed) can only push the inner race towards +z");
+    assert!(fz(0) < -axial_pinion, "B1 takes the mesh's force and B2's induced one");
+}
+
 /// A locating ball bearing at α = 0 is refused at validation with the reason.
 #[test]
 fn a_locating_ball_bearing_without_contact_angle_is_refused() {

@@ -250,6 +250,9 @@ fn list_couplings(model: &Model) {
                 match r.axial {
                     AxialSupport::Free => "free".to_string(),
                     AxialSupport::OneSided => "one-sided (carries the inner race's +z displacement)".to_string(),
+                    AxialSupport::OneSidedReverse => {
+                        "one-sided-reverse (carries the inner race's -z displacement)".to_string()
+                    }
                     AxialSupport::Locating if r.axial_stiffness > 0.0 => format!(
                         "locating (ribs: k_a = {} N/m, axial play {} m)",
                         num(r.axial_stiffness),

@@ -500,9 +500,11 @@ fn bearing_data(b: &crate::model::RollingBearing) -> RollingBearingData {
         damping_factor: b.damping_factor,
         initial_angle: b.initial_angle,
         // "free" (α = 0) and "one-sided" (α > 0) are the one-line law of SPEC §6 as it always
-        // was; "locating" is the ±α lines, or the ribs of a roller bearing with α = 0.
+        // was, "one-sided-reverse" its mirror image; "locating" is the ±α lines, or the ribs of a
+        // roller bearing with α = 0.
         axial: match b.axial {
             AxialSupport::Free | AxialSupport::OneSided => AxialLaw::OneSided,
+            AxialSupport::OneSidedReverse => AxialLaw::OneSidedReverse,
             AxialSupport::Locating if b.contact_angle == 0.0 && b.element == RollingElement::Roller => {
                 AxialLaw::Ribs { stiffness: b.axial_stiffness, clearance: b.axial_clearance }
             }

@@ -26,8 +26,9 @@
 //! at all (a floating bearing: an NU cylindrical roller bearing, a ball bearing whose outer ring
 //! slides in its seat), with α > 0 it is one row of angular-contact elements, which carries the
 //! inner race's displacement towards +z only (a single angular-contact ball or tapered roller
-//! bearing; its partner in an O or X arrangement would be a second bearing). Two more laws fix
-//! the shaft axially in both directions:
+//! bearing). [`AxialLaw::OneSidedReverse`] is its mirror image (w_j with −sin α: it carries the
+//! inner race's displacement towards −z), the partner of an O or X arrangement of two such
+//! bearings. Two more laws fix the shaft axially in both directions in one bearing:
 //!
 //! * [`AxialLaw::Locating`], for α > 0: every element has a contact line at +α and one at −α,
 //!   `δ⁺_j = (Δx cos θ_j + Δy sin θ_j) cos α + Δz sin α − c_r` along
@@ -113,6 +114,9 @@ pub enum AxialLaw {
     /// angular-contact row carrying the inner race's +z displacement for α > 0.
     #[default]
     OneSided,
+    /// The mirror image of `OneSided` (α > 0): one row carrying the inner race's −z
+    /// displacement, w_j = (cos θ_j cos α, sin θ_j cos α, −sin α).
+    OneSidedReverse,
     /// Two contact lines per element at ±α (α > 0): axially located in both directions.
     Locating,
     /// Radial contacts (α = 0) plus two unilateral linear rib contacts `±Δz − c_a/2`.
@@ -216,6 +220,15 @@ impl RollingBearing {
         }
         match data.axial {
             AxialLaw::OneSided => {}
+            AxialLaw::OneSidedReverse => {
+                if alpha == 0.0 {
+                    return Err(CouplingError::InvalidParameter {
+                        name: "contact_angle",
+                        value: alpha,
+                        expected: "a contact angle > 0 for a reversed angular-contact row",
+                    });
+                }
+            }
             AxialLaw::Locating => {
                 if alpha == 0.0 {
                     return Err(CouplingError::InvalidParameter {
@@ -296,7 +309,7 @@ impl RollingBearing {
     pub fn contact_count(&self) -> usize {
         let n = self.pattern.len();
         match self.data.axial {
-            AxialLaw::OneSided => n,
+            AxialLaw::OneSided | AxialLaw::OneSidedReverse => n,
             AxialLaw::Locating => 2 * n,
             AxialLaw::Ribs { .. } => n + 2,
         }
@@ -398,8 +411,12 @@ impl RollingBearing {
         let c = self.data.clearance;
         let n = self.pattern.len();
         let locating = matches!(self.data.axial, AxialLaw::Locating);
+        let reverse = matches!(self.data.axial, AxialLaw::OneSidedReverse);
         for (j, &e) in self.pattern.iter().enumerate() {
-            let w = self.direction(cage, e);
+            let mut w = self.direction(cage, e);
+            if reverse {
+                w[2] = -w[2];
+            }
             let radial = w[0] * delta[0] + w[1] * delta[1];
             visit(j, &w, radial + w[2] * delta[2] - c, ContactLaw::Hertz);
             if locating {
@@ -1014,6 +1031,18 @@ mod tests {
         let one_sided = RollingBearing::new(&ball(2e-6, 0.3), 100.0, 0.0).unwrap();
         assert!(one_sided.force(0.0, &[0.0, 0.0, 15e-6])[2] < 0.0);
         assert_eq!(one_sided.force(0.0, &[0.0, 0.0, -15e-6]), [0.0; 3]);
+        // The reversed row is the one-sided row's mirror image, F_rev(Δx, Δy, Δz) =
+        // mirror(F(Δx, Δy, −Δz)), term by term in the same order: exactly.
+        let data = RollingBearingData { axial: AxialLaw::OneSidedReverse, ..ball(2e-6, 0.3) };
+        let reverse = RollingBearing::new(&data, 100.0, 0.0).unwrap();
+        for delta in [[7e-6, -3e-6, 9e-6], [0.0, 0.0, -15e-6], [-2e-6, 5e-6, -4e-6]] {
+            let f = reverse.force(0.011, &delta);
+            let g = one_sided.force(0.011, &[delta[0], delta[1], -delta[2]]);
+            assert_eq!(f, [g[0], g[1], -g[2]]);
+        }
+        assert!(reverse.force(0.0, &[0.0, 0.0, -15e-6])[2] > 0.0 && reverse.carries_axial_load());
+        let zero = RollingBearingData { axial: AxialLaw::OneSidedReverse, ..ball(2e-6, 0.0) };
+        assert!(RollingBearing::new(&zero, 100.0, 0.0).is_err());
     }
 
     /// The rib contacts: free inside ±c_a/2, then ∓k_a(|Δz| − c_a/2) on the inner race; no

@@ -401,6 +401,9 @@ pub enum AxialSupport {
     Locating,
     /// One angular-contact row (contact_angle > 0): carries the inner race's +z displacement only.
     OneSided,
+    /// Its mirror image: carries the inner race's -z displacement only (the opposed bearing of an
+    /// O or X arrangement).
+    OneSidedReverse,
 }
 
 /// Rolling element type: fixes the Hertz exponent.

@@ -417,7 +417,7 @@ static BEARING: Schema = Schema {
         ("element_diameter", Float),
         ("damping_factor", Float),
         ("initial_angle", Float),
-        ("axial", Text("an axial law (\"free\", \"locating\" or \"one-sided\")")),
+        ("axial", Text("an axial law (\"free\", \"locating\", \"one-sided\" or \"one-sided-reverse\")")),
         ("axial_stiffness", Float),
         ("axial_clearance", Float),
     ],

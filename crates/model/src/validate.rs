@@ -1625,12 +1625,12 @@ impl Ctx<'_> {
                     ),
                     Some("axial = \"one-sided\" or \"locating\", or contact_angle = 0 for a floating bearing".into()),
                 ),
-                AxialSupport::OneSided if alpha == 0.0 => self.at(
+                AxialSupport::OneSided | AxialSupport::OneSidedReverse if alpha == 0.0 => self.at(
                     &k(p, "axial"),
                     a,
                     format!(
-                        "rolling bearing `{name}` has axial = \"one-sided\" but contact_angle = 0: radial contact \
-                         lines carry no axial force"
+                        "rolling bearing `{name}` is a one-sided angular-contact bearing but contact_angle = 0: \
+                         radial contact lines carry no axial force"
                     ),
                     Some("a contact_angle > 0 (one angular-contact row), or axial = \"locating\"".into()),
                 ),
