@@ -127,9 +127,9 @@ pub fn axially_free_shafts(model: &Model) -> Vec<GearboxError> {
 /// bearings and without the meshes' own `k̄ (c·a)²` (a mesh couples two shafts, it does not
 /// hold them); a rolling bearing holds the shaft if its law carries axial load at all. The
 /// shaft is free if the rest is below 1e-9 of the helical mesh's own axial stiffness
-/// `k̄ (c·a)²` (for an excitation alone, of the stiffest retained mode's): a rigid mode's
-/// round-off is ~1e-13 of that, the softest plausible axial restraint (1e3 N/m against a mesh's
-/// 1e7 N/m) 1e-4.
+/// `k̄ (c·a)²` (for an excitation alone, of the stiffest retained mode's): the rigid mode's
+/// round-off measured 1e-15–1e-17 of that on the helical reference gearbox (mesh 7.5e7 N/m
+/// axially), the softest plausible axial restraint (1e3 N/m) is 1e-5 of it.
 #[allow(clippy::too_many_arguments)]
 fn check_axial_restraint(
     model: &Model,
