@@ -357,7 +357,7 @@ impl BearingCoupling {
         self.add_damping(self.bearing.force(t, &delta), &rate)
     }
 
-    /// [`Self::force`] with the elements held on the branches `loaded` (one per element, see
+    /// [`Self::force`] with the contacts held on the branches `loaded` (one per contact, see
     /// `RollingBearing::force_on_branch`).
     pub fn force_on_branch(&self, t: f64, x: &[f64], v: &[f64], loaded: &[bool]) -> [f64; 3] {
         let (delta, rate) = self.relative_pair(x, v);
