@@ -538,8 +538,26 @@ fn helical_pinion_without_axial_support() -> String {
 #[test]
 fn numerical_failures_name_the_keys_behind_them() {
     let dir = scratch("numerical-failures");
+    // The helical pinion on radial ball bearings is refused before Newton: nothing holds it
+    // axially (the check of `Gearbox::from_model`), and the message names the shaft, the mesh
+    // and the bearings that could locate it.
     let file = dir.join("helical.toml");
     std::fs::write(&file, helical_pinion_without_axial_support()).unwrap();
+    let o = gearvib(&["simulate", s(&file), "--t-end", "0.001", "--out", s(&dir.join("out"))]);
+    refused(&o, "shaft `pinion-shaft` is axially free, but helical mesh `G` loads it axially");
+    let err = stderr(&o);
+    assert!(err.contains("pinion-0, pinion-2") && err.contains("axial = \"locating\""), "{err}");
+
+    // A pinion whose linear bearings hold it only axially: a combined translation and rotation
+    // meets no stiffness while the coupling torque loads it, so Newton cannot converge.
+    let text = std::fs::read_to_string(model()).unwrap();
+    let (a, b) =
+        (text.find("[[bearing]]\nname = \"pinion-0\"").unwrap(), text.find("[[bearing]]\nname = \"wheel-0\"").unwrap());
+    let radially_free = text[a..b].replace("kxx = 1e10\nkyy = 1e10\n", "kxx = 0.0\nkyy = 0.0\n");
+    assert_eq!(radially_free.matches("kxx = 0.0").count(), 2, "both pinion bearings");
+    let text = format!("{}{}{}", &text[..a], radially_free, &text[b..]).replacen("modes = 1\n", "modes = 12\n", 1);
+    let file = dir.join("radially-free.toml");
+    std::fs::write(&file, text).unwrap();
     let o = gearvib(&["simulate", s(&file), "--t-end", "0.001", "--out", s(&dir.join("out"))]);
     refused(&o, "the static state did not converge: residual ‖R‖ = ");
     let err = stderr(&o);
@@ -547,7 +565,7 @@ fn numerical_failures_name_the_keys_behind_them() {
         "Newton iterations",
         "the residual is largest in mode",
         "of `pinion-shaft`",
-        "bearing `pinion-0` has contact_angle = 0 and carries no axial load",
+        "a rigid-body mode: only the couplings hold it",
         "operating.load_twist = 0.25 rad",
     ] {
         assert!(err.contains(says), "expected `{says}` in: {err}");

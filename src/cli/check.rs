@@ -1,10 +1,11 @@
 //! `gearvib check MODEL`: validate and summarise a model file.
 
 use super::{load_model, CliError};
+use gearvib::condensed::gearbox::axially_free_shafts;
 use gearvib::model::file::{CouplingSide, RollingElement};
 use gearvib::model::{
-    BearingModel, Damping, ExcitationFrequency, HousingSource, MeshStiffness, Model, ModelError, ModelErrors,
-    SupportLocation,
+    AxialSupport, BearingModel, Damping, ExcitationFrequency, HousingSource, MeshStiffness, Model, ModelError,
+    ModelErrors, SupportLocation,
 };
 use gearvib::subsystem::from_model::{build_subsystems, inter_subsystem_couplings};
 use std::path::PathBuf;
@@ -29,6 +30,16 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
     let refused = setup_errors(&model, &args.model.display().to_string(), src.as_deref());
     if !refused.is_empty() {
         return Err(CliError::Model(ModelErrors(refused)));
+    }
+    // A shaft under axial load (helical mesh, axial excitation) that no bearing or spring holds
+    // axially has no static state; `check` judges it from the model (without condensing), as
+    // `Gearbox::from_model` would refuse it.
+    let mut free = axially_free_shafts(&model).into_iter();
+    if let Some(first) = free.next() {
+        for more in free {
+            eprintln!("error: {more}");
+        }
+        return Err(first.into());
     }
     let subsystems = build_subsystems(&model);
     say!("model `{}` ({}) is valid", model.name, args.model.display());
@@ -240,7 +251,7 @@ fn list_couplings(model: &Model) {
             }
             BearingModel::Rolling(r) => format!(
                 "rolling, {} {}s, k_c = {} N/m^{}, clearance = {} m per element (diametral {} m), \
-                 alpha = {} rad, d_m = {} m, D = {} m, beta_B = {} s",
+                 alpha = {} rad, d_m = {} m, D = {} m, beta_B = {} s, axial {}",
                 r.elements,
                 match r.element {
                     RollingElement::Ball => "ball",
@@ -256,7 +267,20 @@ fn list_couplings(model: &Model) {
                 num(r.contact_angle),
                 num(r.pitch_diameter),
                 num(r.element_diameter),
-                num(r.damping_factor)
+                num(r.damping_factor),
+                match r.axial {
+                    AxialSupport::Free => "free".to_string(),
+                    AxialSupport::OneSided => "one-sided (carries the inner race's +z displacement)".to_string(),
+                    AxialSupport::OneSidedReverse => {
+                        "one-sided-reverse (carries the inner race's -z displacement)".to_string()
+                    }
+                    AxialSupport::Locating if r.axial_stiffness > 0.0 => format!(
+                        "locating (ribs: k_a = {} N/m, axial play {} m)",
+                        num(r.axial_stiffness),
+                        num(r.axial_clearance)
+                    ),
+                    AxialSupport::Locating => "locating (contact lines at +alpha and -alpha)".to_string(),
+                }
             ),
         };
         say!("  {:<16} {ends}: {details}", b.name);

@@ -417,6 +417,9 @@ static BEARING: Schema = Schema {
         ("element_diameter", Float),
         ("damping_factor", Float),
         ("initial_angle", Float),
+        ("axial", Text("an axial law (\"free\", \"locating\", \"one-sided\" or \"one-sided-reverse\")")),
+        ("axial_stiffness", Float),
+        ("axial_clearance", Float),
     ],
     variants: Some(Variants {
         selector: "kind",
