@@ -1,11 +1,9 @@
-//! The `gearvib` binary: a thin layer over the library (see src/cli).
-
-mod cli;
+//! The `gearvib` binary: a thin layer over the library's command line (src/cli).
 
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    match cli::run() {
+    match gearvib::cli::run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{e}");

@@ -156,6 +156,10 @@ impl System for GearboxSystem<'_> {
 
     fn on_time_event(&mut self, t: f64, y: &mut [f64]) -> SwitchAction {
         self.update_branch(t, y);
+        // A stopping point for an interrupt (crate::interrupt): at least once per mesh period.
+        if crate::interrupt::requested() {
+            return SwitchAction::Stop;
+        }
         SwitchAction::Continue
     }
 }

@@ -151,7 +151,21 @@ pub enum Command {
 
 /// Parse the arguments and run the command.
 pub fn run() -> Result<(), CliError> {
-    let cli = Cli::parse();
+    dispatch(Cli::parse())
+}
+
+/// Run the command of `args` (the program name first, as in `std::env::args`), with a parse
+/// error or a `--help` request returned as an error instead of ending the process: the entry
+/// of the Python package (python/), which runs the commands in-process.
+pub fn run_from<I, T>(args: I) -> Result<(), CliError>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    dispatch(Cli::try_parse_from(args).map_err(|e| CliError::Usage(e.to_string().trim_end().to_string()))?)
+}
+
+fn dispatch(cli: Cli) -> Result<(), CliError> {
     // Commands without --max-memory still name it: those that allocate by request have it.
     gearvib::resources::set_limit(None, Some("--max-memory SIZE"));
     match cli.command {

@@ -233,7 +233,8 @@ fn keyed_model(model: &Model, path: &str, value: Option<f64>) -> Result<Model, S
 
 /// Runs `chains` on up to `threads` threads. `resume(chain)` gives the chain's finished
 /// prefix (how many points are done) and the state to continue from; `sink` receives every
-/// point as it finishes (from the worker threads); `cancel` stops the sweep between points.
+/// point as it finishes (from the worker threads); `cancel` (or [`crate::interrupt`]) stops the
+/// sweep between points.
 pub fn run(
     gearboxes: &PointGearbox,
     chains: &[Vec<PlannedPoint>],
@@ -246,7 +247,7 @@ pub fn run(
     let run_chain = |c: usize| {
         let (done, mut state) = resume(c);
         for p in &chains[c][done..] {
-            if cancel.load(Ordering::Relaxed) {
+            if cancel.load(Ordering::Relaxed) || crate::interrupt::requested() {
                 return;
             }
             let result = match gearboxes.at(p.value) {

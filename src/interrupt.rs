@@ -1,0 +1,27 @@
+//! A process-wide request to end long runs early: Ctrl-C in the Python package (python/),
+//! which runs the commands in-process and cannot kill them.
+//!
+//! Runs look at the flag only where they can stop cleanly: [`crate::sweep::run`] before each
+//! point (finished points are kept), [`crate::simulate::simulate`] at each jump of Cai's mesh
+//! stiffness (the integration ends there as if `t_end` were reached; a sweep point in progress
+//! ends short too). What such a run wrote is incomplete: the package discards it. The
+//! command-line binary never sets the flag, so its runs and their results do not depend on it.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+static REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// Asks every run in this process to stop at its next stopping point.
+pub fn request() {
+    REQUESTED.store(true, Ordering::Relaxed);
+}
+
+/// Withdraws the request (before a new run).
+pub fn clear() {
+    REQUESTED.store(false, Ordering::Relaxed);
+}
+
+/// Whether a stop was requested.
+pub fn requested() -> bool {
+    REQUESTED.load(Ordering::Relaxed)
+}
