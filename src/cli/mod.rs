@@ -162,6 +162,11 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
+    // Each run starts from the global settings of a fresh process, as the binary's do: a sweep
+    // turns faer's parallelism off for good, and the reductions of a parallel factorisation
+    // round differently from sequential ones (modes and campbell would differ in the last bits).
+    static INITIAL_PARALLELISM: std::sync::OnceLock<faer::Par> = std::sync::OnceLock::new();
+    faer::set_global_parallelism(*INITIAL_PARALLELISM.get_or_init(faer::get_global_parallelism));
     dispatch(Cli::try_parse_from(args).map_err(|e| CliError::Usage(e.to_string().trim_end().to_string()))?)
 }
 
