@@ -2,9 +2,9 @@
 //! which runs the commands in-process and cannot kill them.
 //!
 //! Runs look at the flag only where they can stop cleanly: [`crate::sweep::run`] before each
-//! point (finished points are kept), [`crate::simulate::simulate`] at each jump of Cai's mesh
-//! stiffness (the integration ends there as if `t_end` were reached; a sweep point in progress
-//! ends short too). What such a run wrote is incomplete: the package discards it. The
+//! point (finished points are kept), [`crate::simulate::simulate`] after the step in progress
+//! (a time event just ahead ends the integration as if `t_end` were reached; a sweep point in
+//! progress ends short too). What such a run wrote is incomplete: the package discards it. The
 //! command-line binary never sets the flag, so its runs and their results do not depend on it.
 
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -151,12 +151,16 @@ impl System for GearboxSystem<'_> {
 
     fn next_time_event(&self, t: f64) -> Option<f64> {
         let next = self.gearbox.meshes.iter().map(|m| m.mesh.next_jump_after(t)).fold(f64::INFINITY, f64::min);
+        // An interrupt (crate::interrupt) ends the integration at a time event just ahead, where
+        // `on_time_event` stops it: a stopping point within one step, with any stiffness law.
+        if crate::interrupt::requested() {
+            return Some(next.min(t + 1e-9 * (1.0 + t.abs())));
+        }
         next.is_finite().then_some(next)
     }
 
     fn on_time_event(&mut self, t: f64, y: &mut [f64]) -> SwitchAction {
         self.update_branch(t, y);
-        // A stopping point for an interrupt (crate::interrupt): at least once per mesh period.
         if crate::interrupt::requested() {
             return SwitchAction::Stop;
         }

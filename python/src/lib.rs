@@ -33,7 +33,7 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 ///
 /// The command runs on a thread of its own while this one looks for signals every 50 ms: on
 /// Ctrl-C it asks the run to stop ([`gearvib::interrupt`]: a sweep between points, a simulation
-/// at the next jump of Cai's mesh stiffness), waits for it and raises `KeyboardInterrupt`.
+/// after its step in progress), waits for it and raises `KeyboardInterrupt`.
 #[pyfunction]
 fn run(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
     gearvib::interrupt::clear();
