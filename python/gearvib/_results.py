@@ -232,6 +232,12 @@ class SweepResult(Result):
         return self.table("sweep")
 
     @property
+    def parameter(self) -> str:
+        """The swept parameter (``rpm``, ``load``, ``damping:G1``, a key path, …)."""
+        settings = self.summary.get("settings", {})
+        return settings.get("parameter") or settings.get("sweep", {}).get("parameter", "parameter")
+
+    @property
     def values(self) -> np.ndarray:
         return self.points["param"]
 
@@ -255,7 +261,7 @@ class SweepResult(Result):
         e = self.extrema
         sel = e["mesh"] == k
         ax.plot(e["param"][sel], 1e6 * e["gd_m"][sel], ".", ms=2)
-        ax.set_xlabel(self.summary["settings"]["parameter"])
+        ax.set_xlabel(self.parameter)
         ax.set_ylabel(f"GD extrema {mesh} [µm]")
         return ax
 
@@ -304,12 +310,12 @@ class CampbellResult(Result):
         c = self.campbell
         rpm = next(c[k] for k in c.keys() if "rpm" in k)
         freq = next(c[k] for k in c.keys() if k.endswith("hz") and c[k].dtype.kind == "f")
-        mode = next((c[k] for k in c.keys() if k == "mode"), None)
-        if mode is None:
+        branch = next((c[k] for k in c.keys() if k in ("branch", "mode")), None)
+        if branch is None:
             ax.plot(rpm, freq, ".", ms=2)
         else:
-            for j in np.unique(mode):
-                sel = mode == j
+            for j in np.unique(branch):
+                sel = branch == j
                 ax.plot(rpm[sel], freq[sel], lw=1)
         ax.set_xlabel("speed [rpm]")
         ax.set_ylabel("frequency [Hz]")
@@ -334,7 +340,7 @@ class ResponseResult(Result):
         r = self.response
         if ax is None:
             _, ax = plt.subplots(figsize=(8, 4))
-        column = column or next(k for k in r.keys() if "amplitude" in k or k.endswith("_amp"))
+        column = column or next(k for k in r.keys() if "_amp_" in k or "amplitude" in k)
         rpm = next(r[k] for k in r.keys() if "rpm" in k)
         source = next((r[k] for k in r.keys() if k == "source"), None)
         groups = [None] if source is None else list(dict.fromkeys(source))
