@@ -52,3 +52,35 @@ def test_ctrl_c_interrupts(reference_path, command, started):
     # best); 60 sweep points about 50 s. The stop comes at the next tooth-pair change or
     # after the points in progress: well under 15 s even on a loaded machine.
     assert waited < 15.0
+
+
+def test_runs_release_the_gil(reference_path):
+    """Another Python thread keeps running while a simulation runs (the GIL is released): it
+    gets through many more iterations than it could if the run held the GIL throughout."""
+    import threading
+
+    import gearvib
+
+    model = gearvib.load(reference_path)
+    ticks = []
+    done = threading.Event()
+
+    def count():
+        while not done.is_set():
+            ticks.append(time.monotonic())
+            time.sleep(0.01)
+
+    counter = threading.Thread(target=count)
+    counter.start()
+    try:
+        start = time.monotonic()
+        model.simulate(t_end=0.05)
+        end = time.monotonic()
+    finally:
+        done.set()
+        counter.join()
+    during = [t for t in ticks if start + 0.2 < t < end - 0.1]
+    # A 10 ms sleep loop ticks about 100 times a second; a held GIL would stop it for the whole
+    # run (over a second here). Half that rate over the run's middle is a clear margin.
+    assert end - start > 0.5
+    assert len(during) > 0.5 * 100 * (end - start - 0.3)
