@@ -93,3 +93,25 @@ def _key(model, key):
     tree = tomllib.loads(model.to_toml(canonical=True))
     mesh = next(m for m in tree["mesh"] if m["name"] == key.split(".")[1])
     return mesh[key.split(".")[2]]
+
+
+def test_plots_and_frames(model):
+    """Every result draws itself and converts to pandas (both optional dependencies)."""
+    matplotlib = pytest.importorskip("matplotlib")
+    pytest.importorskip("pandas")
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    results = [
+        model.simulate(t_end=0.002),
+        model.modes(count=6),
+        model.campbell(rpm=(0, 2000, 3)),
+        model.response(rpm=(1000, 2000, 3)),
+    ]
+    for result in results:
+        axes = np.atleast_1d(result.plot())
+        assert all(a.has_data() for a in axes), type(result).__name__
+        frame = result.to_pandas()
+        main = result.table(result._main_table)
+        assert list(frame.columns) == main.keys() and len(frame) == len(main)
+        plt.close("all")
