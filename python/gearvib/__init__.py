@@ -158,9 +158,10 @@ class Model:
     def _model_args(self, tmp: Path, with_set: bool) -> List[str]:
         """The model argument of a command: the file itself with ``--set`` for each changed key
         where the command has ``--set`` (so messages and summary.json name the file, as on the
-        command line), else the current text written to a temporary file."""
+        command line), else (no ``--set``, a model from text, a file changed since it was
+        loaded) the current text written to a temporary file."""
         args: List[str] = []
-        if self._file is not None and (with_set or not self._sets):
+        if self._file is not None and (with_set or not self._sets) and self._file_unchanged():
             args.append(os.fspath(self._file))
             args += [f"--set={k}={_number(k, v)}" for k, v in self._sets]
         else:
@@ -170,6 +171,14 @@ class Model:
         if not self.plausibility:
             args.append("--no-plausibility")
         return args
+
+    def _file_unchanged(self) -> bool:
+        """Whether the model file still holds the text this model was loaded from (else the
+        model runs from its own text, not from the file as it is now)."""
+        try:
+            return self._file.read_text() == self._original
+        except OSError:
+            return False
 
     def _run(self, command: str, result: type, options: Sequence[str], out: Optional[PathLike], with_set: bool):
         tmp = Path(tempfile.mkdtemp(prefix="gearvib-"))

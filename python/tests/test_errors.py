@@ -62,3 +62,14 @@ def test_set_and_to_toml_round_trip(reference_path):
     assert again.to_toml(canonical=True) == model.to_toml(canonical=True)
     assert model.sets == [("mesh.G1.backlash", 1.2e-5), ("operating.speed_rpm", 2100.0)]
     assert "mesh.G1.backlash" in model.keys()
+
+
+def test_model_runs_what_was_loaded_even_if_the_file_changes(tmp_path, reference_path):
+    path = tmp_path / "m.toml"
+    path.write_text(reference_path.read_text())
+    model = gearvib.load(path)
+    before = model.simulate(t_end=0.002)
+    path.write_text(reference_path.read_text().replace("backlash = 12e-6", "backlash = 30e-6"))
+    after = model.simulate(t_end=0.002)
+    assert after.time_courses.to_numpy().tobytes() == before.time_courses.to_numpy().tobytes()
+    assert after.summary["results"]["meshes"][0]["backlash"] == 12e-6
