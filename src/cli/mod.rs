@@ -4,16 +4,24 @@
 //! thin composition of library calls plus the output adapters of `gearvib-output`.
 
 /// `println!` that ends the program quietly when stdout is closed (`gearvib modes m.toml | head`)
-/// instead of panicking on the broken pipe.
+/// instead of panicking on the broken pipe; in-process ([`run_from`]: the Python package) it
+/// drops the line instead, since the process is not gearvib's to end.
 macro_rules! say {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
         if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
-            if e.kind() == std::io::ErrorKind::BrokenPipe {
+            if e.kind() == std::io::ErrorKind::BrokenPipe && !$crate::cli::in_process() {
                 std::process::exit(0);
             }
         }
     }};
+}
+
+static IN_PROCESS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether the commands run inside another program ([`run_from`]) rather than as the binary.
+pub fn in_process() -> bool {
+    IN_PROCESS.load(std::sync::atomic::Ordering::Relaxed)
 }
 
 mod campbell;
@@ -162,6 +170,7 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
+    IN_PROCESS.store(true, std::sync::atomic::Ordering::Relaxed);
     // Each run starts from the global settings of a fresh process, as the binary's do: a sweep
     // turns faer's parallelism off for good, and the reductions of a parallel factorisation
     // round differently from sequential ones (modes and campbell would differ in the last bits).
