@@ -1,11 +1,12 @@
 //! A process-wide request to end long runs early: Ctrl-C in the Python package (python/),
 //! which runs the commands in-process and cannot kill them.
 //!
-//! Runs look at the flag only where they can stop cleanly: [`crate::sweep::run`] before each
-//! point (finished points are kept), [`crate::simulate::simulate`] after the step in progress
-//! (a time event just ahead ends the integration as if `t_end` were reached; a sweep point in
-//! progress ends short too). What such a run wrote is incomplete: the package discards it. The
-//! command-line binary never sets the flag, so its runs and their results do not depend on it.
+//! Runs look at the flag only where they can stop cleanly: [`crate::simulate::simulate`] after
+//! the step in progress (a time event just ahead ends the integration as if `t_end` were
+//! reached: the run is shorter, `t_reached` says how far it got), [`crate::sweep::run`] before
+//! each point and after it (a point that an interrupt cut short is dropped, not recorded, so an
+//! interrupted sweep holds only finished points and can be resumed). The command-line binary
+//! never sets the flag, so its runs and their results do not depend on it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -209,7 +209,8 @@ class Model:
         time, s [analysis.t_end]; ``rtol``, ``atol``: integrator tolerances; ``dof``: extra
         DOFs to record, ``subsystem:node:component[:vel]`` (e.g. ``"driving:7:uy"``);
         ``points_per_period``: output points per mesh period [40]; ``cache``: folder of the
-        housing's mode cache; ``out``: keep the files in this folder.
+        housing's mode cache; ``out``: keep the files in this folder (a run stopped with Ctrl-C
+        leaves there what it computed: ``t_reached`` in its summary says how far it got).
         """
         opts = []
         for name, value in [("rpm", rpm), ("load", load), ("t-end", t_end), ("rtol", rtol), ("atol", atol)]:
@@ -255,6 +256,8 @@ class Model:
         ``start``, ``stop``, ``steps`` — in ``direction`` ``up``, ``down`` or ``both``
         (warm-started chains), on ``threads`` threads [all cores]; the other options are those
         of the command (transient and record periods, period detection, tolerances).
+        With ``out``, a sweep stopped with Ctrl-C keeps its finished points there, and
+        ``gearvib sweep … --resume --out`` (the same options) continues it.
         """
         if values is not None:
             if start is not None or stop is not None or steps is not None:

@@ -32,8 +32,9 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 /// "--out", "dir"]`) in-process, with the GIL released.
 ///
 /// The command runs on a thread of its own while this one looks for signals every 50 ms: on
-/// Ctrl-C it asks the run to stop ([`gearvib::interrupt`]: a sweep between points, a simulation
-/// after its step in progress), waits for it and raises `KeyboardInterrupt`.
+/// Ctrl-C it asks the run to stop ([`gearvib::interrupt`]: a simulation after its step in
+/// progress, a sweep dropping its points in progress), waits for it and raises
+/// `KeyboardInterrupt`.
 #[pyfunction]
 fn run(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
     gearvib::interrupt::clear();

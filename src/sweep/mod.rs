@@ -263,6 +263,10 @@ pub fn run(
                 }
                 Err(e) => PointResult::failed(e),
             };
+            // An interrupt may have cut this point's run short: it is not a finished point.
+            if crate::interrupt::requested() {
+                return;
+            }
             state = result.end.clone();
             sink(p, &result);
         }
