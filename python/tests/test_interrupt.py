@@ -47,7 +47,8 @@ def test_ctrl_c_interrupts(reference_path, command, started):
     finally:
         process.kill()
     assert process.returncode == 3, rest
-    assert "interrupted" in rest and "finished" not in rest
+    lines = rest.splitlines()
+    assert "interrupted" in lines and "finished" not in lines
     # 10 s of simulated time take over a minute at the rate of this model (0.1 s per s at
     # best); 60 sweep points about 50 s. The stop comes at the next tooth-pair change or
     # after the points in progress: well under 15 s even on a loaded machine.
