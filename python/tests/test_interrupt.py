@@ -50,8 +50,8 @@ def test_ctrl_c_interrupts(reference_path, command, started):
     lines = rest.splitlines()
     assert "interrupted" in lines and "finished" not in lines
     # 10 s of simulated time take over a minute at the rate of this model (0.1 s per s at
-    # best); 60 sweep points about 50 s. The stop comes at the next tooth-pair change or
-    # after the points in progress: well under 15 s even on a loaded machine.
+    # best); 60 sweep points about 50 s. The stop comes after the integrator's step in
+    # progress (a sweep point's too): well under 15 s even on a loaded machine.
     assert waited < 15.0
 
 
