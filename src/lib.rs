@@ -6,6 +6,7 @@
 
 pub use gearvib_model as model;
 
+pub mod analysis;
 pub mod condensed;
 pub mod couplings;
 pub mod housing;

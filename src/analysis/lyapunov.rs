@@ -1,0 +1,189 @@
+//! Lyapunov exponents: the `k` largest by the variational equations (with saltation at every
+//! located switch) and Gram–Schmidt renormalisation (Benettin, Galgani, Giorgilli & Strelcyn,
+//! *Meccanica* 15 (1980) 9–30), and the largest by two-trajectory divergence as an
+//! independent check.
+
+use super::linalg::{self, gram_schmidt};
+use super::{AnalysisError, ForcedSystem, Propagator, SaltationStats};
+use gearvib_ode::Options;
+
+/// Settings of the Lyapunov estimates.
+#[derive(Debug, Clone)]
+pub struct LyapunovOptions {
+    pub integration: Options,
+    /// How many exponents (tangent vectors), at most the state dimension.
+    pub exponents: usize,
+    /// Renormalisation interval in s; `None`: one excitation period (an error for an
+    /// autonomous system). Between renormalisations the tangent vectors grow by about
+    /// `e^{λ₁τ}` and the later ones collapse towards the first by `e^{(λⱼ−λ₁)τ}`: τ must keep
+    /// both far from overflow and from losing the smaller directions to rounding.
+    pub interval: Option<f64>,
+    /// Time integrated (and renormalised) before the averaging starts, in s: the state
+    /// reaches the attractor and the tangent vectors align with the Lyapunov directions.
+    pub transient: f64,
+    /// Averaging time in s.
+    pub duration: f64,
+}
+
+impl LyapunovOptions {
+    pub fn new(integration: Options, transient: f64, duration: f64) -> Self {
+        LyapunovOptions { integration, exponents: 1, interval: None, transient, duration }
+    }
+}
+
+/// The result of [`lyapunov_spectrum`].
+#[derive(Debug, Clone)]
+pub struct LyapunovResult {
+    /// The exponents in 1/s, largest first.
+    pub exponents: Vec<f64>,
+    /// The averaging time.
+    pub time: f64,
+    /// Renormalisations averaged over.
+    pub intervals: usize,
+    /// The running estimate of the largest exponent at the end of each tenth of the
+    /// averaging time `(t, λ₁)`: how well it has settled.
+    pub running: Vec<(f64, f64)>,
+    /// Where the trajectory ended.
+    pub end: (f64, Vec<f64>),
+    pub saltation: SaltationStats,
+}
+
+/// A fixed pseudo-random sequence (SplitMix64) for start directions: reproducible, and
+/// generic enough not to start in an invariant subspace.
+pub(crate) struct SplitMix(pub u64);
+
+impl SplitMix {
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn interval_of<S: ForcedSystem + ?Sized>(sys: &S, opts: &LyapunovOptions) -> Result<f64, AnalysisError> {
+    let tau = match opts.interval {
+        Some(t) => t,
+        None => sys.period().ok_or(AnalysisError::NotPeriodic("the default renormalisation interval"))?,
+    };
+    if !(tau.is_finite() && tau > 0.0) {
+        return Err(AnalysisError::InvalidInput(format!("renormalisation interval {tau}")));
+    }
+    if !(opts.duration.is_finite() && opts.duration >= tau && opts.transient.is_finite() && opts.transient >= 0.0) {
+        return Err(AnalysisError::InvalidInput(format!(
+            "averaging time {} s (at least one interval of {tau} s) and transient {} s",
+            opts.duration, opts.transient
+        )));
+    }
+    Ok(tau)
+}
+
+/// The `opts.exponents` largest Lyapunov exponents from `(t0, y0)`.
+pub fn lyapunov_spectrum<S: ForcedSystem + ?Sized>(
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    opts: &LyapunovOptions,
+) -> Result<LyapunovResult, AnalysisError> {
+    let n = sys.dim();
+    let k = opts.exponents;
+    if k == 0 || k > n {
+        return Err(AnalysisError::InvalidInput(format!("{k} exponents of a system of dimension {n}")));
+    }
+    let tau = interval_of(sys, opts)?;
+    let mut rng = SplitMix(0x5EED_1A9A_0000_0001);
+    let mut v: Vec<f64> = (0..n * k).map(|_| rng.next_f64() - 0.5).collect();
+    let mut r = vec![0.0; k];
+    gram_schmidt(&mut v, n, &mut r);
+    let mut prop = Propagator::new(sys, k, opts.integration.clone())?;
+    prop.start(sys, t0, y0, &v)?;
+    let mut t = t0;
+    let transient_intervals = (opts.transient / tau).ceil() as usize;
+    for _ in 0..transient_intervals {
+        t += tau;
+        prop.advance(sys, t)?;
+        v.copy_from_slice(prop.tangent());
+        gram_schmidt(&mut v, n, &mut r);
+        prop.set_tangent(&v)?;
+    }
+    let intervals = (opts.duration / tau).round().max(1.0) as usize;
+    let mut sums = vec![0.0; k];
+    let mut running = Vec::new();
+    for i in 1..=intervals {
+        t += tau;
+        prop.advance(sys, t)?;
+        v.copy_from_slice(prop.tangent());
+        gram_schmidt(&mut v, n, &mut r);
+        if let Some(bad) = r.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+            return Err(AnalysisError::InvalidInput(format!(
+                "tangent vector {bad} overflowed or collapsed in one renormalisation interval of {tau} s: shorten it"
+            )));
+        }
+        for (s, x) in sums.iter_mut().zip(&r) {
+            *s += x.ln();
+        }
+        prop.set_tangent(&v)?;
+        if (10 * i) % intervals < 10 {
+            running.push((t, sums[0] / (i as f64 * tau)));
+        }
+    }
+    let time = intervals as f64 * tau;
+    Ok(LyapunovResult {
+        exponents: sums.iter().map(|s| s / time).collect(),
+        time,
+        intervals,
+        running,
+        end: (prop.t(), prop.state().to_vec()),
+        saltation: prop.stats,
+    })
+}
+
+/// The largest Lyapunov exponent by two-trajectory divergence: a neighbour starts at
+/// distance `d0_rel·max(‖y‖, 1)` and is pulled back to that distance along the current
+/// separation after every interval; the mean log growth per time is the exponent. Uses no
+/// Jacobian and no saltation (each trajectory switches on its own), so it checks
+/// [`lyapunov_spectrum`]. `d0_rel` must be small enough for linear growth within an
+/// interval and large enough against the integration error (1e-7 with rtol 1e-11, say).
+pub fn lyapunov_two_trajectory<S: ForcedSystem + Clone>(
+    sys: &S,
+    t0: f64,
+    y0: &[f64],
+    d0_rel: f64,
+    opts: &LyapunovOptions,
+) -> Result<f64, AnalysisError> {
+    let tau = interval_of(sys, opts)?;
+    let n = sys.dim();
+    let mut a = sys.clone();
+    let mut b = sys.clone();
+    let mut pa = Propagator::new(&a, 0, opts.integration.clone())?;
+    let mut pb = Propagator::new(&b, 0, opts.integration.clone())?;
+    pa.start(&mut a, t0, y0, &[])?;
+    let d0 = d0_rel * linalg::norm(y0).max(1.0);
+    let mut rng = SplitMix(0x7E57_0002);
+    let mut u: Vec<f64> = (0..n).map(|_| rng.next_f64() - 0.5).collect();
+    let un = linalg::norm(&u);
+    u.iter_mut().for_each(|x| *x *= d0 / un);
+    let mut yb: Vec<f64> = y0.iter().zip(&u).map(|(y, d)| y + d).collect();
+    let mut t = t0;
+    let transient_intervals = (opts.transient / tau).ceil() as usize;
+    let intervals = (opts.duration / tau).round().max(1.0) as usize;
+    let mut sum = 0.0;
+    for i in 0..transient_intervals + intervals {
+        pb.start(&mut b, t, &yb, &[])?;
+        t += tau;
+        pa.advance(&mut a, t)?;
+        pb.advance(&mut b, t)?;
+        let ya = pa.state();
+        let d = linalg::norm(&pb.state().iter().zip(ya).map(|(x, y)| x - y).collect::<Vec<_>>());
+        if !(d.is_finite() && d > 0.0) {
+            return Err(AnalysisError::InvalidInput(format!("the neighbour trajectory's distance became {d}")));
+        }
+        if i >= transient_intervals {
+            sum += (d / d0).ln();
+        }
+        yb = ya.iter().zip(pb.state()).map(|(y, x)| y + (x - y) * d0 / d).collect();
+    }
+    Ok(sum / (intervals as f64 * tau))
+}

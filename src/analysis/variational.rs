@@ -1,0 +1,335 @@
+//! The state with its variational equations as one system for the integrator, with the
+//! saltation matrix applied at every located switch (see the module docs of
+//! [`crate::analysis`] for why).
+
+use super::{AnalysisError, ForcedSystem};
+use gearvib_ode::{Direction, Options, Outcome, Output, Solver, SwitchAction, SwitchEvent, System};
+
+/// `∛ε`: the step of a central difference that balances truncation (∝ h²) and rounding
+/// (∝ ε/h) error, relative to the scale of the quantity differenced.
+const CBRT_EPS: f64 = 6.055454452393343e-6;
+
+/// What the saltation did in a propagation (cumulative over a [`Propagator`]'s runs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SaltationStats {
+    /// Located switches at which a saltation matrix was applied.
+    pub switches: u64,
+    /// Switches with more than one switching function changing sign at once (a corner:
+    /// the first one's surface is used, the derivative is not defined there).
+    pub simultaneous: u64,
+    /// The smallest `|dh/dt|` along `f⁻` met at a switch (units of h per s): the
+    /// saltation's denominator; near 0 the orbit grazes the switching surface.
+    pub min_crossing_rate: f64,
+}
+
+impl Default for SaltationStats {
+    fn default() -> Self {
+        SaltationStats { switches: 0, simultaneous: 0, min_crossing_rate: f64::INFINITY }
+    }
+}
+
+/// Work buffers of the variational system.
+#[derive(Debug, Clone)]
+struct Scratch {
+    f_minus: Vec<f64>,
+    f_plus: Vec<f64>,
+    xp: Vec<f64>,
+    fp: Vec<f64>,
+    fm: Vec<f64>,
+    grad: Vec<f64>,
+    g1: Vec<f64>,
+    /// `∇h·vⱼ` per tangent vector at a switch.
+    dirs: Vec<f64>,
+    ysave: Vec<f64>,
+    jump: Option<f64>,
+}
+
+/// `[y; v₁; …; v_k]` with `ẏ = f(t, y)`, `v̇ⱼ = J(t, y) vⱼ`.
+struct Variational<'a, S: ForcedSystem + ?Sized> {
+    sys: &'a mut S,
+    n: usize,
+    cols: usize,
+    saltation: bool,
+    s: &'a mut Scratch,
+    stats: &'a mut SaltationStats,
+}
+
+/// A scale for state `x` (its norm, or 1 for the zero state), so that difference steps are
+/// relative to the state's own size whatever its units.
+fn scale(x: &[f64]) -> f64 {
+    let s = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if s > 0.0 && s.is_finite() {
+        s
+    } else {
+        1.0
+    }
+}
+
+/// `out = J v` by central differences of `rhs` on the system's current branch.
+fn fd_jvp<S: ForcedSystem + ?Sized>(sys: &mut S, t: f64, x: &[f64], v: &[f64], out: &mut [f64], s: &mut Scratch) {
+    let vn = scale(v);
+    if v.iter().all(|&a| a == 0.0) {
+        out.fill(0.0);
+        return;
+    }
+    let h = CBRT_EPS * scale(x) / vn;
+    for i in 0..x.len() {
+        s.xp[i] = x[i] + h * v[i];
+    }
+    sys.rhs(t, &s.xp, &mut s.fp);
+    for i in 0..x.len() {
+        s.xp[i] = x[i] - h * v[i];
+    }
+    sys.rhs(t, &s.xp, &mut s.fm);
+    for i in 0..x.len() {
+        out[i] = (s.fp[i] - s.fm[i]) / (2.0 * h);
+    }
+}
+
+impl<S: ForcedSystem + ?Sized> Variational<'_, S> {
+    /// `dh/dt` along `f⁻` and the directional derivatives `∇h·vⱼ` of switching function
+    /// `index` (analytic gradient if the system has one, else central differences).
+    fn surface_rates(&mut self, t: f64, y: &[f64], index: usize) -> f64 {
+        let n = self.n;
+        let x = &y[..n];
+        if let Some(ht) = self.sys.switching_gradient(t, x, index, &mut self.s.grad) {
+            let rate = ht + dot(&self.s.grad, &self.s.f_minus);
+            for j in 0..self.cols {
+                self.s.dirs[j] = dot(&self.s.grad, &y[n * (1 + j)..n * (2 + j)]);
+            }
+            return rate;
+        }
+        // dh/dt along the old branch's flow: a central difference in time along f⁻ over the
+        // time in which the state moves by ∛ε of its size.
+        let fnorm = scale(&self.s.f_minus);
+        let dt = CBRT_EPS * scale(x) / fnorm;
+        let eval = |sys: &mut S, s: &mut Scratch, tt: f64, dir: &[f64], h: f64| -> f64 {
+            for i in 0..n {
+                s.xp[i] = x[i] + h * dir[i];
+            }
+            sys.switching(tt, &s.xp, &mut s.g1);
+            s.g1[index]
+        };
+        let fm = self.s.f_minus.clone();
+        let hp = eval(self.sys, self.s, t + dt, &fm, dt);
+        let hm = eval(self.sys, self.s, t - dt, &fm, -dt);
+        let rate = (hp - hm) / (2.0 * dt);
+        for j in 0..self.cols {
+            let v = y[n * (1 + j)..n * (2 + j)].to_vec();
+            if v.iter().all(|&a| a == 0.0) {
+                self.s.dirs[j] = 0.0;
+                continue;
+            }
+            let h = CBRT_EPS * scale(x) / scale(&v);
+            let a = eval(self.sys, self.s, t, &v, h);
+            let b = eval(self.sys, self.s, t, &v, -h);
+            self.s.dirs[j] = (a - b) / (2.0 * h);
+        }
+        rate
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+impl<S: ForcedSystem + ?Sized> System for Variational<'_, S> {
+    fn dim(&self) -> usize {
+        self.n * (1 + self.cols)
+    }
+
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = self.n;
+        let (x, tangents) = y.split_at(n);
+        let (dx, dtan) = dy.split_at_mut(n);
+        self.sys.rhs(t, x, dx);
+        for (v, dv) in tangents.chunks_exact(n).zip(dtan.chunks_exact_mut(n)) {
+            if !self.sys.jvp(t, x, v, dv) {
+                fd_jvp(self.sys, t, x, v, dv, self.s);
+            }
+        }
+    }
+
+    fn switching_count(&self) -> usize {
+        self.sys.switching_count()
+    }
+
+    fn switching(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        self.sys.switching(t, &y[..self.n], g)
+    }
+
+    fn switching_direction(&self, index: usize) -> Direction {
+        self.sys.switching_direction(index)
+    }
+
+    fn on_switch(&mut self, t: f64, y: &mut [f64], events: &[SwitchEvent]) -> SwitchAction {
+        let n = self.n;
+        // f⁻: the old branch's field at the switch point (the system is still on it).
+        self.sys.rhs(t, &y[..n], &mut self.s.f_minus);
+        self.s.ysave.copy_from_slice(&y[..n]);
+        let action = self.sys.on_switch(t, &mut y[..n], events);
+        if y[..n] != self.s.ysave[..] {
+            self.s.jump = Some(t);
+            return SwitchAction::Stop;
+        }
+        if self.saltation && self.cols > 0 && !events.is_empty() {
+            self.sys.rhs(t, &y[..n], &mut self.s.f_plus);
+            let rate = self.surface_rates(t, y, events[0].index);
+            self.stats.switches += 1;
+            if events.len() > 1 {
+                self.stats.simultaneous += 1;
+            }
+            self.stats.min_crossing_rate = self.stats.min_crossing_rate.min(rate.abs());
+            // vⱼ ← vⱼ + (f⁺ − f⁻)(∇h·vⱼ)/(dh/dt).
+            for j in 0..self.cols {
+                let c = self.s.dirs[j] / rate;
+                let v = &mut y[n * (1 + j)..n * (2 + j)];
+                for i in 0..n {
+                    v[i] += (self.s.f_plus[i] - self.s.f_minus[i]) * c;
+                }
+            }
+        }
+        action
+    }
+
+    fn next_time_event(&self, t: f64) -> Option<f64> {
+        self.sys.next_time_event(t)
+    }
+
+    fn on_time_event(&mut self, t: f64, y: &mut [f64]) -> SwitchAction {
+        let n = self.n;
+        self.s.ysave.copy_from_slice(&y[..n]);
+        let action = self.sys.on_time_event(t, &mut y[..n]);
+        if y[..n] != self.s.ysave[..] {
+            self.s.jump = Some(t);
+            return SwitchAction::Stop;
+        }
+        action
+    }
+}
+
+/// Integrates a [`ForcedSystem`] together with `cols` tangent vectors, applying the
+/// saltation matrix at every located switch. Reusable: one solver, allocated once.
+pub struct Propagator {
+    n: usize,
+    cols: usize,
+    solver: Solver,
+    out: Output,
+    scratch: Scratch,
+    /// Apply saltation matrices at switches (default true; off only to show what they do).
+    pub saltation: bool,
+    /// Cumulative saltation counters.
+    pub stats: SaltationStats,
+}
+
+impl Propagator {
+    /// A propagator for `sys` with `cols` tangent vectors (0: the state only).
+    pub fn new<S: ForcedSystem + ?Sized>(sys: &S, cols: usize, opts: Options) -> Result<Self, AnalysisError> {
+        let n = sys.dim();
+        let ng = sys.switching_count();
+        let solver = Solver::with_dims(n * (1 + cols), ng, opts)?;
+        let scratch = Scratch {
+            f_minus: vec![0.0; n],
+            f_plus: vec![0.0; n],
+            xp: vec![0.0; n],
+            fp: vec![0.0; n],
+            fm: vec![0.0; n],
+            grad: vec![0.0; n],
+            g1: vec![0.0; ng],
+            dirs: vec![0.0; cols],
+            ysave: vec![0.0; n],
+            jump: None,
+        };
+        Ok(Propagator {
+            n,
+            cols,
+            solver,
+            out: Output::none().without_events(),
+            scratch,
+            saltation: true,
+            stats: SaltationStats::default(),
+        })
+    }
+
+    /// State dimension.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Number of tangent vectors.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Starts at `(t0, y0)` with the tangent vectors `tangent` (`cols` columns of length
+    /// `n`, contiguous), putting the system on the branch of `y0` first.
+    pub fn start<S: ForcedSystem + ?Sized>(
+        &mut self,
+        sys: &mut S,
+        t0: f64,
+        y0: &[f64],
+        tangent: &[f64],
+    ) -> Result<(), AnalysisError> {
+        let n = self.n;
+        if y0.len() != n || tangent.len() != n * self.cols {
+            return Err(AnalysisError::InvalidInput(format!(
+                "state of {} and tangents of {} values for a system of dimension {n} with {} tangent vectors",
+                y0.len(),
+                tangent.len(),
+                self.cols
+            )));
+        }
+        sys.sync_branch(t0, y0);
+        let mut y = Vec::with_capacity(n * (1 + self.cols));
+        y.extend_from_slice(y0);
+        y.extend_from_slice(tangent);
+        self.solver.init(t0, &y)?;
+        Ok(())
+    }
+
+    /// Integrates on to `t1`.
+    pub fn advance<S: ForcedSystem + ?Sized>(&mut self, sys: &mut S, t1: f64) -> Result<(), AnalysisError> {
+        self.scratch.jump = None;
+        let mut v = Variational {
+            sys,
+            n: self.n,
+            cols: self.cols,
+            saltation: self.saltation,
+            s: &mut self.scratch,
+            stats: &mut self.stats,
+        };
+        let outcome = self.solver.integrate(&mut v, t1, &mut self.out)?;
+        if let Some(t) = self.scratch.jump {
+            return Err(AnalysisError::StateJump { t });
+        }
+        match outcome {
+            Outcome::Reached => Ok(()),
+            Outcome::Stopped { t } => Err(AnalysisError::Stopped { t }),
+        }
+    }
+
+    /// Current time.
+    pub fn t(&self) -> f64 {
+        self.solver.t()
+    }
+
+    /// Current state.
+    pub fn state(&self) -> &[f64] {
+        &self.solver.y()[..self.n]
+    }
+
+    /// Current tangent vectors (`cols` columns of length `n`).
+    pub fn tangent(&self) -> &[f64] {
+        &self.solver.y()[self.n..]
+    }
+
+    /// Replaces the tangent vectors (after a renormalisation) without restarting the
+    /// branch bookkeeping: the state, its switching sides and the step size carry on.
+    pub fn set_tangent(&mut self, tangent: &[f64]) -> Result<(), AnalysisError> {
+        let mut st = self.solver.state();
+        st.y[self.n..].copy_from_slice(tangent);
+        st.fsal = None;
+        self.solver.resume(st)?;
+        Ok(())
+    }
+}
