@@ -49,6 +49,17 @@ impl ForcedSystem for Pendulum {
     }
 }
 
+/// θ in (−π, π]: the cascade's orbits librate about θ = 2πj, and the transient decides j.
+fn wrap(theta: f64) -> f64 {
+    let tau = 2.0 * std::f64::consts::PI;
+    let w = theta.rem_euclid(tau);
+    if w > std::f64::consts::PI {
+        w - tau
+    } else {
+        w
+    }
+}
+
 fn run(rtol: f64) -> Result<Cascade, AnalysisError> {
     let mut p = Pendulum { amplitude: 1.06 };
     let period = p.period().expect("forced");
@@ -83,7 +94,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         match a.as_str() {
             "--out" => out = PathBuf::from(args.next().ok_or("--out needs a folder")?),
             "-h" | "--help" => {
-                println!("driven_pendulum [--out DIR]: the period-doubling cascade of θ'' + 0.5θ' + sin θ = A cos(2t/3)");
+                println!(
+                    "driven_pendulum [--out DIR]: the period-doubling cascade of θ'' + 0.5θ' + sin θ = A cos(2t/3)"
+                );
                 return Ok(());
             }
             other => return Err(format!("unknown argument {other}").into()),
@@ -118,14 +131,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let (rtol, c) = best.expect("three runs");
     let points_of = |i: usize| -> Vec<f64> {
-        table[i]["doubling_points"].as_array().map(|a| a.iter().filter_map(|v| v.as_f64()).collect()).unwrap_or_default()
+        table[i]["doubling_points"]
+            .as_array()
+            .map(|a| a.iter().filter_map(|v| v.as_f64()).collect())
+            .unwrap_or_default()
     };
     let max_change = |i: usize, j: usize| -> f64 {
         points_of(i).iter().zip(points_of(j)).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
     };
     let change_9_12 = max_change(0, 2);
     let change_11_12 = max_change(1, 2);
-    println!("largest change of a doubling point: rtol 1e-9 → 1e-12 {change_9_12:.2e}, 1e-11 → 1e-12 {change_11_12:.2e}");
+    println!(
+        "largest change of a doubling point: rtol 1e-9 → 1e-12 {change_9_12:.2e}, 1e-11 → 1e-12 {change_11_12:.2e}"
+    );
 
     let mut csv = std::io::BufWriter::new(std::fs::File::create(out.join("cascade.csv"))?);
     writeln!(csv, "A,kind,periods,theta,omega,mu1_re,mu1_im,mu2_re,mu2_im,det_i_plus_m,newton_iterations,residual")?;
@@ -136,7 +154,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.param,
             r.kind.as_str(),
             r.periods,
-            r.state[0],
+            wrap(r.state[0]),
             r.state[1],
             r.multipliers[0].0,
             r.multipliers[0].1,

@@ -231,9 +231,11 @@ where
             continue;
         }
         // A multiplier crossed −1 in [p, p_new]: refine.
-        let (p_star, bracket, o_star) = refine(sys, &mut set_param, (p, orbit, chi), (p_new, o_new, chi_new), opts, &mut out)?;
+        let (p_star, bracket, o_star) =
+            refine(sys, &mut set_param, (p, orbit, chi), (p_new, o_new, chi_new), opts, &mut out)?;
         out.rows.push(row(&o_star, p_star, RowKind::Doubling));
-        let gap = out.doubling_points.last().map_or(opts.first_step * opts.steps_per_gap / 4.0, |&q| (p_star - q).abs());
+        let gap =
+            out.doubling_points.last().map_or(opts.first_step * opts.steps_per_gap / 4.0, |&q| (p_star - q).abs());
         out.doubling_points.push(p_star);
         out.brackets.push(bracket);
         out.periods.push(m);

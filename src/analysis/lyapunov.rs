@@ -23,11 +23,13 @@ pub struct LyapunovOptions {
     pub transient: f64,
     /// Averaging time in s.
     pub duration: f64,
+    /// Apply saltation matrices at switches (default true; false only to show their effect).
+    pub saltation: bool,
 }
 
 impl LyapunovOptions {
     pub fn new(integration: Options, transient: f64, duration: f64) -> Self {
-        LyapunovOptions { integration, exponents: 1, interval: None, transient, duration }
+        LyapunovOptions { integration, exponents: 1, interval: None, transient, duration, saltation: true }
     }
 }
 
@@ -98,6 +100,7 @@ pub fn lyapunov_spectrum<S: ForcedSystem + ?Sized>(
     let mut r = vec![0.0; k];
     gram_schmidt(&mut v, n, &mut r);
     let mut prop = Propagator::new(sys, k, opts.integration.clone())?;
+    prop.saltation = opts.saltation;
     prop.start(sys, t0, y0, &v)?;
     let mut t = t0;
     let transient_intervals = (opts.transient / tau).ceil() as usize;
@@ -140,26 +143,46 @@ pub fn lyapunov_spectrum<S: ForcedSystem + ?Sized>(
     })
 }
 
+/// The largest exponent twice on one reference trajectory (see
+/// [`lyapunov_two_trajectory`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Divergence {
+    /// By two-trajectory divergence, 1/s.
+    pub two_trajectory: f64,
+    /// By the variational equations with saltation on the same reference trajectory, 1/s
+    /// (equal to [`lyapunov_spectrum`] with one exponent and the same options).
+    pub variational: f64,
+}
+
 /// The largest Lyapunov exponent by two-trajectory divergence: a neighbour starts at
-/// distance `d0_rel·max(‖y‖, 1)` and is pulled back to that distance along the current
-/// separation after every interval; the mean log growth per time is the exponent. Uses no
+/// distance `d0_rel·max(‖y₀‖, 1)` and is pulled back to that distance along the current
+/// separation after every interval; the mean log growth per time is the exponent. It uses no
 /// Jacobian and no saltation (each trajectory switches on its own), so it checks
-/// [`lyapunov_spectrum`]. `d0_rel` must be small enough for linear growth within an
-/// interval and large enough against the integration error (1e-7 with rtol 1e-11, say).
+/// [`lyapunov_spectrum`] — and it does so on the *same* reference trajectory: the reference
+/// carries one tangent vector, renormalised as in [`lyapunov_spectrum`], so both estimates
+/// average over the same stretch of a chaotic attractor and differ only by their method
+/// errors, not by the sampling of two diverging trajectories. `d0_rel` must be small enough
+/// for linear growth within an interval and large against the integration error of the
+/// restarted neighbour (1e-7 with rtol 1e-12, say).
 pub fn lyapunov_two_trajectory<S: ForcedSystem + Clone>(
     sys: &S,
     t0: f64,
     y0: &[f64],
     d0_rel: f64,
     opts: &LyapunovOptions,
-) -> Result<f64, AnalysisError> {
+) -> Result<Divergence, AnalysisError> {
     let tau = interval_of(sys, opts)?;
     let n = sys.dim();
     let mut a = sys.clone();
     let mut b = sys.clone();
-    let mut pa = Propagator::new(&a, 0, opts.integration.clone())?;
+    let mut pa = Propagator::new(&a, 1, opts.integration.clone())?;
+    pa.saltation = opts.saltation;
     let mut pb = Propagator::new(&b, 0, opts.integration.clone())?;
-    pa.start(&mut a, t0, y0, &[])?;
+    let mut rng = SplitMix(0x5EED_1A9A_0000_0001);
+    let mut v: Vec<f64> = (0..n).map(|_| rng.next_f64() - 0.5).collect();
+    let mut r = [0.0];
+    gram_schmidt(&mut v, n, &mut r);
+    pa.start(&mut a, t0, y0, &v)?;
     let d0 = d0_rel * linalg::norm(y0).max(1.0);
     let mut rng = SplitMix(0x7E57_0002);
     let mut u: Vec<f64> = (0..n).map(|_| rng.next_f64() - 0.5).collect();
@@ -169,12 +192,15 @@ pub fn lyapunov_two_trajectory<S: ForcedSystem + Clone>(
     let mut t = t0;
     let transient_intervals = (opts.transient / tau).ceil() as usize;
     let intervals = (opts.duration / tau).round().max(1.0) as usize;
-    let mut sum = 0.0;
+    let (mut sum, mut sum_var) = (0.0, 0.0);
     for i in 0..transient_intervals + intervals {
         pb.start(&mut b, t, &yb, &[])?;
         t += tau;
         pa.advance(&mut a, t)?;
         pb.advance(&mut b, t)?;
+        v.copy_from_slice(pa.tangent());
+        gram_schmidt(&mut v, n, &mut r);
+        pa.set_tangent(&v)?;
         let ya = pa.state();
         let d = linalg::norm(&pb.state().iter().zip(ya).map(|(x, y)| x - y).collect::<Vec<_>>());
         if !(d.is_finite() && d > 0.0) {
@@ -182,8 +208,10 @@ pub fn lyapunov_two_trajectory<S: ForcedSystem + Clone>(
         }
         if i >= transient_intervals {
             sum += (d / d0).ln();
+            sum_var += r[0].ln();
         }
         yb = ya.iter().zip(pb.state()).map(|(y, x)| y + (x - y) * d0 / d).collect();
     }
-    Ok(sum / (intervals as f64 * tau))
+    let time = intervals as f64 * tau;
+    Ok(Divergence { two_trajectory: sum / time, variational: sum_var / time })
 }

@@ -57,7 +57,7 @@ pub mod variational;
 pub use cascade::{cascade, Cascade, CascadeOptions, CascadeRow, RowKind};
 pub use chaos01::zero_one_test;
 pub use linalg::DMat;
-pub use lyapunov::{lyapunov_spectrum, lyapunov_two_trajectory, LyapunovOptions, LyapunovResult};
+pub use lyapunov::{lyapunov_spectrum, lyapunov_two_trajectory, Divergence, LyapunovOptions, LyapunovResult};
 pub use shooting::{period_map, shoot, PeriodicOrbit, ShootingOptions};
 pub use variational::{Propagator, SaltationStats};
 
