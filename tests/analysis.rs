@@ -164,7 +164,7 @@ fn a_state_jump_at_a_switch_is_refused() {
             g[0] = y[0];
         }
         fn on_switch(&mut self, _t: f64, y: &mut [f64], _e: &[SwitchEvent]) -> SwitchAction {
-            y[1] = -0.8 * y[1];
+            y[1] *= -0.8;
             SwitchAction::Continue
         }
     }

@@ -293,7 +293,7 @@ where
         let mut c = b - fb * (b - a) / (fb - fa);
         let (lo, hi) = (a.min(b), a.max(b));
         let margin = 0.01 * (hi - lo);
-        if !(c > lo + margin && c < hi - margin) || !c.is_finite() {
+        if !(c > lo + margin && c < hi - margin && c.is_finite()) {
             c = 0.5 * (a + b);
         }
         let guess = if (c - a).abs() < (c - b).abs() { oa.state.clone() } else { ob.state.clone() };
