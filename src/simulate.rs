@@ -13,6 +13,7 @@ use gearvib_ode::{
 };
 
 /// The gearbox with the branch state the integrator needs.
+#[derive(Debug, Clone)]
 pub struct GearboxSystem<'a> {
     pub gearbox: &'a Gearbox,
     branch: Vec<(Contact, PairSet)>,
@@ -87,6 +88,14 @@ impl<'a> GearboxSystem<'a> {
 }
 
 impl GearboxSystem<'_> {
+    /// Puts every mesh and rolling element on the branch of state `y` at `t` (a restart from
+    /// an arbitrary state: shooting, a perturbed neighbour), without counting regime entries.
+    pub fn sync_branch(&mut self, t: f64, y: &[f64]) {
+        let entries = self.regime_entries.clone();
+        self.update_branch(t, y);
+        self.regime_entries = entries;
+    }
+
     /// Rolling elements of bearing `b` in contact (deflection > 0) in state y at t.
     pub fn loaded_elements(&mut self, b: usize, t: f64, y: &[f64]) -> usize {
         let m = self.gearbox.size();

@@ -49,6 +49,7 @@
 
 pub mod cascade;
 pub mod chaos01;
+pub mod gearbox;
 pub mod linalg;
 pub mod lyapunov;
 pub mod shooting;

@@ -1,0 +1,166 @@
+//! The generic analysis layer on a gearbox (src/analysis/gearbox.rs): the Kahraman–Singh gear
+//! pair with backlash (as in tests/kahraman_singh.rs) in a regime with tooth separation, where
+//! the monodromy matrix from the variational equations with saltation must match finite
+//! differences of the period map — with the gearbox's finite-difference Jacobian on the
+//! current branch and its time-dependent switching functions (GD includes the transmission
+//! error, so ∂h/∂t ≠ 0 in the saltation's denominator).
+
+mod common;
+
+use gearvib::analysis::{period_map, DMat, ForcedSystem, Propagator};
+use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
+use gearvib::model::Model;
+use gearvib::simulate::GearboxSystem;
+use gearvib_ode::Options;
+use std::f64::consts::PI;
+
+const ZETA: f64 = 0.05;
+const FM: f64 = 0.1;
+const Z1: f64 = 20.0;
+const MODULE: f64 = 0.003;
+const J1: f64 = 2e-3;
+const J2: f64 = 16e-3;
+const K_MESH: f64 = 2e8;
+const HALF_BACKLASH: f64 = 10e-6;
+const SUPPORT_RATIO: f64 = 0.01;
+
+fn shaft_inertia() -> f64 {
+    7850.0 * PI * 0.02f64.powi(4) / 32.0 * 0.02
+}
+
+fn base_radius(teeth: f64) -> f64 {
+    0.5 * teeth * MODULE * (20f64.to_radians()).cos()
+}
+
+/// The gear pair of tests/kahraman_singh.rs at mesh frequency Ω̄ ω_n and forcing F_a.
+fn model(omega_bar: f64, fa: f64, damping_mode: &str) -> Model {
+    let (j1, j2) = (J1 + shaft_inertia(), J2 + shaft_inertia());
+    let me = 1.0 / (base_radius(Z1).powi(2) / j1 + base_radius(2.0 * Z1).powi(2) / j2);
+    let wn = (K_MESH / me).sqrt();
+    let damping = 2.0 * ZETA * (K_MESH * me).sqrt();
+    let te = fa * HALF_BACKLASH / (omega_bar * omega_bar);
+    let kt1 = j1 * (SUPPORT_RATIO * wn).powi(2);
+    let twist = FM * K_MESH * HALF_BACKLASH * base_radius(Z1) / kt1;
+    let rpm = omega_bar * wn / (2.0 * PI) / Z1 * 60.0;
+    let text = format!(
+        r#"{}
+[[mesh]]
+name = "G"
+driving = "pinion"
+driven = "wheel"
+backlash = {backlash}
+mean_stiffness = {K_MESH}
+damping = {damping}
+damping_mode = "{damping_mode}"
+transmission_error = {{ amplitudes = [{te}] }}
+[[coupling]]
+name = "motor"
+node = "pinion-shaft:0"
+side = "drive"
+torsional_stiffness = {kt1}
+[[coupling]]
+name = "brake"
+node = "wheel-shaft:0"
+side = "brake"
+torsional_stiffness = {kt2}
+[operating]
+driving_shaft = "pinion-shaft"
+speed_rpm = {rpm}
+load_twist = {twist}
+[analysis]
+modes = 1
+"#,
+        common::gear_pair("kahraman-singh-pair", Z1, MODULE, J1, J2, 1e9),
+        backlash = 2.0 * HALF_BACKLASH,
+        kt2 = kt1 * 2.0,
+    );
+    Model::from_toml_str(&text, "kahraman-singh.toml").unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// With the mesh damping acting only in contact the mesh force jumps by b·dGD/dt where the
+/// teeth separate and the saltation matters; with the paper's damping acting always the force
+/// is continuous there, f⁺ = f⁻, and the saltation must reduce to the identity.
+#[test]
+fn gearbox_monodromy_with_saltation_matches_finite_differences_through_tooth_separation() {
+    check_monodromy("contact", true);
+    check_monodromy("always", false);
+}
+
+fn check_monodromy(damping_mode: &str, jumps: bool) {
+    let opts = GearboxOptions { shaft_modes: None, housing_modes: None, cache: None };
+    // F_a = 0.15 near Ω̄ = 0.8: the large branch with tooth separation every mesh period.
+    let (gearbox, _) = Gearbox::from_model(&model(0.8, 0.15, damping_mode), &opts).unwrap();
+    let (t0, y0) = {
+        let s = GearboxSystem::new(&gearbox, 0.0, &[0.0; 4]);
+        s.start()
+    };
+    let mut sys = GearboxSystem::new(&gearbox, t0, &y0);
+    let t = sys.period().unwrap();
+    let o = Options::default().with_tol(1e-12, 1e-18);
+    let (x0, _) = period_map(&mut sys, &o, t0, &y0, 150.0 * t, false).unwrap();
+    let t1 = t0 + 150.0 * t;
+    let n = x0.len();
+    let duration = 2.0 * t;
+    let mut prop = Propagator::new(&sys, n, o.clone()).unwrap();
+    prop.start(&mut sys, t1, &x0, &DMat::identity(n).data).unwrap();
+    prop.advance(&mut sys, t1 + duration).unwrap();
+    let m = DMat { rows: n, cols: n, data: prop.tangent().to_vec() };
+    println!("state {x0:?}, {:?}", prop.stats);
+    assert!(prop.stats.switches >= 2, "the teeth must separate and close again: {:?}", prop.stats);
+    let mut bare = Propagator::new(&sys, n, o.clone()).unwrap();
+    bare.saltation = false;
+    bare.start(&mut sys, t1, &x0, &DMat::identity(n).data).unwrap();
+    bare.advance(&mut sys, t1 + duration).unwrap();
+    let mb = DMat { rows: n, cols: n, data: bare.tangent().to_vec() };
+    // Central differences with a step relative to each component's own scale (displacements
+    // and velocities differ by ω_n ≈ 1e4).
+    let fd = |rel: f64, sys: &mut GearboxSystem| -> DMat {
+        let mut f = DMat::zeros(n, n);
+        let half = n / 2;
+        for j in 0..n {
+            let block = if j < half { &x0[..half] } else { &x0[half..] };
+            let h = rel * block.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let mut xp = x0.clone();
+            let mut xm = x0.clone();
+            xp[j] += h;
+            xm[j] -= h;
+            let (yp, _) = period_map(sys, &o, t1, &xp, duration, false).unwrap();
+            let (ym, _) = period_map(sys, &o, t1, &xm, duration, false).unwrap();
+            for i in 0..n {
+                f.set(i, j, (yp[i] - ym[i]) / (2.0 * h));
+            }
+        }
+        f
+    };
+    let f1 = fd(1e-5, &mut sys);
+    let f2 = fd(1e-4, &mut sys);
+    // Compare column by column in the norm of the column's block structure: entries map
+    // displacements to velocities and back, so relative errors are per block of M.
+    let half = n / 2;
+    let block_err = |a: &DMat, b: &DMat| -> f64 {
+        let mut worst = 0.0f64;
+        for (ri, ci) in [(0..half, 0..half), (0..half, half..n), (half..n, 0..half), (half..n, half..n)] {
+            let scale = ri.clone().flat_map(|i| ci.clone().map(move |j| (i, j))).fold(0.0f64, |s, (i, j)| s.max(b.get(i, j).abs()));
+            for i in ri.clone() {
+                for j in ci.clone() {
+                    worst = worst.max((a.get(i, j) - b.get(i, j)).abs() / scale);
+                }
+            }
+        }
+        worst
+    };
+    println!(
+        "damping {damping_mode}: FD steps agree to {:e}, M vs FD {:e}, without saltation {:e}",
+        block_err(&f1, &f2),
+        block_err(&m, &f1),
+        block_err(&mb, &f1)
+    );
+    // The two FD steps agree to ~1e-7 (truncation and integration error both below that).
+    assert!(block_err(&f1, &f2) < 1e-5);
+    assert!(block_err(&m, &f1) < 1e-5, "{m:?} vs {f1:?}");
+    if jumps {
+        assert!(block_err(&mb, &f1) > 1e-2, "saltation should matter: {mb:?}");
+    } else {
+        assert!(block_err(&mb, &m) < 1e-6, "continuous force: S = I, {mb:?} vs {m:?}");
+    }
+}
