@@ -2,7 +2,8 @@
 //! dynamics: an introduction*, 2nd ed., Cambridge 1996) through gearvib's generic analysis
 //! layer: the period-doubling cascade from A = 1.06 upwards on its libration branch, each
 //! doubling point refined as the amplitude where a Floquet multiplier of the period-2^k
-//! orbit crosses −1, and the ratios of successive gaps next to Feigenbaum's δ.
+//! orbit crosses −1, and the ratios of successive gaps next to Feigenbaum's δ. Five doubling
+//! points (period 1 → 2 → … → 32) in about 2 s at rtol 1e-12: δ₂, δ₃, δ₄.
 //!
 //! `cargo run --release --example driven_pendulum -- --out DIR` writes `DIR/cascade.csv`
 //! (every orbit computed) and `DIR/summary.json` (`doubling_points`, `delta`, and the same
@@ -71,7 +72,7 @@ fn run(rtol: f64) -> Result<Cascade, AnalysisError> {
     let mut opts = CascadeOptions::new(shooting);
     opts.tol_param = 1e-10;
     opts.first_step = 1e-3;
-    opts.doublings = 4;
+    opts.doublings = 5;
     let (t0, y0) = p.start();
     cascade(
         &mut p,
@@ -111,7 +112,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let secs = clock.elapsed().as_secs_f64();
         println!("rtol {rtol:e}: {} doubling points in {secs:.1} s", c.doubling_points.len());
         for (k, (p, per)) in c.doubling_points.iter().zip(&c.periods).enumerate() {
-            println!("  p_{} = {p:.10}  (period {per} → {})", k + 1, 2 * per);
+            println!("  p_{} = {p:.12}  (period {per} → {})", k + 1, 2 * per);
         }
         for (k, d) in c.delta.iter().enumerate() {
             println!(
@@ -180,6 +181,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "feigenbaum_delta": FEIGENBAUM_DELTA,
         "delta_relative_error": c.delta.iter().map(|d| d / FEIGENBAUM_DELTA - 1.0).collect::<Vec<_>>(),
         "tol_param": 1e-10,
+        "tolerance": "each point's final bracket is at most tol_param wide; max_change_* shows what the integration tolerance moves them by",
         "rtol": rtol,
         "convergence": table,
         "max_change_rtol_1e-9_to_1e-12": change_9_12,

@@ -140,7 +140,10 @@ fn check_monodromy(damping_mode: &str, jumps: bool) {
     let block_err = |a: &DMat, b: &DMat| -> f64 {
         let mut worst = 0.0f64;
         for (ri, ci) in [(0..half, 0..half), (0..half, half..n), (half..n, 0..half), (half..n, half..n)] {
-            let scale = ri.clone().flat_map(|i| ci.clone().map(move |j| (i, j))).fold(0.0f64, |s, (i, j)| s.max(b.get(i, j).abs()));
+            let scale = ri
+                .clone()
+                .flat_map(|i| ci.clone().map(move |j| (i, j)))
+                .fold(0.0f64, |s, (i, j)| s.max(b.get(i, j).abs()));
             for i in ri.clone() {
                 for j in ci.clone() {
                     worst = worst.max((a.get(i, j) - b.get(i, j)).abs() / scale);
