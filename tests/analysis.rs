@@ -404,9 +404,13 @@ fn lyapunov_spectrum_of_lorenz() {
     let tail: Vec<f64> = l.running[l.running.len() / 2..].iter().map(|r| r.1).collect();
     let spread = tail.iter().fold(f64::MIN, |a, &b| a.max(b)) - tail.iter().fold(f64::MAX, |a, &b| a.min(b));
     assert!(spread < 0.01 * l1, "running λ₁ {:?}", l.running);
-    // The two-trajectory estimate on the same trajectory agrees.
-    let two = lyapunov_two_trajectory(&sys, t0, &y0, 1e-8, &LyapunovOptions { exponents: 1, ..lo }).unwrap();
-    assert!((two.two_trajectory / l1 - 1.0).abs() < 0.01, "{two:?} vs variational {l1}");
+    // The two-trajectory estimate agrees with the variational one on the same reference
+    // trajectory. d₀ = 1e-6·|y₀|: far above the restarted neighbour's integration error
+    // (rtol·|y| ≈ 2e-9), and small enough to grow linearly over an interval.
+    let two = lyapunov_two_trajectory(&sys, t0, &y0, 1e-6, &LyapunovOptions { exponents: 1, ..lo }).unwrap();
+    println!("Lorenz: {two:?}");
+    assert!((two.two_trajectory / two.variational - 1.0).abs() < 0.005, "{two:?}");
+    assert!((two.variational / 0.9056 - 1.0).abs() < 0.02, "{two:?}");
 }
 
 /// The pendulum with 20 % more gravity where |θ mod 2π| > π/2 (the torque jumps by 0.2 at

@@ -3,7 +3,7 @@
 //! [`crate::analysis`] for why).
 
 use super::{AnalysisError, ForcedSystem};
-use gearvib_ode::{Direction, Options, Outcome, Output, Solver, SwitchAction, SwitchEvent, System};
+use gearvib_ode::{Direction, Options, Outcome, Output, Solver, SwitchAction, SwitchEvent, System, Tolerance};
 
 /// `∛ε`: the step of a central difference that balances truncation (∝ h²) and rounding
 /// (∝ ε/h) error, relative to the scale of the quantity differenced.
@@ -41,6 +41,14 @@ struct Scratch {
     /// `∇h·vⱼ` per tangent vector at a switch.
     dirs: Vec<f64>,
     ysave: Vec<f64>,
+    /// atol/rtol per component: the scale below which a component counts as small.
+    floor: Vec<f64>,
+    /// Relative difference step: `max(∛ε, 10ε/rtol)`. ∛ε balances truncation and rounding
+    /// for a smooth function of unit scale, but its rounding error (ε^{2/3} ≈ 4e-11 of `Jv`)
+    /// would exceed a tight rtol, and the step control would then chase that noise in the
+    /// tangent components; at rtol 1e-12 the step is 2e-3 of each component (truncation
+    /// ∝ its square, zero on a piecewise-linear branch).
+    fd_rel: f64,
     jump: Option<f64>,
 }
 
@@ -54,25 +62,31 @@ struct Variational<'a, S: ForcedSystem + ?Sized> {
     stats: &'a mut SaltationStats,
 }
 
-/// A scale for state `x` (its norm, or 1 for the zero state), so that difference steps are
-/// relative to the state's own size whatever its units.
-fn scale(x: &[f64]) -> f64 {
-    let s = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if s > 0.0 && s.is_finite() {
-        s
-    } else {
-        1.0
+/// The difference step for direction `v` at state `x`: every component moves by at most `rel`
+/// of its own scale `max(|xᵢ|, floorᵢ)` (floor = atol/rtol, the size below which the
+/// integrator treats a component as absolute), so that a state mixing µm displacements and
+/// m/s velocities is perturbed relative to each, not to the largest. `None` for `v = 0`.
+fn fd_step(x: &[f64], v: &[f64], floor: &[f64], rel: f64) -> Option<f64> {
+    let mut worst = 0.0f64;
+    let norm = x.iter().map(|a| a * a).sum::<f64>().sqrt();
+    for ((xi, vi), fl) in x.iter().zip(v).zip(floor) {
+        if *vi != 0.0 {
+            let mut s = xi.abs().max(*fl);
+            if s == 0.0 {
+                s = if norm > 0.0 { norm } else { 1.0 };
+            }
+            worst = worst.max(vi.abs() / s);
+        }
     }
+    (worst > 0.0 && worst.is_finite()).then(|| rel / worst)
 }
 
 /// `out = J v` by central differences of `rhs` on the system's current branch.
 fn fd_jvp<S: ForcedSystem + ?Sized>(sys: &mut S, t: f64, x: &[f64], v: &[f64], out: &mut [f64], s: &mut Scratch) {
-    let vn = scale(v);
-    if v.iter().all(|&a| a == 0.0) {
+    let Some(h) = fd_step(x, v, &s.floor, s.fd_rel) else {
         out.fill(0.0);
         return;
-    }
-    let h = CBRT_EPS * scale(x) / vn;
+    };
     for i in 0..x.len() {
         s.xp[i] = x[i] + h * v[i];
     }
@@ -100,9 +114,8 @@ impl<S: ForcedSystem + ?Sized> Variational<'_, S> {
             return rate;
         }
         // dh/dt along the old branch's flow: a central difference in time along f⁻ over the
-        // time in which the state moves by ∛ε of its size.
-        let fnorm = scale(&self.s.f_minus);
-        let dt = CBRT_EPS * scale(x) / fnorm;
+        // time in which no component moves by more than ∛ε of its scale.
+        let dt = fd_step(x, &self.s.f_minus, &self.s.floor, self.s.fd_rel).unwrap_or(CBRT_EPS * (1.0 + t.abs()));
         let eval = |sys: &mut S, s: &mut Scratch, tt: f64, dir: &[f64], h: f64| -> f64 {
             for i in 0..n {
                 s.xp[i] = x[i] + h * dir[i];
@@ -116,11 +129,10 @@ impl<S: ForcedSystem + ?Sized> Variational<'_, S> {
         let rate = (hp - hm) / (2.0 * dt);
         for j in 0..self.cols {
             let v = y[n * (1 + j)..n * (2 + j)].to_vec();
-            if v.iter().all(|&a| a == 0.0) {
+            let Some(h) = fd_step(x, &v, &self.s.floor, self.s.fd_rel) else {
                 self.s.dirs[j] = 0.0;
                 continue;
-            }
-            let h = CBRT_EPS * scale(x) / scale(&v);
+            };
             let a = eval(self.sys, self.s, t, &v, h);
             let b = eval(self.sys, self.s, t, &v, -h);
             self.s.dirs[j] = (a - b) / (2.0 * h);
@@ -227,6 +239,31 @@ impl Propagator {
     pub fn new<S: ForcedSystem + ?Sized>(sys: &S, cols: usize, opts: Options) -> Result<Self, AnalysisError> {
         let n = sys.dim();
         let ng = sys.switching_count();
+        // Tolerances: scalars apply to the tangents as they are; per-component vectors of the
+        // state's length are extended to the tangents, entry (i, j) of V (units xᵢ/xⱼ) with
+        // rtolᵢ and atolᵢ/floorⱼ — so each column is controlled relative to its direction's scale.
+        let mut opts = opts;
+        let first_n = |t: &Tolerance| match t {
+            Tolerance::Scalar(v) => vec![*v; n],
+            Tolerance::Vector(v) => v.iter().copied().take(n).collect(),
+        };
+        let (atol, rtol) = (first_n(&opts.atol), first_n(&opts.rtol));
+        let rtol_min = rtol.iter().copied().filter(|r| *r > 0.0).fold(f64::INFINITY, f64::min);
+        let fd_rel = if rtol_min.is_finite() { CBRT_EPS.max(10.0 * f64::EPSILON / rtol_min).min(1e-2) } else { CBRT_EPS };
+        let floor: Vec<f64> = atol.iter().zip(&rtol).map(|(a, r)| if *r > 0.0 { a / r } else { *a }).collect();
+        if let (Tolerance::Vector(a), Tolerance::Vector(r)) = (&opts.atol, &opts.rtol) {
+            if a.len() == n && r.len() == n && cols > 0 {
+                let mut aa = a.clone();
+                let mut rr = r.clone();
+                for fj in &floor {
+                    let fj = if *fj > 0.0 { *fj } else { 1.0 };
+                    aa.extend(a.iter().map(|ai| ai / fj));
+                    rr.extend_from_slice(r);
+                }
+                opts.atol = Tolerance::Vector(aa);
+                opts.rtol = Tolerance::Vector(rr);
+            }
+        }
         let solver = Solver::with_dims(n * (1 + cols), ng, opts)?;
         let scratch = Scratch {
             f_minus: vec![0.0; n],
@@ -238,6 +275,8 @@ impl Propagator {
             g1: vec![0.0; ng],
             dirs: vec![0.0; cols],
             ysave: vec![0.0; n],
+            floor,
+            fd_rel,
             jump: None,
         };
         Ok(Propagator {
