@@ -470,3 +470,92 @@ fn zero_one_test_tells_the_pendulum_regimes_apart() {
     println!("0–1 test: K = {chaotic} at A = 1.5, {periodic} at A = 1.07");
     assert!(periodic.abs() < 0.1, "A = 1.07: K = {periodic}");
 }
+
+// ---------------------------------------------------------------------------------------
+// Shooting on a linear oscillator with a closed-form periodic solution and monodromy.
+
+#[derive(Debug, Clone)]
+struct Linear;
+
+const LZ: f64 = 0.1;
+const LW: f64 = 1.3;
+
+impl System for Linear {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = y[1];
+        dy[1] = -2.0 * LZ * y[1] - y[0] + (LW * t).cos();
+    }
+}
+
+impl ForcedSystem for Linear {
+    fn period(&self) -> Option<f64> {
+        Some(2.0 * PI / LW)
+    }
+    fn start(&self) -> (f64, Vec<f64>) {
+        (0.0, vec![0.0, 0.0])
+    }
+    fn sync_branch(&mut self, _t: f64, _y: &[f64]) {}
+}
+
+/// x'' + 2ζx' + x = cos ωt: the periodic solution is Re(X e^{iωt}) with
+/// X = 1/(1 − ω² + 2iζω), and the multipliers are e^{(−ζ ± i√(1−ζ²))T}. Shooting from rest
+/// (one Newton step suffices for a linear map) with the differenced Jacobian and per-component
+/// tolerance vectors must give both to the integration tolerance.
+#[test]
+fn shooting_a_linear_oscillator_gives_the_closed_form_orbit_and_multipliers() {
+    let mut o = Options::default();
+    o.rtol = vec![1e-12, 1e-12].into();
+    o.atol = vec![1e-14, 1e-13].into();
+    // No cap on the Newton correction: the first step lands on the orbit (a linear map), the
+    // second confirms it.
+    let sh = ShootingOptions { max_step: 100.0, ..ShootingOptions::new(o) };
+    let orbit = shoot(&mut Linear, 0.0, &[0.0, 0.0], 1, &sh).unwrap();
+    let (re, im) = (1.0 - LW * LW, 2.0 * LZ * LW);
+    let d = re * re + im * im;
+    let (xr, xi) = (re / d, -im / d);
+    assert!((orbit.state[0] - xr).abs() < 1e-10 && (orbit.state[1] + LW * xi).abs() < 1e-10, "{:?}", orbit.state);
+    assert!(orbit.newton_iterations <= 2, "{}", orbit.newton_iterations);
+    let t = 2.0 * PI / LW;
+    let modulus = (-LZ * t).exp();
+    let angle = (1.0 - LZ * LZ).sqrt() * t;
+    for (mr, mi) in &orbit.multipliers {
+        assert!((mr.hypot(*mi) - modulus).abs() < 1e-9, "{:?}", orbit.multipliers);
+        let (er, ei) = (modulus * angle.cos(), modulus * angle.sin());
+        assert!((mr - er).abs() < 1e-9 && (mi.abs() - ei.abs()).abs() < 1e-9, "{:?} vs {er} ± {ei}i", orbit.multipliers);
+    }
+    for l in orbit.floquet_exponents() {
+        assert!((l + LZ).abs() < 1e-9);
+    }
+}
+
+/// A cascade over a range without a doubling is an error that says so.
+#[test]
+fn a_cascade_range_without_doubling_is_an_error() {
+    let mut p = Pendulum::new(1.06);
+    let mut c = CascadeOptions::new(ShootingOptions::new(opts(1e-10)));
+    c.first_step = 1e-3;
+    let r = cascade(
+        &mut p,
+        |s: &mut Pendulum, a| {
+            s.amplitude = a;
+            Ok(())
+        },
+        1.06,
+        1.065,
+        0.0,
+        &[0.0, 0.0],
+        &c,
+    );
+    match r {
+        Err(e @ AnalysisError::NoDoubling { .. }) => {
+            let msg = e.to_string();
+            assert!(msg.contains("no period doubling") && msg.contains("1.065"), "{msg}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let autonomous = cascade(&mut Lorenz, |_: &mut Lorenz, _| Ok(()), 0.0, 1.0, 0.0, &[1.0, 1.0, 1.0], &c);
+    assert!(matches!(autonomous, Err(AnalysisError::NotPeriodic(_))), "{autonomous:?}");
+}
