@@ -524,7 +524,11 @@ fn shooting_a_linear_oscillator_gives_the_closed_form_orbit_and_multipliers() {
     for (mr, mi) in &orbit.multipliers {
         assert!((mr.hypot(*mi) - modulus).abs() < 1e-9, "{:?}", orbit.multipliers);
         let (er, ei) = (modulus * angle.cos(), modulus * angle.sin());
-        assert!((mr - er).abs() < 1e-9 && (mi.abs() - ei.abs()).abs() < 1e-9, "{:?} vs {er} ± {ei}i", orbit.multipliers);
+        assert!(
+            (mr - er).abs() < 1e-9 && (mi.abs() - ei.abs()).abs() < 1e-9,
+            "{:?} vs {er} ± {ei}i",
+            orbit.multipliers
+        );
     }
     for l in orbit.floquet_exponents() {
         assert!((l + LZ).abs() < 1e-9);

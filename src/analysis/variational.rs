@@ -249,7 +249,8 @@ impl Propagator {
         };
         let (atol, rtol) = (first_n(&opts.atol), first_n(&opts.rtol));
         let rtol_min = rtol.iter().copied().filter(|r| *r > 0.0).fold(f64::INFINITY, f64::min);
-        let fd_rel = if rtol_min.is_finite() { CBRT_EPS.max(10.0 * f64::EPSILON / rtol_min).min(1e-2) } else { CBRT_EPS };
+        let fd_rel =
+            if rtol_min.is_finite() { CBRT_EPS.max(10.0 * f64::EPSILON / rtol_min).min(1e-2) } else { CBRT_EPS };
         let floor: Vec<f64> = atol.iter().zip(&rtol).map(|(a, r)| if *r > 0.0 { a / r } else { *a }).collect();
         if let (Tolerance::Vector(a), Tolerance::Vector(r)) = (&opts.atol, &opts.rtol) {
             if a.len() == n && r.len() == n && cols > 0 {
