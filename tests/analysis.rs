@@ -506,9 +506,7 @@ impl ForcedSystem for Linear {
 /// tolerance vectors must give both to the integration tolerance.
 #[test]
 fn shooting_a_linear_oscillator_gives_the_closed_form_orbit_and_multipliers() {
-    let mut o = Options::default();
-    o.rtol = vec![1e-12, 1e-12].into();
-    o.atol = vec![1e-14, 1e-13].into();
+    let o = Options { rtol: vec![1e-12, 1e-12].into(), atol: vec![1e-14, 1e-13].into(), ..Default::default() };
     // No cap on the Newton correction: the first step lands on the orbit (a linear map), the
     // second confirms it.
     let sh = ShootingOptions { max_step: 100.0, ..ShootingOptions::new(o) };
