@@ -141,9 +141,12 @@ fn closes_after<S: ForcedSystem + ?Sized>(
 }
 
 /// Follows the attractor reached from `guess` (at phase `t0`) from parameter `from`
-/// towards `to`, and returns the first `opts.doublings` period-doubling points.
+/// towards `to`, and returns the first `opts.doublings` period-doubling points (fewer if
+/// `to` comes first; check `doubling_points.len()`).
 ///
-/// `set_param` puts a parameter value into the system. The start orbit is the stable
+/// `set_param` puts a parameter value into the system (so the system must own what the
+/// parameter changes; a `GearboxSystem` borrowing its gearbox needs an owning wrapper or a
+/// family that rebuilds it per value — not done yet). The start orbit is the stable
 /// periodic orbit of the smallest period (1, 2, 4, … up to `max_start_periods`) reached
 /// after the transient. Errors: no stable orbit at the start, the orbit lost other than by
 /// a doubling, no doubling before `to` ([`AnalysisError::NoDoubling`] when none at all).

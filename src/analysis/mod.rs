@@ -15,7 +15,7 @@
 //!   doubling is a real multiplier crossing −1, i.e. a sign change of `det(I + M)`, a smooth
 //!   function of the parameter that a bracketing secant refines to any tolerance —
 //!   unlike bisection on the observed period of a simulated attractor, whose slow
-//!   transients near the bifurcation limit it to a few digits ([`shooting`], [`cascade`]).
+//!   transients near the bifurcation limit it to a few digits ([`shooting`], [`mod@cascade`]).
 //! * **Saltation matrices at switches.** Where a switching function `h(t, y)` changes sign the
 //!   vector field jumps from `f⁻` to `f⁺` (a tooth leaving contact, a damping jump). The
 //!   flow's derivative then jumps too: a perturbation `δy` reaches the surface `δt =
