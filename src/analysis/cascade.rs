@@ -140,19 +140,36 @@ fn closes_after<S: ForcedSystem + ?Sized>(
     Ok(d <= 1e-6 * scale(&o.state))
 }
 
-/// Follows the attractor reached from `guess` (at phase `t0`) from parameter `from`
-/// towards `to`, and returns the first `opts.doublings` period-doubling points (fewer if
-/// `to` comes first; check `doubling_points.len()`).
-///
-/// `set_param` puts a parameter value into the system (so the system must own what the
-/// parameter changes; a `GearboxSystem` borrowing its gearbox needs an owning wrapper or a
-/// family that rebuilds it per value — not done yet). The start orbit is the stable
-/// periodic orbit of the smallest period (1, 2, 4, … up to `max_start_periods`) reached
-/// after the transient. Errors: no stable orbit at the start, the orbit lost other than by
-/// a doubling, no doubling before `to` ([`AnalysisError::NoDoubling`] when none at all).
+/// A one-parameter family of systems: the system at each parameter value. The cascade asks
+/// for it anew at every value it visits, so a family may rebuild its system per value (the
+/// gearbox: a fresh copy of the base drive with the value applied, and a `GearboxSystem`
+/// borrowing it).
+pub trait Family {
+    /// The system at parameter value `p`.
+    fn at(&mut self, p: f64) -> Result<Box<dyn ForcedSystem + '_>, AnalysisError>;
+}
+
+/// A family from one system and a function that puts a value into it.
+pub struct Setter<'s, S: ?Sized, F> {
+    pub sys: &'s mut S,
+    pub set: F,
+}
+
+impl<S, F> Family for Setter<'_, S, F>
+where
+    S: ForcedSystem + ?Sized,
+    F: FnMut(&mut S, f64) -> Result<(), AnalysisError>,
+{
+    fn at(&mut self, p: f64) -> Result<Box<dyn ForcedSystem + '_>, AnalysisError> {
+        (self.set)(self.sys, p)?;
+        Ok(Box::new(&mut *self.sys))
+    }
+}
+
+/// [`cascade_family`] for one system whose parameter `set_param` changes in place.
 pub fn cascade<S, F>(
     sys: &mut S,
-    mut set_param: F,
+    set_param: F,
     from: f64,
     to: f64,
     t0: f64,
@@ -163,6 +180,26 @@ where
     S: ForcedSystem + ?Sized,
     F: FnMut(&mut S, f64) -> Result<(), AnalysisError>,
 {
+    cascade_family(&mut Setter { sys, set: set_param }, from, to, t0, guess, opts)
+}
+
+/// Follows the attractor reached from `guess` (at phase `t0`) from parameter `from`
+/// towards `to`, and returns the first `opts.doublings` period-doubling points (fewer if
+/// `to` comes first; check `doubling_points.len()`).
+///
+/// The start orbit is the stable periodic orbit of the smallest period (1, 2, 4, … up to
+/// `max_start_periods`) reached after the transient. Errors: no stable orbit at the start,
+/// the orbit lost other than by a doubling, no doubling before `to`
+/// ([`AnalysisError::NoDoubling`] when none at all).
+pub fn cascade_family<Fam: Family + ?Sized>(
+    family: &mut Fam,
+    from: f64,
+    to: f64,
+    t0: f64,
+    guess: &[f64],
+    opts: &CascadeOptions,
+) -> Result<Cascade, AnalysisError> {
+    let mut sys = family.at(from)?;
     let t = sys.period().ok_or(AnalysisError::NotPeriodic("a cascade"))?;
     if !(from.is_finite() && to.is_finite() && from != to) {
         return Err(AnalysisError::InvalidInput(format!("cascade range {from} … {to}")));
@@ -172,13 +209,12 @@ where
     }
     let dir = (to - from).signum();
     let sh = &opts.shooting;
-    set_param(sys, from)?;
-    let (x, _) = period_map(sys, &sh.integration, t0, guess, opts.transient_periods as f64 * t, false)?;
+    let (x, _) = period_map(&mut *sys, &sh.integration, t0, guess, opts.transient_periods as f64 * t, false)?;
     let mut m = 1;
     let mut orbit = None;
     while m <= opts.max_start_periods {
-        if let Ok(o) = shoot(sys, t0, &x, m, sh) {
-            if o.is_stable() && (m == 1 || !closes_after(sys, &o, m / 2, sh)?) {
+        if let Ok(o) = shoot(&mut *sys, t0, &x, m, sh) {
+            if o.is_stable() && (m == 1 || !closes_after(&mut *sys, &o, m / 2, sh)?) {
                 orbit = Some(o);
                 break;
             }
@@ -189,6 +225,7 @@ where
         param: from,
         reason: format!("no stable periodic orbit of up to {} periods at the start", opts.max_start_periods),
     })?;
+    drop(sys);
     let mut out = Cascade { doubling_points: vec![], brackets: vec![], periods: vec![], delta: vec![], rows: vec![] };
     out.rows.push(row(&orbit, from, RowKind::Continuation));
     let mut p = from;
@@ -197,8 +234,7 @@ where
     let mut step = max_step;
     while out.doubling_points.len() < opts.doublings && (to - p) * dir > 0.0 {
         let p_new = if (to - (p + dir * step)) * dir < 0.0 { to } else { p + dir * step };
-        set_param(sys, p_new)?;
-        let next = shoot(sys, t0, &orbit.state, m, sh);
+        let next = shoot(&mut *family.at(p_new)?, t0, &orbit.state, m, sh);
         let o_new = match next {
             Ok(o) => o,
             Err(e) => {
@@ -235,7 +271,7 @@ where
         }
         // A multiplier crossed −1 in [p, p_new]: refine.
         let (p_star, bracket, o_star) =
-            refine(sys, &mut set_param, (p, orbit, chi), (p_new, o_new, chi_new), opts, &mut out)?;
+            refine(family, (p, orbit, chi), (p_new, o_new, chi_new), opts, &mut out)?;
         out.rows.push(row(&o_star, p_star, RowKind::Doubling));
         let gap =
             out.doubling_points.last().map_or(opts.first_step * opts.steps_per_gap / 4.0, |&q| (p_star - q).abs());
@@ -248,11 +284,12 @@ where
         // Onto the doubled branch, a little past the doubling.
         let eps = (gap / (4.0 * opts.steps_per_gap)).max(100.0 * opts.tol_param);
         let p_after = p_star + dir * eps;
-        set_param(sys, p_after)?;
-        let old = shoot(sys, t0, &o_star.state, m, sh)
+        let mut sys = family.at(p_after)?;
+        let old = shoot(&mut *sys, t0, &o_star.state, m, sh)
             .map_err(|e| AnalysisError::ContinuationFailed { param: p_after, reason: e.to_string() })?;
-        let new = switch_branch(sys, &old, opts)
+        let new = switch_branch(&mut *sys, &old, opts)
             .map_err(|e| AnalysisError::ContinuationFailed { param: p_after, reason: e.to_string() })?;
+        drop(sys);
         m *= 2;
         out.rows.push(row(&new, p_after, RowKind::BranchSwitch));
         chi = new.det_i_plus_m();
@@ -273,18 +310,13 @@ type Bracketed = (f64, PeriodicOrbit, f64);
 /// Illinois (bracketing secant) on `det(I + M)(p)` between `a` and `b`, down to the
 /// tolerance. Returns the interpolated zero, the final bracket and the orbit at the bracket
 /// end on the side where it is still stable.
-fn refine<S, F>(
-    sys: &mut S,
-    set_param: &mut F,
+fn refine<Fam: Family + ?Sized>(
+    family: &mut Fam,
     start: Bracketed,
     end: Bracketed,
     opts: &CascadeOptions,
     out: &mut Cascade,
-) -> Result<(f64, (f64, f64), PeriodicOrbit), AnalysisError>
-where
-    S: ForcedSystem + ?Sized,
-    F: FnMut(&mut S, f64) -> Result<(), AnalysisError>,
-{
+) -> Result<(f64, (f64, f64), PeriodicOrbit), AnalysisError> {
     let sign_before = start.2.signum();
     let (mut a, mut oa, mut fa) = start;
     let (mut b, mut ob, mut fb) = end;
@@ -300,8 +332,7 @@ where
             c = 0.5 * (a + b);
         }
         let guess = if (c - a).abs() < (c - b).abs() { oa.state.clone() } else { ob.state.clone() };
-        set_param(sys, c)?;
-        let oc = shoot(sys, oa.t0, &guess, m, &opts.shooting)
+        let oc = shoot(&mut *family.at(c)?, oa.t0, &guess, m, &opts.shooting)
             .map_err(|e| AnalysisError::ContinuationFailed { param: c, reason: e.to_string() })?;
         let fc = oc.det_i_plus_m();
         out.rows.push(row(&oc, c, RowKind::Refinement));

@@ -55,7 +55,7 @@ pub mod lyapunov;
 pub mod shooting;
 pub mod variational;
 
-pub use cascade::{cascade, Cascade, CascadeOptions, CascadeRow, RowKind};
+pub use cascade::{cascade, cascade_family, Cascade, CascadeOptions, CascadeRow, Family, RowKind, Setter};
 pub use chaos01::zero_one_test;
 pub use linalg::DMat;
 pub use lyapunov::{lyapunov_spectrum, lyapunov_two_trajectory, Divergence, LyapunovOptions, LyapunovResult};
@@ -102,6 +102,24 @@ pub trait ForcedSystem: System {
     fn switching_gradient(&mut self, t: f64, y: &[f64], index: usize, grad: &mut [f64]) -> Option<f64> {
         let _ = (t, y, index, grad);
         None
+    }
+}
+
+impl<S: ForcedSystem + ?Sized> ForcedSystem for &mut S {
+    fn period(&self) -> Option<f64> {
+        (**self).period()
+    }
+    fn start(&self) -> (f64, Vec<f64>) {
+        (**self).start()
+    }
+    fn sync_branch(&mut self, t: f64, y: &[f64]) {
+        (**self).sync_branch(t, y)
+    }
+    fn jvp(&mut self, t: f64, y: &[f64], v: &[f64], out: &mut [f64]) -> bool {
+        (**self).jvp(t, y, v, out)
+    }
+    fn switching_gradient(&mut self, t: f64, y: &[f64], index: usize, grad: &mut [f64]) -> Option<f64> {
+        (**self).switching_gradient(t, y, index, grad)
     }
 }
 
