@@ -34,6 +34,11 @@ fn base_radius(teeth: f64) -> f64 {
 
 /// The gear pair of tests/kahraman_singh.rs at mesh frequency Ω̄ ω_n and forcing F_a.
 fn model(omega_bar: f64, fa: f64, damping_mode: &str) -> Model {
+    model_with_supports(omega_bar, fa, damping_mode, 0.0)
+}
+
+/// With damping ratio `support_zeta` of the motor and brake springs (0: undamped).
+fn model_with_supports(omega_bar: f64, fa: f64, damping_mode: &str, support_zeta: f64) -> Model {
     let (j1, j2) = (J1 + shaft_inertia(), J2 + shaft_inertia());
     let me = 1.0 / (base_radius(Z1).powi(2) / j1 + base_radius(2.0 * Z1).powi(2) / j2);
     let wn = (K_MESH / me).sqrt();
@@ -58,11 +63,13 @@ name = "motor"
 node = "pinion-shaft:0"
 side = "drive"
 torsional_stiffness = {kt1}
+torsional_damping = {ct1}
 [[coupling]]
 name = "brake"
 node = "wheel-shaft:0"
 side = "brake"
 torsional_stiffness = {kt2}
+torsional_damping = {ct2}
 [operating]
 driving_shaft = "pinion-shaft"
 speed_rpm = {rpm}
@@ -73,6 +80,8 @@ modes = 1
         common::gear_pair("kahraman-singh-pair", Z1, MODULE, J1, J2, 1e9),
         backlash = 2.0 * HALF_BACKLASH,
         kt2 = kt1 * 2.0,
+        ct1 = 2.0 * support_zeta * (kt1 * j1).sqrt(),
+        ct2 = 2.0 * support_zeta * (2.0 * kt1 * j2).sqrt(),
     );
     Model::from_toml_str(&text, "kahraman-singh.toml").unwrap_or_else(|e| panic!("{e}"))
 }
@@ -166,4 +175,28 @@ fn check_monodromy(damping_mode: &str, jumps: bool) {
     } else {
         assert!(block_err(&mb, &m) < 1e-6, "continuous force: S = I, {mb:?} vs {m:?}");
     }
+}
+
+/// The gearbox family puts each value into a fresh copy of the base drive: at a new speed
+/// the excitation period is that of the new mesh frequency, the base stays as it was, and a
+/// parameter that needs a new condensation is refused with a message saying so.
+#[test]
+fn gearbox_family_applies_the_parameter_to_a_fresh_copy() {
+    use gearvib::analysis::gearbox::GearboxFamily;
+    use gearvib::analysis::Family;
+    use gearvib::sweep::parameter::Parameter;
+    let opts = GearboxOptions { shaft_modes: None, housing_modes: None, cache: None };
+    let (gearbox, _) = Gearbox::from_model(&model_with_supports(0.9, 0.15, "always", 0.1), &opts).unwrap();
+    let base_period = gearbox.meshes[0].mesh.period();
+    let rpm0 = gearbox.omega0.abs() * 60.0 / (2.0 * PI);
+    // Mesh period = 60 / (rpm · z₁).
+    assert!((base_period - 60.0 / (rpm0 * Z1)).abs() < 1e-12 * base_period);
+    let mut fam = GearboxFamily::new(gearbox, Parameter::Rpm, 1.0).unwrap();
+    for rpm in [0.8 * rpm0, 1.1 * rpm0, 0.8 * rpm0] {
+        let t = fam.at(rpm).unwrap().period().unwrap();
+        assert!((t - 60.0 / (rpm * Z1)).abs() < 1e-12 * t, "{t} at {rpm} rpm");
+    }
+    let (gearbox, _) = Gearbox::from_model(&model(0.9, 0.15, "always"), &opts).unwrap();
+    let e = GearboxFamily::new(gearbox, Parameter::Key("mesh.G.backlash".into()), 1.0).err().unwrap();
+    assert!(e.to_string().contains("new condensation"), "{e}");
 }

@@ -270,8 +270,7 @@ pub fn cascade_family<Fam: Family + ?Sized>(
             continue;
         }
         // A multiplier crossed −1 in [p, p_new]: refine.
-        let (p_star, bracket, o_star) =
-            refine(family, (p, orbit, chi), (p_new, o_new, chi_new), opts, &mut out)?;
+        let (p_star, bracket, o_star) = refine(family, (p, orbit, chi), (p_new, o_new, chi_new), opts, &mut out)?;
         out.rows.push(row(&o_star, p_star, RowKind::Doubling));
         let gap =
             out.doubling_points.last().map_or(opts.first_step * opts.steps_per_gap / 4.0, |&q| (p_star - q).abs());

@@ -11,9 +11,11 @@
 //! another frequency); otherwise the stroboscopic map of the first mesh is only an
 //! approximation of a Poincaré map and shooting finds no true fixed point.
 
-use super::ForcedSystem;
+use super::{AnalysisError, Family, ForcedSystem};
+use crate::condensed::gearbox::Gearbox;
 use crate::simulate::GearboxSystem;
 use crate::sweep::at_rest;
+use crate::sweep::parameter::Parameter;
 
 impl ForcedSystem for GearboxSystem<'_> {
     fn period(&self) -> Option<f64> {
@@ -31,5 +33,52 @@ impl ForcedSystem for GearboxSystem<'_> {
 
     fn sync_branch(&mut self, t: f64, y: &[f64]) {
         GearboxSystem::sync_branch(self, t, y)
+    }
+}
+
+/// The gearbox at each value of a sweep [`Parameter`]: a fresh copy of the base drive with
+/// the value put in through its `set_*` methods, as the sweeps do (so an orbit at a value does
+/// not depend on the path to it), and a [`GearboxSystem`] on it. Parameters that need a new
+/// condensation (model key paths) are not supported here yet.
+pub struct GearboxFamily {
+    base: Gearbox,
+    parameter: Parameter,
+    damping_reference: f64,
+    current: Option<(f64, Gearbox)>,
+}
+
+impl GearboxFamily {
+    /// `damping_reference`: b_ref of a damping-ratio parameter, N s/m.
+    pub fn new(base: Gearbox, parameter: Parameter, damping_reference: f64) -> Result<Self, AnalysisError> {
+        if parameter.recondenses() {
+            return Err(AnalysisError::InvalidInput(format!(
+                "{parameter:?}: a model key needs a new condensation per value, which the analysis does not do yet; \
+                 use rpm, load, damping:<mesh>, backlash:<mesh> or te:<mesh>"
+            )));
+        }
+        if base.meshes.is_empty() {
+            return Err(AnalysisError::NotPeriodic("a gearbox cascade (the drive has no mesh)"));
+        }
+        Ok(GearboxFamily { base, parameter, damping_reference, current: None })
+    }
+
+    /// The drive at value `p` (built on first use).
+    pub fn gearbox_at(&mut self, p: f64) -> Result<&Gearbox, AnalysisError> {
+        if self.current.as_ref().map(|c| c.0) != Some(p) {
+            let mut g = self.base.clone();
+            self.parameter
+                .apply(&mut g, p, self.damping_reference)
+                .map_err(|e| AnalysisError::InvalidInput(format!("{:?} = {p}: {e}", self.parameter)))?;
+            self.current = Some((p, g));
+        }
+        Ok(&self.current.as_ref().expect("just set").1)
+    }
+}
+
+impl Family for GearboxFamily {
+    fn at(&mut self, p: f64) -> Result<Box<dyn ForcedSystem + '_>, AnalysisError> {
+        let g = self.gearbox_at(p)?;
+        let zero = vec![0.0; 2 * g.size()];
+        Ok(Box::new(GearboxSystem::new(g, 0.0, &zero)))
     }
 }
