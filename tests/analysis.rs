@@ -509,7 +509,7 @@ fn shooting_a_linear_oscillator_gives_the_closed_form_orbit_and_multipliers() {
     let o = Options { rtol: vec![1e-12, 1e-12].into(), atol: vec![1e-14, 1e-13].into(), ..Default::default() };
     // No cap on the Newton correction: the first step lands on the orbit (a linear map), the
     // second confirms it.
-    let sh = ShootingOptions { max_step: 100.0, ..ShootingOptions::new(o) };
+    let sh = ShootingOptions { max_step: f64::INFINITY, ..ShootingOptions::new(o) };
     let orbit = shoot(&mut Linear, 0.0, &[0.0, 0.0], 1, &sh).unwrap();
     let (re, im) = (1.0 - LW * LW, 2.0 * LZ * LW);
     let d = re * re + im * im;

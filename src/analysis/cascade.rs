@@ -9,7 +9,7 @@
 //! example's table versus `rtol`).
 
 use super::linalg::{self, DMat};
-use super::shooting::{period_map, shoot, PeriodicOrbit, ShootingOptions};
+use super::shooting::{component_floor, period_map, relative_size, shoot, PeriodicOrbit, ShootingOptions};
 use super::{AnalysisError, ForcedSystem};
 
 /// Settings of [`cascade`].
@@ -123,10 +123,6 @@ fn row(o: &PeriodicOrbit, param: f64, kind: RowKind) -> CascadeRow {
     }
 }
 
-fn scale(x: &[f64]) -> f64 {
-    linalg::norm(x).max(1.0)
-}
-
 /// Whether `o` closes already after half its periods (an orbit of the lower period).
 fn closes_after<S: ForcedSystem + ?Sized>(
     sys: &mut S,
@@ -136,8 +132,9 @@ fn closes_after<S: ForcedSystem + ?Sized>(
 ) -> Result<bool, AnalysisError> {
     let t = sys.period().ok_or(AnalysisError::NotPeriodic("a cascade"))?;
     let (y, _) = period_map(sys, &opts.integration, o.t0, &o.state, periods as f64 * t, false)?;
-    let d = linalg::norm(&y.iter().zip(&o.state).map(|(a, b)| a - b).collect::<Vec<_>>());
-    Ok(d <= 1e-6 * scale(&o.state))
+    let d: Vec<f64> = y.iter().zip(&o.state).map(|(a, b)| a - b).collect();
+    let floor = component_floor(&opts.integration, d.len());
+    Ok(relative_size(&d, &o.state, &floor) <= 1e-6)
 }
 
 /// A one-parameter family of systems: the system at each parameter value. The cascade asks
@@ -378,16 +375,20 @@ fn switch_branch<S: ForcedSystem + ?Sized>(
     opts: &CascadeOptions,
 ) -> Result<PeriodicOrbit, AnalysisError> {
     let (mu, _) = old.most_negative_multiplier();
-    let v = eigenvector(&old.monodromy, mu)?;
-    let s = scale(&old.state);
     let m = old.periods;
     let sh = &opts.shooting;
+    let floor = component_floor(&sh.integration, old.state.len());
+    // The eigenvector scaled to relative size 1: `a·v` changes no component by more than `a`
+    // of its own scale.
+    let mut v = eigenvector(&old.monodromy, mu)?;
+    let vs = relative_size(&v, &old.state, &floor);
+    v.iter_mut().for_each(|x| *x /= vs);
     let accept = |sys: &mut S, o: &PeriodicOrbit| -> Result<bool, AnalysisError> {
-        let d = linalg::norm(&o.state.iter().zip(&old.state).map(|(a, b)| a - b).collect::<Vec<_>>());
-        Ok(o.is_stable() && d > 1e-6 * s && !closes_after(sys, o, m, sh)?)
+        let d: Vec<f64> = o.state.iter().zip(&old.state).map(|(a, b)| a - b).collect();
+        Ok(o.is_stable() && relative_size(&d, &old.state, &floor) > 1e-6 && !closes_after(sys, o, m, sh)?)
     };
     for a in [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3] {
-        let guess: Vec<f64> = old.state.iter().zip(&v).map(|(x, vi)| x + a * s * vi).collect();
+        let guess: Vec<f64> = old.state.iter().zip(&v).map(|(x, vi)| x + a * vi).collect();
         if let Ok(o) = shoot(sys, old.t0, &guess, 2 * m, sh) {
             if accept(sys, &o)? {
                 return Ok(o);
@@ -395,7 +396,7 @@ fn switch_branch<S: ForcedSystem + ?Sized>(
         }
     }
     let t = sys.period().ok_or(AnalysisError::NotPeriodic("a cascade"))?;
-    let guess: Vec<f64> = old.state.iter().zip(&v).map(|(x, vi)| x + 1e-2 * s * vi).collect();
+    let guess: Vec<f64> = old.state.iter().zip(&v).map(|(x, vi)| x + 1e-2 * vi).collect();
     let (x, _) = period_map(sys, &sh.integration, old.t0, &guess, (opts.transient_periods * m) as f64 * t, false)?;
     let o = shoot(sys, old.t0, &x, 2 * m, sh)?;
     if accept(sys, &o)? {

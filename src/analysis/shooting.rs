@@ -3,21 +3,21 @@
 
 use super::linalg::{self, DMat};
 use super::{AnalysisError, ForcedSystem, Propagator};
-use gearvib_ode::Options;
+use gearvib_ode::{Options, Tolerance};
 
 /// Settings of [`shoot`].
 #[derive(Debug, Clone)]
 pub struct ShootingOptions {
     /// The integration (its tolerances bound the accuracy of the orbit and of `M`).
     pub integration: Options,
-    /// Newton stops when the correction is below `tol` times the state's norm (or `tol`
-    /// for a state of norm below 1).
+    /// Newton stops when the correction is below `tol` relative to every component's scale
+    /// `max(|xᵢ|, atolᵢ/rtolᵢ)` ([`relative_size`]).
     pub tol: f64,
     /// Newton iterations before [`AnalysisError::NoConvergence`].
     pub max_iter: usize,
-    /// Largest Newton correction relative to the state's norm (or absolute below norm 1):
-    /// longer corrections are shortened, which keeps a poor guess from jumping to another
-    /// orbit far away.
+    /// Largest Newton correction, relative to the components' scales as `tol`: longer
+    /// corrections are shortened, which keeps a poor guess from jumping to another orbit far
+    /// away (or into states where the integration crawls).
     pub max_step: f64,
 }
 
@@ -79,8 +79,31 @@ impl PeriodicOrbit {
     }
 }
 
-fn state_scale(x: &[f64]) -> f64 {
-    linalg::norm(x).max(1.0)
+/// The scale below which each state component counts as small: `atol/rtol` of the
+/// integration (what the step control itself treats as that component's noise floor), or 1
+/// where both are zero.
+pub fn component_floor(opts: &Options, n: usize) -> Vec<f64> {
+    let of = |t: &Tolerance, i: usize| match t {
+        Tolerance::Scalar(v) => *v,
+        Tolerance::Vector(v) => v.get(i).copied().unwrap_or(0.0),
+    };
+    (0..n)
+        .map(|i| {
+            let (a, r) = (of(&opts.atol, i), of(&opts.rtol, i));
+            if r > 0.0 && a > 0.0 {
+                a / r
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
+
+/// `max_i |dᵢ| / max(|xᵢ|, floorᵢ)`: the size of a change `d` of state `x` relative to each
+/// component's own scale — so that µm displacements and m/s velocities in one state are
+/// each measured against themselves, whatever the units.
+pub fn relative_size(d: &[f64], x: &[f64], floor: &[f64]) -> f64 {
+    d.iter().zip(x).zip(floor).map(|((di, xi), fl)| di.abs() / xi.abs().max(*fl)).fold(0.0, f64::max)
 }
 
 /// The state after `duration` from `(t0, x)`, and with `monodromy` also `∂/∂x` of it.
@@ -119,16 +142,16 @@ pub fn shoot<S: ForcedSystem + ?Sized>(
     }
     let duration = periods as f64 * t;
     let mut x = guess.to_vec();
+    let floor = component_floor(&opts.integration, x.len());
     let mut last = f64::INFINITY;
     for it in 1..=opts.max_iter {
         let (px, m) = period_map(sys, &opts.integration, t0, &x, duration, true)?;
         let m = m.expect("asked for the monodromy");
         let r: Vec<f64> = px.iter().zip(&x).map(|(a, b)| b - a).collect();
         let mut dx = linalg::solve(&m.plus_identity(-1.0), &r, "the Newton step of shooting (M − I)")?;
-        let step = linalg::norm(&dx);
-        let limit = opts.max_step * state_scale(&x);
-        if step > limit {
-            dx.iter_mut().for_each(|d| *d *= limit / step);
+        let step = relative_size(&dx, &x, &floor);
+        if step > opts.max_step {
+            dx.iter_mut().for_each(|d| *d *= opts.max_step / step);
         }
         for (xi, d) in x.iter_mut().zip(&dx) {
             *xi += d;
@@ -137,7 +160,7 @@ pub fn shoot<S: ForcedSystem + ?Sized>(
         if !step.is_finite() {
             break;
         }
-        if step <= opts.tol * state_scale(&x) {
+        if step <= opts.tol {
             let (px, m) = period_map(sys, &opts.integration, t0, &x, duration, true)?;
             let monodromy = m.expect("asked for the monodromy");
             let residual = linalg::norm(&px.iter().zip(&x).map(|(a, b)| a - b).collect::<Vec<_>>());
