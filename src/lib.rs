@@ -10,6 +10,7 @@ extern crate self as gearvib;
 
 pub use gearvib_model as model;
 
+pub mod analysis;
 /// The `gearvib` command line (argument parsing, progress, file output), here rather than in
 /// the binary so that the Python package (python/) runs the very same commands in-process:
 /// results, files and `summary.json` equal the CLI's by construction. Not a stable API.

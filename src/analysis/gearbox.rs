@@ -1,0 +1,84 @@
+//! The gearbox as a [`ForcedSystem`]: [`GearboxSystem`] already holds every mesh and rolling
+//! element on one branch of its law between switches, so the default Jacobian-vector product
+//! (central differences of `rhs_on_branch`) never mixes contact states, and its switching
+//! functions (GD, GD + c, the elements' deflections) are the same continuous functions on
+//! all branches, as the differenced saltation needs. The state is continuous through every
+//! switch (no impact law), and Cai's stiffness jumps are time events (saltation = I).
+//!
+//! The excitation period is the first mesh's period, as in the sweeps. The gearbox is exactly
+//! periodic with it only when every excitation is a harmonic of it (one mesh, or meshes with
+//! commensurate periods whose common period is a multiple; no unbalance or cage rotation at
+//! another frequency); otherwise the stroboscopic map of the first mesh is only an
+//! approximation of a Poincaré map and shooting finds no true fixed point.
+
+use super::{AnalysisError, Family, ForcedSystem};
+use crate::condensed::gearbox::Gearbox;
+use crate::simulate::GearboxSystem;
+use crate::sweep::at_rest;
+use crate::sweep::parameter::Parameter;
+
+impl ForcedSystem for GearboxSystem<'_> {
+    fn period(&self) -> Option<f64> {
+        self.gearbox.meshes.first().map(|mc| mc.mesh.period())
+    }
+
+    /// The static equilibrium at rest at t = 0 (zeros if the static solution fails).
+    fn start(&self) -> (f64, Vec<f64>) {
+        let y = match self.gearbox.static_state() {
+            Ok(st) => at_rest(&st.x),
+            Err(_) => vec![0.0; 2 * self.gearbox.size()],
+        };
+        (0.0, y)
+    }
+
+    fn sync_branch(&mut self, t: f64, y: &[f64]) {
+        GearboxSystem::sync_branch(self, t, y)
+    }
+}
+
+/// The gearbox at each value of a sweep [`Parameter`]: a fresh copy of the base drive with
+/// the value put in through its `set_*` methods, as the sweeps do (so an orbit at a value does
+/// not depend on the path to it), and a [`GearboxSystem`] on it. Parameters that need a new
+/// condensation (model key paths) are not supported here yet.
+pub struct GearboxFamily {
+    base: Gearbox,
+    parameter: Parameter,
+    damping_reference: f64,
+    current: Option<(f64, Gearbox)>,
+}
+
+impl GearboxFamily {
+    /// `damping_reference`: b_ref of a damping-ratio parameter, N s/m.
+    pub fn new(base: Gearbox, parameter: Parameter, damping_reference: f64) -> Result<Self, AnalysisError> {
+        if parameter.recondenses() {
+            return Err(AnalysisError::InvalidInput(format!(
+                "{parameter:?}: a model key needs a new condensation per value, which the analysis does not do yet; \
+                 use rpm, load, damping:<mesh>, backlash:<mesh> or te:<mesh>"
+            )));
+        }
+        if base.meshes.is_empty() {
+            return Err(AnalysisError::NotPeriodic("a gearbox cascade (the drive has no mesh)"));
+        }
+        Ok(GearboxFamily { base, parameter, damping_reference, current: None })
+    }
+
+    /// The drive at value `p` (built on first use).
+    pub fn gearbox_at(&mut self, p: f64) -> Result<&Gearbox, AnalysisError> {
+        if self.current.as_ref().map(|c| c.0) != Some(p) {
+            let mut g = self.base.clone();
+            self.parameter
+                .apply(&mut g, p, self.damping_reference)
+                .map_err(|e| AnalysisError::InvalidInput(format!("{:?} = {p}: {e}", self.parameter)))?;
+            self.current = Some((p, g));
+        }
+        Ok(&self.current.as_ref().expect("just set").1)
+    }
+}
+
+impl Family for GearboxFamily {
+    fn at(&mut self, p: f64) -> Result<Box<dyn ForcedSystem + '_>, AnalysisError> {
+        let g = self.gearbox_at(p)?;
+        let zero = vec![0.0; 2 * g.size()];
+        Ok(Box::new(GearboxSystem::new(g, 0.0, &zero)))
+    }
+}
