@@ -887,7 +887,7 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
                     Color::Blue,
                 ))
                 .with_ref_line(RefLine::new(0.0, "GD = 0 (contact lost)", Color::Black))
-                .with_ref_line(RefLine::new(-c, "GD = −c (inverse mesh)", Color::Red))
+                .with_ref_line(RefLine::new(-c, "GD = −c (back flanks, torsion alone)", Color::Red))
                 .with_legend(Legend::Outside)
         })
         .collect();
