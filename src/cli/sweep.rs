@@ -74,6 +74,21 @@ pub struct SweepArgs {
     /// backlash, and that times the mesh frequency for dGD/dt), are one point.
     #[arg(long, default_value_t = sweep::point::DEFAULT_PERIOD_TOLERANCE)]
     pub period_tolerance: f64,
+    /// Per point, after the record window: the largest Lyapunov exponent (1/s; variational
+    /// equations with the saltation matrix at every located contact switch, renormalised
+    /// every mesh period, over --lyapunov-periods), the 0–1 test for chaos on the first
+    /// mesh's stroboscopic GD samples of the record window (needs --record ≥ 100; a few
+    /// hundred for a clear answer; with fewer `chaos_01` is empty), and the motion type
+    /// (periodic-N, periodic-long, quasi-periodic, chaotic, unknown; see
+    /// docs/sweeps.md): columns lyapunov_1, chaos_01 and motion in sweep.csv. The chain still
+    /// continues from the record window's end, so every other column is as without it.
+    #[arg(long)]
+    pub lyapunov: bool,
+    /// Mesh periods the Lyapunov exponent is averaged over (after a quarter as many more in
+    /// which the tangent vector aligns with the leading direction). The estimate's error in
+    /// λ₁·T is of order 1/this.
+    #[arg(long, default_value_t = sweep::point::DEFAULT_LYAPUNOV_PERIODS, requires = "lyapunov")]
+    pub lyapunov_periods: u64,
     /// Split each direction into this many contiguous chains (each from its own static state)
     /// so that a single direction can use several cores.
     #[arg(long, default_value_t = 1)]
@@ -163,6 +178,9 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
             args.record / 2
         )));
     }
+    if args.lyapunov && args.lyapunov_periods == 0 {
+        return Err(usage("--lyapunov-periods must be at least 1".into()));
+    }
     if !(args.period_tolerance > 0.0 && args.period_tolerance < 1.0) {
         return Err(usage(format!("--period-tolerance must lie in (0, 1), got {}", exact(args.period_tolerance))));
     }
@@ -202,6 +220,10 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         max_steps: args.max_steps,
         period_tolerance: args.period_tolerance,
         max_period: args.max_period,
+        lyapunov: args.lyapunov.then_some(sweep::LyapunovSettings {
+            periods: args.lyapunov_periods,
+            align_periods: args.lyapunov_periods.div_ceil(4),
+        }),
     };
     let label = parameter.label(&model);
     let settings = Settings { parameter: &label, range: &range, point: &point, damping_reference, sets: &args.sets };
@@ -218,7 +240,8 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
             .map(|b| b.name.clone())
             .collect(),
         label.clone(),
-    );
+    )
+    .with_lyapunov(args.lyapunov);
     // The folder is checked (a directory, writable) and locked against a second sweep before
     // any work, and temporary files of a killed sweep are removed from it. It is written in
     // place (every finished point at once), not staged: --resume and `kill -9` depend on that.

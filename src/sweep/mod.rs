@@ -24,7 +24,7 @@ pub mod point;
 pub mod store;
 
 pub use parameter::{Parameter, ParameterError, PAPER_DAMPING_REFERENCE};
-pub use point::{run_point, ChainState, MeshPoint, PointResult, PointSettings};
+pub use point::{run_point, ChainState, LyapunovSettings, MeshPoint, PointLyapunov, PointResult, PointSettings};
 
 use crate::condensed::gearbox::{Gearbox, GearboxError, GearboxOptions};
 use crate::model::Model;

@@ -26,6 +26,9 @@ pub const DEFAULT_TRANSIENT_PERIODS: u64 = 100;
 pub const DEFAULT_RECORD_PERIODS: u64 = 64;
 pub const DEFAULT_MAX_PERIOD: usize = 32;
 pub const DEFAULT_PERIOD_TOLERANCE: f64 = 1e-4;
+/// Mesh periods a point's Lyapunov exponent is averaged over by default (`--lyapunov`):
+/// error of order 1/200 in λ₁T, half the chaos threshold [`CHAOS_EXPONENT_PER_PERIOD`].
+pub const DEFAULT_LYAPUNOV_PERIODS: u64 = 200;
 
 /// How long and how accurately each point is integrated, and how its period is judged.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -44,7 +47,40 @@ pub struct PointSettings {
     pub period_tolerance: f64,
     /// Largest period detected; longer cycles count as aperiodic.
     pub max_period: usize,
+    /// Lyapunov exponent and 0–1 test per point (`--lyapunov`); absent from the settings
+    /// record when off, so that sweeps without it keep their hash and their files.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lyapunov: Option<LyapunovSettings>,
 }
+
+/// How the largest Lyapunov exponent of a point is estimated ([`point_lyapunov`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LyapunovSettings {
+    /// Mesh periods (of the first mesh) averaged over, after the record window.
+    pub periods: u64,
+    /// Mesh periods integrated first, renormalised but not averaged: the random start vector
+    /// turns into the leading Lyapunov direction (the others die out as `e^{(λⱼ−λ₁)t}`).
+    pub align_periods: u64,
+}
+
+/// Fewest stroboscopic samples the 0–1 test accepts ([`crate::analysis::chaos01`]): with
+/// fewer `chaos_01` is not computed (an empty cell). Gottwald & Melbourne use `M(n)` for `n`
+/// up to a tenth of the samples, so 100 samples give only 10 lags; a clear answer needs
+/// several hundred to a few thousand.
+pub const ZERO_ONE_MIN_SAMPLES: usize = 100;
+
+/// The motion type of a point from its period, `λ₁` and `K` ([`motion_type`]).
+///
+/// Threshold on `λ₁·T` (the exponent per mesh period): a finite average over `N` periods
+/// started from a random tangent vector has an error of order `1/N` in `λ₁T` (the alignment
+/// transient and the spread of the local growth rates), ≈ 0.005 at the default 200
+/// periods; 0.01 keeps a neutral direction (an undamped support mode, the rigid rotation,
+/// a torus: `λ₁ = 0`) out of "chaotic" while a chaotic gear pair with impacts has `λ₁T` of
+/// order 0.1 (the Kahraman–Singh case in tests/sweep_lyapunov.rs).
+pub const CHAOS_EXPONENT_PER_PERIOD: f64 = 0.01;
+/// `K` above this (and `λ₁T` above [`CHAOS_EXPONENT_PER_PERIOD`]) is chaotic; the 0–1 test
+/// gives `K` near 0 or near 1 with few values between for long series, so the midpoint.
+pub const CHAOS_K: f64 = 0.5;
 
 impl PointSettings {
     /// The CLI's defaults (`--max-transient` = 2 × `--transient`) at the given tolerances.
@@ -58,6 +94,7 @@ impl PointSettings {
             max_steps: None,
             period_tolerance: DEFAULT_PERIOD_TOLERANCE,
             max_period: DEFAULT_MAX_PERIOD,
+            lyapunov: None,
         }
     }
 }
@@ -97,6 +134,23 @@ pub struct PointResult {
     /// Where the chain continues from (`None` after a failure: the next point starts from
     /// its own static state).
     pub end: Option<ChainState>,
+    /// With [`PointSettings::lyapunov`]: the point's exponent and 0–1 test.
+    pub lyapunov: Option<PointLyapunov>,
+}
+
+/// The chaos indicators of one point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointLyapunov {
+    /// Largest Lyapunov exponent, 1/s (`None` if its run failed; see `error`).
+    pub lyapunov_1: Option<f64>,
+    /// K of the 0–1 test on the first mesh's stroboscopic GD samples of the record window
+    /// (`None` with fewer than [`ZERO_ONE_MIN_SAMPLES`]).
+    pub chaos_01: Option<f64>,
+    /// `periodic-N`, `periodic-long`, `quasi-periodic`, `chaotic` or `unknown`
+    /// ([`motion_type`]).
+    pub motion: String,
+    /// Why the exponent is missing, if it is.
+    pub error: Option<String>,
 }
 
 impl PointResult {
@@ -113,6 +167,7 @@ impl PointResult {
             rejected_steps: 0,
             wall_seconds: 0.0,
             end: None,
+            lyapunov: None,
         }
     }
 }
@@ -170,6 +225,8 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
         let meshes = summarise(gearbox, &record, settings);
         let settled = meshes.iter().all(|m| m.period.is_some());
         if settled || transient_periods + settings.record_periods > settings.max_transient_periods {
+            let end = ChainState { periods: at, state: record.final_state };
+            let lyapunov = settings.lyapunov.map(|l| point_lyapunov(gearbox, &end, &meshes, settings, &l));
             return PointResult {
                 error: None,
                 meshes,
@@ -180,12 +237,81 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
                 rhs_evaluations: counters[1],
                 rejected_steps: counters[2],
                 wall_seconds: clock.elapsed().as_secs_f64(),
-                end: Some(ChainState { periods: at, state: record.final_state }),
+                end: Some(end),
+                lyapunov,
             };
         }
         // Not settled yet: this window becomes transient, and another is recorded.
         transient_periods += settings.record_periods;
         state = record.final_state;
+    }
+}
+
+/// The largest Lyapunov exponent from the end of the record window, over
+/// `align_periods + periods` more mesh periods (variational equations with saltation at every
+/// located switch, renormalised every mesh period: [`crate::analysis::lyapunov_spectrum`]),
+/// and the 0–1 test on the first mesh's stroboscopic GD samples of the record window. The
+/// chain continues from the record window's end, not from here: the flag adds columns and
+/// changes no other number of the sweep.
+pub fn point_lyapunov(
+    gearbox: &Gearbox,
+    end: &ChainState,
+    meshes: &[MeshPoint],
+    settings: &PointSettings,
+    lyapunov: &LyapunovSettings,
+) -> PointLyapunov {
+    use crate::analysis::{lyapunov_spectrum, zero_one_test, LyapunovOptions};
+    let period = gearbox.meshes[0].mesh.period();
+    let t0 = end.periods as f64 * period;
+    let integration = gearvib_ode::Options {
+        rtol: gearvib_ode::Tolerance::Scalar(settings.rtol),
+        atol: gearvib_ode::Tolerance::Scalar(settings.atol),
+        max_steps: settings.max_steps.unwrap_or(gearvib_ode::Options::default().max_steps),
+        ..gearvib_ode::Options::default()
+    };
+    let opts = LyapunovOptions {
+        interval: Some(period),
+        ..LyapunovOptions::new(
+            integration,
+            lyapunov.align_periods as f64 * period,
+            lyapunov.periods as f64 * period,
+        )
+    };
+    let mut sys = crate::simulate::GearboxSystem::new(gearbox, t0, &end.state);
+    let (lyapunov_1, error) = match lyapunov_spectrum(&mut sys, t0, &end.state, &opts) {
+        Ok(r) => (r.exponents.first().copied().filter(|x| x.is_finite()), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    let samples: Vec<f64> = meshes.first().map_or(Vec::new(), |m| m.poincare.iter().map(|s| s.gd).collect());
+    let chaos_01 = if samples.len() >= ZERO_ONE_MIN_SAMPLES { zero_one_test(&samples).ok() } else { None };
+    let motion = motion_type(meshes.first().and_then(|m| m.period), lyapunov_1.map(|l| l * period), chaos_01);
+    PointLyapunov { lyapunov_1, chaos_01, motion, error }
+}
+
+/// The motion type from the first mesh's detected period, `λ₁T` (per mesh period) and K:
+///
+/// * a detected period N (the samples repeat to the period tolerance over the whole record
+///   window) is `periodic-N`, whatever λ₁ (a periodic attractor's λ₁ is ≤ 0 up to the
+///   estimate's error; a neutral mode makes it ≈ 0);
+/// * no period and `λ₁T > CHAOS_EXPONENT_PER_PERIOD` is `chaotic`, unless the 0–1 test ran
+///   and gave `K < CHAOS_K` (the two disagree: `unknown`);
+/// * no period and `|λ₁T| ≤ CHAOS_EXPONENT_PER_PERIOD`: `quasi-periodic` (a torus has
+///   λ₁ = 0: neither contracting to a cycle nor stretching), unless K says chaotic (`unknown`);
+/// * no period and `λ₁T < −CHAOS_EXPONENT_PER_PERIOD`: `periodic-long`, a contracting
+///   motion that is a cycle longer than `--max-period` or has not settled in the window;
+/// * no exponent (its run failed): `unknown`.
+pub fn motion_type(period: Option<usize>, lyapunov_per_period: Option<f64>, k: Option<f64>) -> String {
+    if let Some(n) = period {
+        return format!("periodic-{n}");
+    }
+    let Some(l) = lyapunov_per_period else { return "unknown".into() };
+    let k_chaotic = k.map(|k| k > CHAOS_K);
+    if l > CHAOS_EXPONENT_PER_PERIOD {
+        if k_chaotic == Some(false) { "unknown" } else { "chaotic" }.into()
+    } else if l >= -CHAOS_EXPONENT_PER_PERIOD {
+        if k_chaotic == Some(true) { "unknown" } else { "quasi-periodic" }.into()
+    } else {
+        "periodic-long".into()
     }
 }
 

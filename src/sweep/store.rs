@@ -40,6 +40,21 @@ pub struct StoredPoint {
     /// Mesh periods elapsed and state at the end (absent after a failure).
     pub end_periods: Option<u64>,
     pub end_state: Option<Vec<f64>>,
+    /// With `--lyapunov`: the chaos indicators (absent otherwise, so that files without the
+    /// flag are as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lyapunov: Option<StoredLyapunov>,
+}
+
+/// [`crate::sweep::PointLyapunov`] as stored.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct StoredLyapunov {
+    /// 1/s; `None` if its run failed.
+    pub lyapunov_1: Option<f64>,
+    /// `None` with too few stroboscopic samples.
+    pub chaos_01: Option<f64>,
+    pub motion: String,
+    pub error: Option<String>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -100,6 +115,12 @@ impl StoredPoint {
             wall_seconds: r.wall_seconds,
             end_periods: r.end.as_ref().map(|e| e.periods),
             end_state: r.end.as_ref().map(|e| e.state.clone()),
+            lyapunov: r.lyapunov.as_ref().map(|l| StoredLyapunov {
+                lyapunov_1: l.lyapunov_1,
+                chaos_01: l.chaos_01,
+                motion: l.motion.clone(),
+                error: l.error.clone(),
+            }),
         }
     }
 
@@ -140,6 +161,10 @@ pub struct Request {
     pub meshes: Vec<String>,
     pub bearings: Vec<String>,
     pub parameter: String,
+    /// Whether `sweep.csv` has the `lyapunov_1`, `chaos_01` and `motion` columns
+    /// (`--lyapunov`; absent from `sweep.json` when off).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub lyapunov: bool,
 }
 
 impl Request {
@@ -154,7 +179,22 @@ impl Request {
         let mut h = blake3::Hasher::new();
         h.update(model_toml.as_bytes());
         h.update(settings.to_string().as_bytes());
-        Request { hash: h.finalize().to_hex().to_string(), model, settings, meshes, bearings, parameter }
+        Request {
+            hash: h.finalize().to_hex().to_string(),
+            model,
+            settings,
+            meshes,
+            bearings,
+            parameter,
+            lyapunov: false,
+        }
+    }
+
+    /// With the chaos columns in `sweep.csv` (the settings, and so the hash, must hold the
+    /// Lyapunov settings too).
+    pub fn with_lyapunov(mut self, on: bool) -> Self {
+        self.lyapunov = on;
+        self
     }
 }
 
@@ -322,6 +362,12 @@ pub fn sweep_table(request: &Request, points: &[StoredPoint]) -> Table {
     t.push_column("steps", col(&|p| p.steps as f64));
     t.push_column("rhs_evaluations", col(&|p| p.rhs_evaluations as f64));
     t.push_column("rejected_steps", col(&|p| p.rejected_steps as f64));
+    if request.lyapunov {
+        let l = |p: &StoredPoint| p.lyapunov.clone();
+        t.push_column("lyapunov_1", col(&|p| l(p).and_then(|l| l.lyapunov_1).unwrap_or(f64::NAN)));
+        t.push_column("chaos_01", col(&|p| l(p).and_then(|l| l.chaos_01).unwrap_or(f64::NAN)));
+        t.push_text_column("motion", points.iter().map(|p| l(p).map_or(String::new(), |l| l.motion)).collect());
+    }
     t.push_text_column(
         "error",
         points.iter().map(|p| p.error.clone().unwrap_or_default().replace([',', '\n', '"'], ";")).collect(),
