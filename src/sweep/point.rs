@@ -282,7 +282,17 @@ pub fn point_lyapunov(
         Ok(r) => (r.exponents.first().copied().filter(|x| x.is_finite()), None),
         Err(e) => (None, Some(e.to_string())),
     };
-    let samples: Vec<f64> = meshes.first().map_or(Vec::new(), |m| m.poincare.iter().map(|s| s.gd).collect());
+    // The test is scale-free: on a periodic orbit whose samples still creep by less than the
+    // period tolerance (a slow mode's decay, the integration error) K measures that creep
+    // and can come out anywhere in [−1, 1]. The samples are therefore read at the resolution
+    // the period test uses, `period_tolerance × (GD range + backlash)`: a periodic orbit's
+    // samples then repeat exactly (K = 0), while a chaotic spread of micrometres is untouched
+    // by a grid of a ten-thousandth of it.
+    let samples: Vec<f64> = meshes.first().map_or(Vec::new(), |m| {
+        let backlash = gearbox.meshes[0].mesh.law().backlash();
+        let q = settings.period_tolerance * ((m.gd_max - m.gd_min).max(0.0) + backlash.max(1e-9));
+        m.poincare.iter().map(|s| (s.gd / q).round() * q).collect()
+    });
     let chaos_01 = if samples.len() >= ZERO_ONE_MIN_SAMPLES { zero_one_test(&samples).ok() } else { None };
     let motion = motion_type(meshes.first().and_then(|m| m.period), lyapunov_1.map(|l| l * period), chaos_01);
     PointLyapunov { lyapunov_1, chaos_01, motion, error }
