@@ -199,11 +199,7 @@ fn a_period_one_point_has_the_exponent_of_its_floquet_multiplier_and_k_zero() {
     let orbit = shoot(&mut sys, t0, &y0, 1, &ShootingOptions::new(o)).unwrap();
     let (re, im) = orbit.multipliers[0];
     let floquet = (re * re + im * im).sqrt().ln();
-    eprintln!(
-        "λ₁T = {} (sweep), ln|μ₁| = {floquet} (shooting), multipliers {:?}, K = {k}",
-        l1 * t,
-        orbit.multipliers
-    );
+    eprintln!("λ₁T = {} (sweep), ln|μ₁| = {floquet} (shooting), multipliers {:?}, K = {k}", l1 * t, orbit.multipliers);
     assert!(floquet < -0.05, "the orbit is stable: ln|μ₁| = {floquet}");
     eprintln!("over 4N periods λ₁T = {}", l1_long * t);
     assert!((l1 * t - floquet).abs() < 2.0 / N, "λ₁T = {} vs ln|μ₁| = {floquet}", l1 * t);
@@ -238,7 +234,12 @@ fn a_chaotic_point_has_a_positive_exponent_and_k_near_one() {
     let t0 = p.end_periods.unwrap() as f64 * t;
     let y0 = p.end_state.unwrap();
     let sys = GearboxSystem::new(&g, t0, &y0);
-    let o = gearvib_ode::Options::default().with_tol(1e-10, 1e-16);
+    // The sweep's integration options: per-component tolerances (rtol for the unit tangent).
+    let o = gearvib_ode::Options {
+        rtol: gearvib_ode::Tolerance::Vector(vec![1e-10; y0.len()]),
+        atol: gearvib_ode::Tolerance::Vector(vec![1e-16; y0.len()]),
+        ..gearvib_ode::Options::default()
+    };
     let lo = gearvib::analysis::LyapunovOptions::new(o, 50.0 * t, N * t);
     let d = gearvib::analysis::lyapunov_two_trajectory(&sys, t0, &y0, 1e-7, &lo).unwrap();
     eprintln!("{d:?}");

@@ -253,12 +253,24 @@ impl Propagator {
             if rtol_min.is_finite() { CBRT_EPS.max(10.0 * f64::EPSILON / rtol_min).min(1e-2) } else { CBRT_EPS };
         let floor: Vec<f64> = atol.iter().zip(&rtol).map(|(a, r)| if *r > 0.0 { a / r } else { *a }).collect();
         if let (Tolerance::Vector(a), Tolerance::Vector(r)) = (&opts.atol, &opts.rtol) {
-            if a.len() == n && r.len() == n && cols > 0 {
+            if a.len() == n && r.len() == n && cols == n {
                 let mut aa = a.clone();
                 let mut rr = r.clone();
                 for fj in &floor {
                     let fj = if *fj > 0.0 { *fj } else { 1.0 };
                     aa.extend(a.iter().map(|ai| ai / fj));
+                    rr.extend_from_slice(r);
+                }
+                opts.atol = Tolerance::Vector(aa);
+                opts.rtol = Tolerance::Vector(rr);
+            } else if a.len() == n && r.len() == n && cols > 0 {
+                // Fewer columns than the dimension (Lyapunov vectors): a column is no
+                // coordinate direction but a direction of unit norm after each
+                // renormalisation, so its entries are controlled to rtolᵢ of that unit norm.
+                let mut aa = a.clone();
+                let mut rr = r.clone();
+                for _ in 0..cols {
+                    aa.extend_from_slice(r);
                     rr.extend_from_slice(r);
                 }
                 opts.atol = Tolerance::Vector(aa);

@@ -263,19 +263,22 @@ pub fn point_lyapunov(
     use crate::analysis::{lyapunov_spectrum, zero_one_test, LyapunovOptions};
     let period = gearbox.meshes[0].mesh.period();
     let t0 = end.periods as f64 * period;
+    // Per-component tolerances (the same values as the sweep's), so that the propagator
+    // controls the tangent vector's entry (i, j) with atol/(atol/rtol) = rtol: a unit
+    // direction to rtol. With the scalar atol applied to the tangent as it is, its small
+    // entries were held to 1e-16 absolute, and the step control chased the rounding of the
+    // differenced Jacobian — 17 times the steps on the Kahraman–Singh pair for λ₁ equal to 7
+    // digits.
+    let n = end.state.len();
     let integration = gearvib_ode::Options {
-        rtol: gearvib_ode::Tolerance::Scalar(settings.rtol),
-        atol: gearvib_ode::Tolerance::Scalar(settings.atol),
+        rtol: gearvib_ode::Tolerance::Vector(vec![settings.rtol; n]),
+        atol: gearvib_ode::Tolerance::Vector(vec![settings.atol; n]),
         max_steps: settings.max_steps.unwrap_or(gearvib_ode::Options::default().max_steps),
         ..gearvib_ode::Options::default()
     };
     let opts = LyapunovOptions {
         interval: Some(period),
-        ..LyapunovOptions::new(
-            integration,
-            lyapunov.align_periods as f64 * period,
-            lyapunov.periods as f64 * period,
-        )
+        ..LyapunovOptions::new(integration, lyapunov.align_periods as f64 * period, lyapunov.periods as f64 * period)
     };
     let mut sys = crate::simulate::GearboxSystem::new(gearbox, t0, &end.state);
     let (lyapunov_1, error) = match lyapunov_spectrum(&mut sys, t0, &end.state, &opts) {
@@ -353,4 +356,25 @@ fn summarise(gearbox: &Gearbox, sim: &Simulation, settings: &PointSettings) -> V
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::motion_type;
+
+    #[test]
+    fn motion_types_follow_the_documented_thresholds() {
+        // A detected period wins, whatever λ₁ and K say.
+        assert_eq!(motion_type(Some(2), Some(0.3), Some(0.9)), "periodic-2");
+        assert_eq!(motion_type(Some(1), None, None), "periodic-1");
+        // No period: λ₁T decides, K may veto.
+        assert_eq!(motion_type(None, Some(0.2), Some(0.95)), "chaotic");
+        assert_eq!(motion_type(None, Some(0.2), None), "chaotic");
+        assert_eq!(motion_type(None, Some(0.2), Some(0.1)), "unknown");
+        assert_eq!(motion_type(None, Some(0.005), Some(0.05)), "quasi-periodic");
+        assert_eq!(motion_type(None, Some(-0.005), None), "quasi-periodic");
+        assert_eq!(motion_type(None, Some(0.005), Some(0.9)), "unknown");
+        assert_eq!(motion_type(None, Some(-0.05), Some(0.0)), "periodic-long");
+        assert_eq!(motion_type(None, None, Some(0.9)), "unknown");
+    }
 }
