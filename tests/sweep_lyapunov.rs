@@ -214,7 +214,7 @@ fn a_period_one_point_has_the_exponent_of_its_floquet_multiplier_and_k_zero() {
 /// against 1/N = 0.005) and K near 1 (0.98 measured; > 0.8 asserted: Gottwald & Melbourne's
 /// K for 200 samples scatters by ~0.1 below 1: 0.86 measured here, 0.98 with 400). The variational estimate
 /// must agree with two-trajectory divergence on the same reference trajectory (no Jacobian,
-/// no saltation), to their method errors through the ~1000 contact switches (3e-5 relative
+/// no saltation), to their method errors through the ~1000 contact switches (1.5e-4 relative
 /// measured; 0.5 % asserted, as for the switching pendulum in tests/analysis.rs).
 #[test]
 fn a_chaotic_point_has_a_positive_exponent_and_k_near_one() {

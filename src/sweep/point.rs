@@ -64,7 +64,7 @@ pub struct LyapunovSettings {
 }
 
 /// Fewest stroboscopic samples the 0–1 test accepts ([`crate::analysis::chaos01`]): with
-/// fewer `chaos_01` is not computed (an empty cell). Gottwald & Melbourne use `M(n)` for `n`
+/// fewer `chaos_01` is not computed (NaN in sweep.csv). Gottwald & Melbourne use `M(n)` for `n`
 /// up to a tenth of the samples, so 100 samples give only 10 lags; a clear answer needs
 /// several hundred to a few thousand.
 pub const ZERO_ONE_MIN_SAMPLES: usize = 100;
