@@ -25,5 +25,6 @@ pub mod linear;
 pub mod modal;
 pub mod resources;
 pub mod simulate;
+pub mod spectrum;
 pub mod subsystem;
 pub mod sweep;

@@ -67,6 +67,7 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
             continue_from: None,
             force: false,
             max_steps: None,
+            analysis: None,
         })
         .collect();
     let plans = requests.iter().map(|r| super::simulate::plan(&gearbox, r)).collect::<Result<Vec<_>, CliError>>()?;

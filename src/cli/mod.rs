@@ -38,6 +38,7 @@ mod simulate;
 mod stiffness;
 mod summary;
 mod sweep;
+mod views;
 
 use clap::{Parser, Subcommand};
 pub use error::CliError;

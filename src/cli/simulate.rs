@@ -70,6 +70,22 @@ pub struct SimulateArgs {
     /// `--set mesh.G1.backlash=1.5e-5` (see docs/model-reference.md, "Key paths").
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
+    /// Also write the single-point views of the run's steady part, from --analysis-from (default:
+    /// the second half of the run) to its end: spectrum.csv/.npy and spectrum.png/.svg (the
+    /// amplitude spectrum of every mesh's GD in m versus Hz, mean removed, Hann window with its
+    /// amplitude correction over the last whole number of periods of the first mesh, so its
+    /// harmonics fall on bins: exact there, at most 15 % low half-way between bins; log
+    /// amplitude axis, marked at the mesh harmonics k/T, which are also Cai's stiffness-jump
+    /// frequencies, the bearings' cage and ball-pass frequencies and the model's
+    /// [[excitation]]s); poincare.csv/.npy (GD and dGD/dt of every mesh at the multiples t = kT
+    /// of its own mesh period); phase_portrait_<mesh>.png/.svg (GD versus dGD/dt with those
+    /// points); and results.analysis in summary.json (window, peak, Poincaré spread).
+    #[arg(long)]
+    pub analysis: bool,
+    /// Start of the --analysis window, s of simulated time (of a continued run too: its
+    /// time goes on from the earlier run's end) [default: half-way through the run].
+    #[arg(long, value_name = "T", requires = "analysis")]
+    pub analysis_from: Option<f64>,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
     #[command(flatten)]
@@ -333,6 +349,9 @@ struct Results {
     meshes: Vec<MeshResult>,
     /// What `--continue` checks against (final_state.npy).
     restart: RestartRecord,
+    /// The single-point views (--analysis).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    analysis: Option<super::views::AnalysisResult>,
 }
 
 /// Values that override the model's operating point and analysis settings.
@@ -423,6 +442,8 @@ pub struct Request<'a> {
     /// Continue from another model's or operating point's state (`--force`).
     pub force: bool,
     pub max_steps: Option<u64>,
+    /// `--analysis`: write the single-point views, from this time (`Some(None)`: the second half).
+    pub analysis: Option<Option<f64>>,
 }
 
 /// A request checked before any work: the model at its operating point, the integration
@@ -495,6 +516,16 @@ pub fn plan(model: &Model, request: &Request) -> Result<Plan, CliError> {
         )));
     }
     check_run_size(&model, duration, points, dofs.len(), request.max_steps)?;
+    if let Some(Some(from)) = request.analysis {
+        if !(from.is_finite() && from >= t_start && from < t_end) {
+            return Err(CliError::Usage(format!(
+                "--analysis-from {} s lies outside the run, which goes from t = {} s to {} s",
+                short(from),
+                short(t_start),
+                short(t_end)
+            )));
+        }
+    }
     Ok(Plan { model, t_start, t_end, rtol, atol, restart })
 }
 
@@ -666,6 +697,7 @@ pub fn run_model(
         points_per_mesh_period: points,
         probes,
         max_steps,
+        stroboscopic: request.analysis.is_some(),
         ..Default::default()
     };
     let sim_start = std::time::Instant::now();
@@ -695,6 +727,10 @@ pub fn run_model(
     // rising or falling), not from the output samples; the end states are always there, even
     // when no output sample falls into a short run.
     let half = 0.5 * (t_start + reached);
+    let analysis = match request.analysis {
+        Some(from) => super::views::write_views(out, model, &gearbox, &sim, from.unwrap_or(half), reached, points)?,
+        None => None,
+    };
     let meshes: Vec<MeshResult> = gearbox
         .meshes
         .iter()
@@ -775,6 +811,7 @@ pub fn run_model(
         error: sim.failure_report(&gearbox),
         meshes,
         restart: restart_record,
+        analysis,
     };
     let settings = Settings {
         speed_rpm: model.operating.speed_rpm,
@@ -950,6 +987,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         continue_from: args.continue_from.as_deref(),
         force: args.force,
         max_steps: args.max_steps,
+        analysis: args.analysis.then_some(args.analysis_from),
     };
     let plan = plan(&model, &request)?;
     let dir = super::output_dir(&args.out)?;

@@ -43,7 +43,7 @@ pub use error::OutputError;
 pub use folder::{process_alive, remove_stale_temporaries, DirLock, InPlaceDir, OutputDir, MANIFEST};
 pub use plot::{
     BandCategory, BandStrip, Color, Figure, FigureLayout, Legend, LineKind, Marker, MarkerShape, Panel, PixelRect,
-    RefLine, Series, Style,
+    RefLine, Series, Style, VLine,
 };
 pub use summary::{write_json, write_summary};
 pub use table::{

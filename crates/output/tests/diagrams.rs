@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use gearvib_output::plot::{
-    BandStrip, Color, Figure, LineKind, MarkerShape, Panel, PixelRect, RefLine, Series, BAND_HEIGHT,
+    BandStrip, Color, Figure, LineKind, MarkerShape, Panel, PixelRect, RefLine, Series, VLine, BAND_HEIGHT,
 };
 
 fn decode(path: &Path) -> (u32, u32, Vec<u8>) {
@@ -167,4 +167,50 @@ fn reference_lines_are_drawn_labelled_and_in_range() {
     let svg = std::fs::read_to_string(&files[1]).unwrap();
     assert!(svg.contains("GD = 0") && svg.contains("GD = −c") && !svg.contains("nothing"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A spectrum-like panel: log y axis and vertical marker lines. A horizontal
+/// line at 1e-6 in a range 1e-8 … 1e-4 sits at the middle of the panel (the
+/// middle in decades, not in value, where it would hug the bottom); a vertical
+/// line at x = 400 of 0 … 1000 lies in the panel's column 40 %; values ≤ 0 are
+/// skipped, not a failure.
+#[test]
+fn log_axes_map_decades_linearly_and_vertical_lines_mark_abscissae() {
+    let range = (0.0, 1000.0);
+    let red = Color::Rgb(200, 0, 0);
+    let green = Color::Rgb(0, 160, 0);
+    let panel = Panel::new("amplitude [m]")
+        .with_series(Series::line("flat", vec![0.0, 1000.0], vec![1e-6, 1e-6], red).with_width(3.0))
+        .with_series(Series::line("zeros", vec![0.0, 1000.0], vec![0.0, -1.0], Color::Blue))
+        .with_v_line(VLine::new(400.0, "1×", green).with_line(LineKind::Solid))
+        .with_v_line(VLine::new(2000.0, "outside", green))
+        .with_log_y()
+        .with_y_range(1e-8, 1e-4)
+        .with_legend(gearvib_output::Legend::Hidden);
+    let fig = Figure::panels("Log", "f [Hz]", vec![panel]).with_x_range(range.0, range.1);
+    let dir = tmp("log");
+    let files = fig.write_all(&dir, "log").unwrap();
+    let img = decode(&files[0]);
+    let p = fig.layout().unwrap().panels[0];
+    // The red line's rows in a column at x = 800 (away from the vertical line).
+    let col = column(&p, range, 800.0);
+    let rows: Vec<u32> = (p.y0 as u32..p.y1 as u32).filter(|&j| pixel(&img, col, j) == red.rgb()).collect();
+    assert!(!rows.is_empty(), "no red pixel in column {col}");
+    let mid = 0.5 * (p.y0 + p.y1);
+    let mean = rows.iter().map(|&j| f64::from(j) + 0.5).sum::<f64>() / rows.len() as f64;
+    assert!((mean - mid).abs() < 2.0, "line at row {mean}, panel middle {mid}");
+    // The vertical line: green pixels in its column over most of the panel's height.
+    let vcol = column(&p, range, 400.0);
+    let green_rows = (p.y0 as u32..p.y1 as u32)
+        .filter(|&j| (vcol.saturating_sub(1)..=vcol + 1).any(|i| pixel(&img, i, j) == green.rgb()))
+        .count();
+    assert!(green_rows as f64 > 0.8 * (p.y1 - p.y0), "{green_rows} green rows");
+    // No green beyond the 40 % line's neighbourhood on a row below the labels (the 2000 Hz line
+    // is outside the range and not drawn).
+    let row = (p.y0 + 0.75 * (p.y1 - p.y0)) as u32;
+    let stray = (p.x0 as u32 + 2..p.x1 as u32 - 2).filter(|&i| i.abs_diff(vcol) > 3).any(|i| pixel(&img, i, row) == green.rgb());
+    assert!(!stray);
+    let svg = std::fs::read_to_string(&files[1]).unwrap();
+    assert!(svg.contains("10⁻⁶") && svg.contains("10⁻⁸") && svg.contains("1×"));
+    assert!(!svg.contains("outside"));
 }

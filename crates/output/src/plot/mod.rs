@@ -331,6 +331,40 @@ impl RefLine {
     }
 }
 
+/// A vertical reference line across the whole height of a panel, e.g. a mesh
+/// harmonic or a bearing frequency in a spectrum. Its label (optional) goes at
+/// the top of the panel, right of the line, on a translucent white box; a label
+/// that would overlap an earlier one moves down a row (up to three rows), and
+/// is left out if it still overlaps, so earlier lines' labels win. It has no
+/// legend entry and does not count towards the x range: a line outside the
+/// range is not drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VLine {
+    /// Abscissa in data units; a non-finite value draws nothing.
+    pub x: f64,
+    /// Label; empty for none.
+    pub label: String,
+    /// Colour of line and label.
+    pub color: Color,
+    /// Line kind ([`LineKind::None`] draws only the label).
+    pub line: LineKind,
+    /// Line width in pixels at 1200 px width.
+    pub width: f64,
+}
+
+impl VLine {
+    /// A dashed, 1.5 px wide vertical line.
+    pub fn new(x: f64, label: impl Into<String>, color: Color) -> Self {
+        VLine { x, label: label.into(), color, line: LineKind::Dashed, width: 1.5 }
+    }
+
+    /// Sets the line kind (builder style).
+    pub fn with_line(mut self, line: LineKind) -> Self {
+        self.line = line;
+        self
+    }
+}
+
 /// One category of a [`BandStrip`]: its legend label and colour.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BandCategory {
@@ -465,6 +499,13 @@ pub struct Panel {
     pub series: Vec<Series>,
     /// Horizontal reference lines, drawn over the series.
     pub ref_lines: Vec<RefLine>,
+    /// Vertical reference lines, drawn over the series.
+    pub v_lines: Vec<VLine>,
+    /// Logarithmic y axis (decades): values ≤ 0 are not drawn (they break
+    /// lines like non-finite values), ticks sit at powers of ten (and at 2 and
+    /// 5 times them when the range spans less than two decades), labelled
+    /// `10⁻⁶` etc.; an explicit `y_range` is in data units (both bounds > 0).
+    pub log_y: bool,
     /// Legend placement.
     pub legend: Legend,
 }
@@ -477,8 +518,22 @@ impl Panel {
             y_range: None,
             series: Vec::new(),
             ref_lines: Vec::new(),
+            v_lines: Vec::new(),
+            log_y: false,
             legend: Legend::Auto,
         }
+    }
+
+    /// Adds a vertical reference line (builder style).
+    pub fn with_v_line(mut self, line: VLine) -> Self {
+        self.v_lines.push(line);
+        self
+    }
+
+    /// Makes the y axis logarithmic (builder style; see [`Panel::log_y`]).
+    pub fn with_log_y(mut self) -> Self {
+        self.log_y = true;
+        self
     }
 
     /// Adds a series (builder style).
@@ -653,7 +708,7 @@ impl Figure {
         {
             let root = BitMapBackend::with_buffer(&mut big, (bw, bh)).into_drawing_area();
             let res = render::Res { target: render::Target::Bitmap, per_output_px: f64::from(ss) };
-            render::draw(self, &root, res).map_err(plot_err)?;
+            render::draw(&self.log_view(), &root, res).map_err(plot_err)?;
             root.present().map_err(|e| plot_err(e.to_string()))?;
         }
         let pixels = if ss == 1 { big } else { downsample(&big, bw as usize, bh as usize, ss as usize) };
@@ -673,7 +728,7 @@ impl Figure {
         let (w, h) = self.size();
         let ss = png_oversample(w, h);
         let res = render::Res { target: render::Target::Bitmap, per_output_px: f64::from(ss) };
-        Ok(render::layout(self, f64::from(w * ss), f64::from(h * ss), res).pixel_layout(w, h))
+        Ok(render::layout(&self.log_view(), f64::from(w * ss), f64::from(h * ss), res).pixel_layout(w, h))
     }
 
     /// Renders the figure as SVG to `path` (atomically; the directory is created).
@@ -699,12 +754,33 @@ impl Figure {
         {
             let root = SVGBackend::with_string(&mut svg, (bw, bh)).into_drawing_area();
             let res = render::Res { target: render::Target::Svg, per_output_px: f64::from(SVG_OVERSAMPLE) };
-            render::draw(self, &root, res)?;
+            render::draw(&self.log_view(), &root, res)?;
             root.present().map_err(|e| e.to_string())?;
         }
         let big = format!("width=\"{bw}\" height=\"{bh}\"");
         let small = format!("width=\"{w}\" height=\"{h}\"");
         Ok(svg.replacen(&big, &small, 1))
+    }
+
+    /// The figure as the renderer sees it: the y data, reference lines and
+    /// ranges of every [`Panel::log_y`] panel in decades (log10; values ≤ 0
+    /// become NaN, which the renderer skips). Other figures are not copied.
+    fn log_view(&self) -> std::borrow::Cow<'_, Figure> {
+        if !self.panels.iter().any(|p| p.log_y) {
+            return std::borrow::Cow::Borrowed(self);
+        }
+        let log = |v: f64| if v > 0.0 { v.log10() } else { f64::NAN };
+        let mut fig = self.clone();
+        for p in fig.panels.iter_mut().filter(|p| p.log_y) {
+            for s in &mut p.series {
+                s.y.iter_mut().for_each(|v| *v = log(*v));
+            }
+            for r in &mut p.ref_lines {
+                r.y = log(r.y);
+            }
+            p.y_range = p.y_range.map(|(a, b)| (log(a), log(b)));
+        }
+        std::borrow::Cow::Owned(fig)
     }
 
     /// Writes `dir/stem.png` and `dir/stem.svg` and returns both paths.

@@ -18,7 +18,7 @@ use plotters::style::{Color as _, FontDesc, FontFamily, FontStyle, FontTransform
 use super::geom::{self, Mapping, Rect};
 use super::raster::{self, Mask, Stamp};
 use super::ticks::{self, Axis};
-use super::{BandStrip, Figure, FigureLayout, Legend, LineKind, MarkerShape, Panel, PixelRect, RefLine, Series};
+use super::{BandStrip, Figure, FigureLayout, Legend, LineKind, MarkerShape, Panel, PixelRect, RefLine, Series, VLine};
 use crate::font::FAMILY;
 
 /// Which backend is drawn on; text placement differs between them.
@@ -145,6 +145,13 @@ struct RefGeom<'a> {
     label: Option<(Rect, f64)>,
 }
 
+/// A vertical reference line of a panel in pixels, with its label box.
+struct VGeom<'a> {
+    line: &'a VLine,
+    px: f64,
+    label: Option<(Rect, f64)>,
+}
+
 /// A band strip in pixels.
 struct BandLayout<'a> {
     band: &'a BandStrip,
@@ -218,6 +225,7 @@ struct PanelLayout<'a> {
     rect: Rect,
     geoms: Vec<SeriesGeom>,
     refs: Vec<RefGeom<'a>>,
+    vrefs: Vec<VGeom<'a>>,
 }
 
 impl PanelLayout<'_> {
@@ -300,7 +308,7 @@ pub(crate) fn layout(fig: &Figure, w: f64, h: f64, res: Res) -> Scene<'_> {
             let legend = (p.legend != Legend::Hidden && !entries.is_empty()).then(|| LegendBox::new(&entries, &z));
             PanelLayout {
                 panel: p,
-                y: ticks::make_axis(lo, hi, target),
+                y: if p.log_y { ticks::make_log_axis(lo, hi, target) } else { ticks::make_axis(lo, hi, target) },
                 has_data: false,
                 entries,
                 legend,
@@ -308,6 +316,7 @@ pub(crate) fn layout(fig: &Figure, w: f64, h: f64, res: Res) -> Scene<'_> {
                 rect: Rect { x0: 0.0, y0: 0.0, x1: 0.0, y1: 0.0 },
                 geoms: Vec::new(),
                 refs: Vec::new(),
+                vrefs: Vec::new(),
             }
         })
         .collect();
@@ -364,6 +373,7 @@ pub(crate) fn layout(fig: &Figure, w: f64, h: f64, res: Res) -> Scene<'_> {
             // explicit range, but not a line that merely crosses the area.
             l.has_data = l.geoms.iter().any(|g| !g.lines.is_empty() || !g.points.is_empty());
             l.refs = ref_geoms(l.panel, &map, &z);
+            l.vrefs = v_geoms(l.panel, &map, &z);
         }
 
         // Legend placement; going outside changes the width, so redo once.
@@ -476,6 +486,38 @@ fn ref_geoms<'a>(p: &'a Panel, map: &Mapping, z: &Sizes) -> Vec<RefGeom<'a>> {
     out
 }
 
+/// Vertical reference lines of a panel in pixels, with label boxes at the top
+/// (up to three rows) that stay inside the plotting area and do not overlap.
+fn v_geoms<'a>(p: &'a Panel, map: &Mapping, z: &Sizes) -> Vec<VGeom<'a>> {
+    let r = map.rect;
+    let mut boxes: Vec<Rect> = Vec::new();
+    let mut out = Vec::new();
+    for line in &p.v_lines {
+        let px = map.px(line.x);
+        if !(px.is_finite() && px >= r.x0 - 0.5 && px <= r.x1 + 0.5) {
+            continue;
+        }
+        let label = (!line.label.is_empty()).then_some(()).and_then(|()| {
+            let f = z.ref_font;
+            let pad = 3.0 * z.s;
+            let (bw, bh) = (text_width(&line.label, f) + 2.0 * pad, (CAP + DESC) * f + 2.0 * pad);
+            let x0 = (px + 0.5 * line.width.max(0.0) * z.s + 2.0 * z.s).min(r.x1 - 2.0 * z.s - bw);
+            (0..3)
+                .map(|row| {
+                    let y0 = r.y0 + 4.0 * z.s + row as f64 * (bh + 2.0 * z.s);
+                    Rect { x0, y0, x1: x0 + bw, y1: y0 + bh }
+                })
+                .find(|b| b.x0 >= r.x0 && b.y1 <= r.y1 && !boxes.iter().any(|o| o.overlaps(b)))
+                .map(|b| {
+                    boxes.push(b);
+                    (b, b.y0 + pad + CAP * f)
+                })
+        });
+        out.push(VGeom { line, px, label });
+    }
+    out
+}
+
 impl Scene<'_> {
     /// The rectangles of the layout in output pixels (see [`FigureLayout`]).
     pub(crate) fn pixel_layout(&self, width: u32, height: u32) -> FigureLayout {
@@ -569,10 +611,14 @@ fn covers_data(r: &Rect, l: &PanelLayout, z: &Sizes) -> bool {
                 run.windows(2).any(|ab| geom::segment_hits(ab[0], ab[1], r))
             })
     });
-    // Reference lines span the whole width.
+    // Reference lines span the whole width (or height).
     series
         || l.refs.iter().any(|g| {
             (g.line.line != LineKind::None && g.py >= r.y0 && g.py <= r.y1)
+                || g.label.is_some_and(|(b, _)| b.overlaps(r))
+        })
+        || l.vrefs.iter().any(|g| {
+            (g.line.line != LineKind::None && g.px >= r.x0 && g.px <= r.x1)
                 || g.label.is_some_and(|(b, _)| b.overlaps(r))
         })
 }
@@ -705,6 +751,18 @@ fn draw_panel<DB: DrawingBackend>(
                 .map_err(err)?;
             let pad = 4.0 * z.s;
             c.text(&g.line.label, b.x1 - pad, baseline, z.ref_font, HPos::Right, ink.color)?;
+        }
+    }
+    for g in &l.vrefs {
+        let ink = Ink { color: g.line.color.to_plotters(), kind: g.line.line, width: g.line.width, marker: None };
+        if g.line.line != LineKind::None {
+            paint(c, &r, &ink, &[vec![(g.px, r.y0), (g.px, r.y1)]], &[], z)?;
+        }
+        if let Some((b, baseline)) = g.label {
+            c.root
+                .draw(&Rectangle::new([(ip(b.x0), ip(b.y0)), (ip(b.x1), ip(b.y1))], WHITE.mix(0.85).filled()))
+                .map_err(err)?;
+            c.text(&g.line.label, b.x0 + 3.0 * z.s, baseline, z.ref_font, HPos::Left, ink.color)?;
         }
     }
 

@@ -138,6 +138,49 @@ pub(crate) fn make_axis(lo: f64, hi: f64, target: usize) -> Axis {
     axis
 }
 
+/// Ticks of a logarithmic axis whose range `[lo, hi]` is given in decades
+/// (log10 of the data): at powers of ten, every `k`-th one so that about
+/// `target` intervals remain, labelled `10ⁿ`; a range with fewer than two whole
+/// decades in it gets ticks at 1, 2 and 5 (or, if even those are too few, 1…9)
+/// times the powers of ten, labelled `2×10ⁿ`.
+pub(crate) fn make_log_axis(lo: f64, hi: f64, target: usize) -> Axis {
+    let mut axis = Axis { lo, hi, ticks: Vec::new(), labels: Vec::new(), exponent: 0 };
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) || hi - lo > 600.0 {
+        return axis;
+    }
+    let (d0, d1) = ((lo - 1e-9).ceil() as i32, (hi + 1e-9).floor() as i32);
+    if d1 - d0 >= 1 {
+        let every = ((d1 - d0) as f64 / target.max(1) as f64).ceil().max(1.0) as i32;
+        for d in (d0..=d1).filter(|d| d.rem_euclid(every) == 0) {
+            axis.ticks.push(f64::from(d).clamp(lo, hi));
+            axis.labels.push(format!("10{}", superscript(d)));
+        }
+        if axis.ticks.len() >= 2 {
+            return axis;
+        }
+        axis.ticks.clear();
+        axis.labels.clear();
+    }
+    for mantissas in [&[1.0, 2.0, 5.0][..], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0][..]] {
+        axis.ticks.clear();
+        axis.labels.clear();
+        for d in (lo.floor() as i32)..=(hi.ceil() as i32) {
+            for &m in mantissas {
+                let t = f64::from(d) + f64::log10(m);
+                if t >= lo - 1e-9 && t <= hi + 1e-9 {
+                    axis.ticks.push(t.clamp(lo, hi));
+                    let power = format!("10{}", superscript(d));
+                    axis.labels.push(if m == 1.0 { power } else { format!("{m}×{power}") });
+                }
+            }
+        }
+        if axis.ticks.len() >= 2 {
+            break;
+        }
+    }
+    axis
+}
+
 /// Formats a tick value with a typographic minus and without "-0".
 fn format_tick(v: f64, decimals: usize) -> String {
     let s = format!("{v:.decimals$}");
@@ -205,6 +248,25 @@ mod tests {
         assert_eq!(resolve_range(Some((f64::NAN, 1.0)), Some((0.0, 10.0)), 0.0), (0.0, 10.0));
         let (lo, hi) = resolve_range(None, Some((0.0, 10.0)), 0.05);
         assert!((lo + 0.5).abs() < 1e-12 && (hi - 10.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn log_ticks_sit_at_decades_or_their_multiples() {
+        // 1e-12 … 1e-5: eight decades, about four intervals: every second one.
+        let a = make_log_axis(-12.2, -4.8, 4);
+        assert_eq!(a.ticks, vec![-12.0, -10.0, -8.0, -6.0]);
+        assert_eq!(a.labels, vec!["10⁻¹²", "10⁻¹⁰", "10⁻⁸", "10⁻⁶"]);
+        assert_eq!(a.exponent, 0);
+        let a = make_log_axis(-7.1, -4.9, 8);
+        assert_eq!(a.labels, vec!["10⁻⁷", "10⁻⁶", "10⁻⁵"]);
+        // Less than two decades: 1, 2, 5 times them.
+        let a = make_log_axis(2.0f64.log10() - 7.0, 3.0f64.log10() - 6.0, 5);
+        assert_eq!(a.labels, vec!["2×10⁻⁷", "5×10⁻⁷", "10⁻⁶", "2×10⁻⁶"]);
+        for (t, v) in a.ticks.iter().zip([2e-7, 5e-7, 1e-6, 2e-6]) {
+            assert!((10f64.powf(*t) / v - 1.0).abs() < 1e-12);
+        }
+        assert!(make_log_axis(f64::NAN, 1.0, 4).ticks.is_empty());
+        assert!(make_log_axis(1.0, 1.0, 4).ticks.is_empty());
     }
 
     #[test]
