@@ -167,6 +167,12 @@ pub fn write_views(
             ))
             .with_log_y()
             .with_legend(Legend::Outside);
+        // Nine decades below the peak: the integrator's noise floor (rtol) lies far below
+        // anything physical, and an automatic range would spend most of the axis on it.
+        let top = s.amplitude.get(peak).copied().unwrap_or(0.0);
+        if top.is_finite() && top > 0.0 {
+            panel = panel.with_y_range(top * 1e-9, top * 3.0);
+        }
         // Category legend entries (no data): what the marker lines stand for.
         let mut legend = |label: String, color: Color, line: LineKind| {
             let style = gearvib_output::Style { color, line, width: 1.5, marker: None };
@@ -206,7 +212,7 @@ pub fn write_views(
     }
     Figure::panels(
         format!(
-            "Amplitude spectrum of GD, t = {:.4}…{:.4} s ({periods} mesh periods, Δf = {:.3} Hz)",
+            "Spectrum of GD, t = {:.4}…{:.4} s ({periods} periods, Δf = {:.3} Hz)",
             sim.t[s0],
             to,
             spectra[0].resolution
