@@ -42,15 +42,8 @@ fn column<'a>(table: &'a [(String, Vec<f64>)], name: &str) -> &'a [f64] {
 fn the_views_of_a_period_one_state_peak_at_the_mesh_frequency_with_one_poincare_point() {
     let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/kahraman-singh.toml");
     let out = scratch("analysis-ks");
-    let o = gearvib(&[
-        "simulate",
-        model.to_str().unwrap(),
-        "--t-end",
-        "0.3",
-        "--analysis",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o =
+        gearvib(&["simulate", model.to_str().unwrap(), "--t-end", "0.3", "--analysis", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in [
         "spectrum.csv",
@@ -75,18 +68,18 @@ fn the_views_of_a_period_one_state_peak_at_the_mesh_frequency_with_one_poincare_
     let courses = csv(&out.join("time_courses.csv"));
     let (t, gd) = (column(&courses, "t_s"), column(&courses, "gd_G_m"));
     let second: Vec<f64> = t.iter().zip(gd).filter(|(t, _)| **t >= 0.15).map(|(_, g)| *g).collect();
-    let range = second.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
-        - second.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+    let range =
+        second.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)) - second.iter().fold(f64::INFINITY, |m, v| m.min(*v));
     // The Hann amplitude of the period-1 orbit's fundamental cannot exceed half its range.
     assert!(a[peak] <= 0.5 * range * (1.0 + 1e-9), "{} vs range {range}", a[peak]);
 
     let poincare = csv(&out.join("poincare.csv"));
-    let (pt, pg, pr) =
-        (column(&poincare, "t_s"), column(&poincare, "gd_m"), column(&poincare, "gd_rate_m_per_s"));
+    let (pt, pg, pr) = (column(&poincare, "t_s"), column(&poincare, "gd_m"), column(&poincare, "gd_rate_m_per_s"));
     // Every mesh period of the second half, t = 0.15, 0.1525, …, 0.3 s.
     assert_eq!(pt.len(), 61, "{pt:?}");
     assert!(pt.iter().all(|t| *t >= 0.15 - 1e-12));
-    let spread = |v: &[f64]| v.iter().fold(f64::NEG_INFINITY, |m, x| m.max(*x)) - v.iter().fold(f64::INFINITY, |m, x| m.min(*x));
+    let spread =
+        |v: &[f64]| v.iter().fold(f64::NEG_INFINITY, |m, x| m.max(*x)) - v.iter().fold(f64::INFINITY, |m, x| m.min(*x));
     let rates = column(&courses, "gd_rate_G_m_per_s");
     let rate_range = spread(rates);
     // Coincide to 1e-6 of the orbit's size (the transient has decayed by far more).

@@ -49,7 +49,8 @@ pub struct SimulateArgs {
     /// rolling bearing, requested DOFs), extrema.csv/.npy (every local maximum and minimum of
     /// every mesh's GD, located where dGD/dt = 0 on the integrator's dense output, so they do
     /// not depend on --points-per-period), gearing_deformation.png/.svg, bearing_forces.png/.svg,
-    /// dofs.png/.svg (with --dof), final_state.npy (for --continue) and summary.json.
+    /// dofs.png/.svg (with --dof), final_state.npy (for --continue) and summary.json; with
+    /// --analysis also the views listed there.
     #[arg(long, default_value = "gearvib-out/simulate")]
     pub out: PathBuf,
     /// Continue from the final state of an earlier run (its output folder, which holds

@@ -131,19 +131,17 @@ pub fn write_views(
     let lines = excitation_lines(model, gearbox);
     let nyquist = 0.5 / dt;
     let band = nyquist.min((HARMONICS as f64 + 0.5) / period);
-    let cai = |name: &str| {
-        model.meshes.iter().any(|m| m.name == name && m.stiffness_model == StiffnessModel::Cai)
-    };
+    let cai = |name: &str| model.meshes.iter().any(|m| m.name == name && m.stiffness_model == StiffnessModel::Cai);
     let mesh_colors = [Color::Grey, Color::Brown, Color::Olive, Color::Cyan];
     let mut panels = Vec::new();
     let mut results = Vec::new();
     for (k, (mc, s)) in gearbox.meshes.iter().zip(&spectra).enumerate() {
-        let (peak, _) = s
-            .amplitude
-            .iter()
-            .enumerate()
-            .skip(1)
-            .fold((0, f64::NEG_INFINITY), |best, (i, &a)| if a > best.1 { (i, a) } else { best });
+        let (peak, _) =
+            s.amplitude
+                .iter()
+                .enumerate()
+                .skip(1)
+                .fold((0, f64::NEG_INFINITY), |best, (i, &a)| if a > best.1 { (i, a) } else { best });
         let list = &strobes[k];
         let spread = list.iter().map(|p| p.gd).fold(f64::NEG_INFINITY, f64::max)
             - list.iter().map(|p| p.gd).fold(f64::INFINITY, f64::min);
@@ -182,7 +180,9 @@ pub fn write_views(
             let jumps = if cai(&m.name) { ", = Cai's stiffness jumps" } else { "" };
             legend(format!("k/T {} (k = 1…){jumps}", m.name), mesh_colors[j % 4], LineKind::Dashed);
         }
-        let bearing = lines.iter().any(|l| matches!(l.kind, Excitation::Cage | Excitation::BallPassOuter | Excitation::BallPassInner));
+        let bearing = lines
+            .iter()
+            .any(|l| matches!(l.kind, Excitation::Cage | Excitation::BallPassOuter | Excitation::BallPassInner));
         if bearing {
             legend("bearing cage, BPFO, BPFI".into(), Color::Orange, LineKind::Dotted);
         }
@@ -213,9 +213,7 @@ pub fn write_views(
     Figure::panels(
         format!(
             "Spectrum of GD, t = {:.4}…{:.4} s ({periods} periods, Δf = {:.3} Hz)",
-            sim.t[s0],
-            to,
-            spectra[0].resolution
+            sim.t[s0], to, spectra[0].resolution
         ),
         "frequency [Hz]",
         panels,

@@ -208,7 +208,9 @@ fn log_axes_map_decades_linearly_and_vertical_lines_mark_abscissae() {
     // No green beyond the 40 % line's neighbourhood on a row below the labels (the 2000 Hz line
     // is outside the range and not drawn).
     let row = (p.y0 + 0.75 * (p.y1 - p.y0)) as u32;
-    let stray = (p.x0 as u32 + 2..p.x1 as u32 - 2).filter(|&i| i.abs_diff(vcol) > 3).any(|i| pixel(&img, i, row) == green.rgb());
+    let stray = (p.x0 as u32 + 2..p.x1 as u32 - 2)
+        .filter(|&i| i.abs_diff(vcol) > 3)
+        .any(|i| pixel(&img, i, row) == green.rgb());
     assert!(!stray);
     let svg = std::fs::read_to_string(&files[1]).unwrap();
     assert!(svg.contains("10⁻⁶") && svg.contains("10⁻⁸") && svg.contains("1×"));

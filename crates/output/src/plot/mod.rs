@@ -333,7 +333,8 @@ impl RefLine {
 
 /// A vertical reference line across the whole height of a panel, e.g. a mesh
 /// harmonic or a bearing frequency in a spectrum. Its label (optional) goes at
-/// the top of the panel, right of the line, on a translucent white box; a label
+/// the top of the panel, right of the line (left of it near the right edge),
+/// on a translucent white box; a label
 /// that would overlap an earlier one moves down a row (up to three rows), and
 /// is left out if it still overlaps, so earlier lines' labels win. It has no
 /// legend entry and does not count towards the x range: a line outside the

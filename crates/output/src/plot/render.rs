@@ -501,7 +501,9 @@ fn v_geoms<'a>(p: &'a Panel, map: &Mapping, z: &Sizes) -> Vec<VGeom<'a>> {
             let f = z.ref_font;
             let pad = 3.0 * z.s;
             let (bw, bh) = (text_width(&line.label, f) + 2.0 * pad, (CAP + DESC) * f + 2.0 * pad);
-            let x0 = (px + 0.5 * line.width.max(0.0) * z.s + 2.0 * z.s).min(r.x1 - 2.0 * z.s - bw);
+            // Right of the line; left of it where the right edge is too close.
+            let gap = 0.5 * line.width.max(0.0) * z.s + 2.0 * z.s;
+            let x0 = if px + gap + bw <= r.x1 - 2.0 * z.s { px + gap } else { (px - gap - bw).max(r.x0 + 2.0 * z.s) };
             (0..3)
                 .map(|row| {
                     let y0 = r.y0 + 4.0 * z.s + row as f64 * (bh + 2.0 * z.s);
