@@ -177,8 +177,8 @@ pub fn write_views(
             panel.series.push(Series::new(label, Vec::new(), Vec::new(), style));
         };
         for (j, m) in gearbox.meshes.iter().enumerate() {
-            let jumps = if cai(&m.name) { ", = Cai's stiffness jumps" } else { "" };
-            legend(format!("k/T {} (k = 1…){jumps}", m.name), mesh_colors[j % 4], LineKind::Dashed);
+            let jumps = if cai(&m.name) { " (= Cai's jumps)" } else { "" };
+            legend(format!("k/T {}{jumps}", m.name), mesh_colors[j % 4], LineKind::Dashed);
         }
         let bearing = lines
             .iter()

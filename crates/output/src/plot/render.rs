@@ -577,7 +577,12 @@ pub(crate) fn draw<DB: DrawingBackend>(fig: &Figure, root: &DrawingArea<DB, Shif
     }
     if !fig.title.is_empty() {
         let baseline = z.pad + ASC * z.title;
-        c.text(&fig.title, 0.5 * (plot.x0 + plot.x1), baseline, z.title, HPos::Center, TEXT)?;
+        // Centred over the plot, but moved to stay inside the image when a wide outside
+        // legend leaves the plot off-centre.
+        let half = 0.5 * text_width(&fig.title, z.title);
+        let (lo, hi) = (z.pad + half, w as f64 - z.pad - half);
+        let cx = if lo <= hi { (0.5 * (plot.x0 + plot.x1)).clamp(lo, hi) } else { 0.5 * w as f64 };
+        c.text(&fig.title, cx, baseline, z.title, HPos::Center, TEXT)?;
     }
     for l in &scene.layouts {
         draw_legend(&c, l, z)?;
