@@ -73,6 +73,15 @@ pub fn write_views(
     };
     let period = first.mesh.period();
     let dt = period / points as f64;
+    if points < 4 {
+        say!(
+            "warning: --analysis with --points-per-period {points}: the spectrum reaches only {points}/(2T) = {:.4} \
+             Hz, against the mesh frequency 1/T = {:.4} Hz of `{}` (what lies above aliases into it); use 20 or more",
+            0.5 / dt,
+            1.0 / period,
+            first.name
+        );
+    }
     // The grid samples in the window; they lie at multiples of dt (SimulationOptions'
     // output grid), which is checked rather than assumed.
     let start = sim.t.partition_point(|&t| t < from - 1e-9 * dt);
