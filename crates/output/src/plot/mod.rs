@@ -1,7 +1,9 @@
 //! A small declarative figure description rendered to PNG and SVG.
 //!
 //! gearvib draws all its figures (Campbell diagrams, frequency responses, time
-//! courses of the meshes, bifurcation diagrams) through this one API so that they
+//! courses of the meshes, bifurcation diagrams, spectra on a logarithmic
+//! amplitude axis ([`Panel::log_y`]) with their excitation frequencies marked by
+//! vertical lines ([`VLine`]), phase portraits) through this one API so that they
 //! share one look: white background, framed axes with light grid lines, outward
 //! ticks with "nice" values, an embedded font, and a legend that does not hide
 //! data. Physics code only fills in numbers; no plotters type leaks out.
