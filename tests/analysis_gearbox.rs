@@ -14,75 +14,18 @@ use gearvib::simulate::GearboxSystem;
 use gearvib_ode::Options;
 use std::f64::consts::PI;
 
-const ZETA: f64 = 0.05;
-const FM: f64 = 0.1;
-const Z1: f64 = 20.0;
-const MODULE: f64 = 0.003;
-const J1: f64 = 2e-3;
-const J2: f64 = 16e-3;
-const K_MESH: f64 = 2e8;
-const HALF_BACKLASH: f64 = 10e-6;
-const SUPPORT_RATIO: f64 = 0.01;
+use common::ks_pair::{Variant, Z1};
 
-fn shaft_inertia() -> f64 {
-    7850.0 * PI * 0.02f64.powi(4) / 32.0 * 0.02
-}
-
-fn base_radius(teeth: f64) -> f64 {
-    0.5 * teeth * MODULE * (20f64.to_radians()).cos()
-}
-
-/// The gear pair of tests/kahraman_singh.rs at mesh frequency Ω̄ ω_n and forcing F_a.
+/// The gear pair of tests/kahraman_singh.rs (tests/common/ks_pair.rs) at mesh frequency Ω̄ ω_n
+/// and forcing F_a.
 fn model(omega_bar: f64, fa: f64, damping_mode: &str) -> Model {
     model_with_supports(omega_bar, fa, damping_mode, 0.0)
 }
 
 /// With damping ratio `support_zeta` of the motor and brake springs (0: undamped).
 fn model_with_supports(omega_bar: f64, fa: f64, damping_mode: &str, support_zeta: f64) -> Model {
-    let (j1, j2) = (J1 + shaft_inertia(), J2 + shaft_inertia());
-    let me = 1.0 / (base_radius(Z1).powi(2) / j1 + base_radius(2.0 * Z1).powi(2) / j2);
-    let wn = (K_MESH / me).sqrt();
-    let damping = 2.0 * ZETA * (K_MESH * me).sqrt();
-    let te = fa * HALF_BACKLASH / (omega_bar * omega_bar);
-    let kt1 = j1 * (SUPPORT_RATIO * wn).powi(2);
-    let twist = FM * K_MESH * HALF_BACKLASH * base_radius(Z1) / kt1;
-    let rpm = omega_bar * wn / (2.0 * PI) / Z1 * 60.0;
-    let text = format!(
-        r#"{}
-[[mesh]]
-name = "G"
-driving = "pinion"
-driven = "wheel"
-backlash = {backlash}
-mean_stiffness = {K_MESH}
-damping = {damping}
-damping_mode = "{damping_mode}"
-transmission_error = {{ amplitudes = [{te}] }}
-[[coupling]]
-name = "motor"
-node = "pinion-shaft:0"
-side = "drive"
-torsional_stiffness = {kt1}
-torsional_damping = {ct1}
-[[coupling]]
-name = "brake"
-node = "wheel-shaft:0"
-side = "brake"
-torsional_stiffness = {kt2}
-torsional_damping = {ct2}
-[operating]
-driving_shaft = "pinion-shaft"
-speed_rpm = {rpm}
-load_twist = {twist}
-[analysis]
-modes = 1
-"#,
-        common::gear_pair("kahraman-singh-pair", Z1, MODULE, J1, J2, 1e9),
-        backlash = 2.0 * HALF_BACKLASH,
-        kt2 = kt1 * 2.0,
-        ct1 = 2.0 * support_zeta * (kt1 * j1).sqrt(),
-        ct2 = 2.0 * support_zeta * (2.0 * kt1 * j2).sqrt(),
-    );
+    let variant = Variant { damping_mode: Some(damping_mode), support_zeta: Some(support_zeta), analysis: "" };
+    let (text, _) = common::ks_pair::text(omega_bar, fa, variant);
     Model::from_toml_str(&text, "kahraman-singh.toml").unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -26,83 +26,11 @@ use gearvib::simulate::{simulate, SimulationOptions};
 use gearvib_output::{Color, Figure, Legend, MarkerShape, Series};
 use std::f64::consts::PI;
 
-/// Damping ratio and mean load of Kahraman & Singh's frequency-response study; the forcing
-/// amplitude F_a is chosen per sweep.
-const ZETA: f64 = 0.05;
-const FM: f64 = 0.1;
+use common::ks_pair::{Variant, FM, HALF_BACKLASH, ZETA};
 
-/// Gear data (spur, 20/40 teeth, m = 3 mm, 20°): base radii r_b = ½ z m cos 20°.
-const Z1: f64 = 20.0;
-const MODULE: f64 = 0.003;
-const J1: f64 = 2e-3;
-const J2: f64 = 16e-3;
-const K_MESH: f64 = 2e8;
-const HALF_BACKLASH: f64 = 10e-6;
-/// ω_t/ω_n of the motor and brake springs.
-const SUPPORT_RATIO: f64 = 0.01;
-
-/// The shafts' own torsional inertia ρ I_p L (steel, d = 20 mm, L = 20 mm), kg m²: the
-/// consistent mass matrix gives exactly this for a rigid rotation.
-fn shaft_inertia() -> f64 {
-    7850.0 * PI * 0.02f64.powi(4) / 32.0 * 0.02
-}
-
-fn base_radius(teeth: f64) -> f64 {
-    0.5 * teeth * MODULE * (20f64.to_radians()).cos()
-}
-
-/// m_e = 1 / (r₁²/J₁ + r₂²/J₂) of the two-inertia pair, kg.
-fn equivalent_mass() -> f64 {
-    let (j1, j2) = (J1 + shaft_inertia(), J2 + shaft_inertia());
-    1.0 / (base_radius(Z1).powi(2) / j1 + base_radius(2.0 * Z1).powi(2) / j2)
-}
-
-fn natural_frequency() -> f64 {
-    (K_MESH / equivalent_mass()).sqrt()
-}
-
-/// The gear pair at mesh frequency Ω̄ ω_n with TE amplitude A = F_a b / Ω̄².
+/// The gear pair at mesh frequency Ω̄ ω_n with TE amplitude A = F_a b / Ω̄² (tests/common/ks_pair.rs).
 fn model(omega_bar: f64, fa: f64) -> Model {
-    let me = equivalent_mass();
-    let wn = natural_frequency();
-    let damping = 2.0 * ZETA * (K_MESH * me).sqrt();
-    let te = fa * HALF_BACKLASH / (omega_bar * omega_bar);
-    // Static mesh force F_m k̄ b from the motor torque k_t Δφ = F r_b1; the brake is stiffer by
-    // the ratio so that the same Δφ balances.
-    let kt1 = (J1 + shaft_inertia()) * (SUPPORT_RATIO * wn).powi(2);
-    let twist = FM * K_MESH * HALF_BACKLASH * base_radius(Z1) / kt1;
-    let rpm = omega_bar * wn / (2.0 * PI) / Z1 * 60.0;
-    let text = format!(
-        r#"{}
-[[mesh]]
-name = "G"
-driving = "pinion"
-driven = "wheel"
-backlash = {backlash}
-mean_stiffness = {K_MESH}
-damping = {damping}
-transmission_error = {{ amplitudes = [{te}] }}
-[[coupling]]
-name = "motor"
-node = "pinion-shaft:0"
-side = "drive"
-torsional_stiffness = {kt1}
-[[coupling]]
-name = "brake"
-node = "wheel-shaft:0"
-side = "brake"
-torsional_stiffness = {kt2}
-[operating]
-driving_shaft = "pinion-shaft"
-speed_rpm = {rpm}
-load_twist = {twist}
-[analysis]
-modes = 1
-"#,
-        common::gear_pair("kahraman-singh-pair", Z1, MODULE, J1, J2, 1e9),
-        backlash = 2.0 * HALF_BACKLASH,
-        kt2 = kt1 * 2.0,
-    );
+    let (text, _) = common::ks_pair::text(omega_bar, fa, Variant::default());
     Model::from_toml_str(&text, "kahraman-singh.toml").unwrap_or_else(|e| panic!("{e}"))
 }
 

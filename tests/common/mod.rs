@@ -7,6 +7,7 @@ use gearvib::model::Model;
 use std::path::Path;
 
 pub mod kahraman_singh;
+pub mod ks_pair;
 
 /// The shipped reference gearbox (examples/reference-gearbox.toml).
 pub fn reference_model() -> Model {
