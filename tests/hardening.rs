@@ -584,3 +584,12 @@ fn numerical_failures_name_the_keys_behind_them() {
         short_numbers(&err);
     }
 }
+
+/// A negative number is an option's value, not a flag (issue 10: `--rpm -100` was read as an
+/// unknown flag): the value reaches the option's own check, which names it.
+#[test]
+fn negative_numbers_are_option_values() {
+    let o = gearvib(&["simulate", &model(), "--rpm", "-800", "--t-end", "0.001"]);
+    refused(&o, "--rpm must be positive, got -800");
+    assert!(!stderr(&o).contains("unexpected argument"), "{}", stderr(&o));
+}

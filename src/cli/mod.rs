@@ -40,7 +40,7 @@ mod summary;
 mod sweep;
 mod views;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 pub use error::CliError;
 use std::path::Path;
 
@@ -160,7 +160,19 @@ pub enum Command {
 
 /// Parse the arguments and run the command.
 pub fn run() -> Result<(), CliError> {
-    dispatch(Cli::parse())
+    let matches = command().get_matches();
+    dispatch(Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.format(&mut command()).exit()))
+}
+
+/// The clap command of [`Cli`], with every option value allowed to be a negative number
+/// (`--rpm -800` is a reverse speed, `--from -0.01` a negative load): clap reads a leading `-`
+/// as a flag otherwise.
+fn command() -> clap::Command {
+    fn negative_values(cmd: clap::Command) -> clap::Command {
+        cmd.mut_args(|a| if a.get_action().takes_values() { a.allow_negative_numbers(true) } else { a })
+            .mut_subcommands(negative_values)
+    }
+    negative_values(Cli::command())
 }
 
 /// Run the command of `args` (the program name first, as in `std::env::args`), with a parse
@@ -177,7 +189,9 @@ where
     // round differently from sequential ones (modes and campbell would differ in the last bits).
     static INITIAL_PARALLELISM: std::sync::OnceLock<faer::Par> = std::sync::OnceLock::new();
     faer::set_global_parallelism(*INITIAL_PARALLELISM.get_or_init(faer::get_global_parallelism));
-    dispatch(Cli::try_parse_from(args).map_err(|e| CliError::Usage(e.to_string().trim_end().to_string()))?)
+    let usage = |e: clap::Error| CliError::Usage(e.format(&mut command()).to_string().trim_end().to_string());
+    let matches = command().try_get_matches_from(args).map_err(usage)?;
+    dispatch(Cli::from_arg_matches(&matches).map_err(usage)?)
 }
 
 fn dispatch(cli: Cli) -> Result<(), CliError> {
