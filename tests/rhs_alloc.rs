@@ -26,6 +26,47 @@ static GLOBAL: Counting = Counting;
 /// in another's count.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
+/// How often `calls` allocates (the caller holds `SERIAL`).
+fn allocations_during(calls: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    calls();
+    ALLOCATIONS.load(Ordering::Relaxed) - before
+}
+
+/// 1000 calls of the gearbox's right-hand side at `y` (after one that may set up) allocate
+/// nothing, and give finite derivatives.
+fn assert_rhs_does_not_allocate(gearbox: &gearvib::condensed::gearbox::Gearbox, y: &[f64]) {
+    let mut dy = vec![0.0; y.len()];
+    gearbox.rhs(0.0, y, &mut dy);
+    let n = allocations_during(|| {
+        for k in 0..1000 {
+            gearbox.rhs(1e-5 * k as f64, y, &mut dy);
+        }
+    });
+    assert_eq!(n, 0, "the right-hand side allocated {n} times in 1000 calls");
+    assert!(dy.iter().all(|v| v.is_finite()));
+}
+
+/// The same for what the integrator calls while stepping: the simulation adapter's
+/// branch-held right-hand side and its switching functions.
+fn assert_adapter_does_not_allocate(gearbox: &gearvib::condensed::gearbox::Gearbox, y: &[f64]) {
+    use gearvib_ode::System;
+    let mut system = gearvib::simulate::GearboxSystem::new(gearbox, 0.0, y);
+    let mut dy = vec![0.0; y.len()];
+    let mut g = vec![0.0; system.switching_count()];
+    system.rhs(0.0, y, &mut dy);
+    system.switching(0.0, y, &mut g);
+    let n = allocations_during(|| {
+        for k in 0..1000 {
+            let t = 1e-5 * k as f64;
+            system.rhs(t, y, &mut dy);
+            system.switching(t, y, &mut g);
+        }
+    });
+    assert_eq!(n, 0, "the adapter allocated {n} times in 1000 steps' calls");
+    assert!(g.iter().all(|v| v.is_finite()) && dy.iter().all(|v| v.is_finite()));
+}
+
 #[test]
 fn right_hand_side_does_not_allocate() {
     let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -47,15 +88,7 @@ fn right_hand_side_does_not_allocate() {
     let mut y = vec![0.0; 2 * m];
     y[..m].copy_from_slice(&state.x);
     y[m] = 1e-3;
-    let mut dy = vec![0.0; 2 * m];
-    gearbox.rhs(0.0, &y, &mut dy);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for k in 0..1000 {
-        gearbox.rhs(1e-5 * k as f64, &y, &mut dy);
-    }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "the right-hand side allocated {} times in 1000 calls", after - before);
-    assert!(dy.iter().all(|v| v.is_finite()));
+    assert_rhs_does_not_allocate(&gearbox, &y);
 }
 
 /// The same for what the integrator calls while stepping: the branch-held right-hand side and
@@ -63,25 +96,11 @@ fn right_hand_side_does_not_allocate() {
 #[test]
 fn simulation_adapter_does_not_allocate_while_stepping() {
     let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    use gearvib_ode::System;
     let (gearbox, state) = common::reference_gearbox();
     let m = gearbox.size();
     let mut y = common::at_rest(&state.x);
     y[m + 3] = 1e-3;
-    let mut system = gearvib::simulate::GearboxSystem::new(&gearbox, 0.0, &y);
-    let mut dy = vec![0.0; 2 * m];
-    let mut g = vec![0.0; system.switching_count()];
-    system.rhs(0.0, &y, &mut dy);
-    system.switching(0.0, &y, &mut g);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for k in 0..1000 {
-        let t = 1e-5 * k as f64;
-        system.rhs(t, &y, &mut dy);
-        system.switching(t, &y, &mut g);
-    }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "the adapter allocated {} times in 1000 steps' calls", after - before);
-    assert!(g.iter().all(|v| v.is_finite()));
+    assert_adapter_does_not_allocate(&gearbox, &y);
 }
 
 /// A support dashpot makes the housing's modal damping a dense 100 × 100 block (VᵀCV couples
@@ -110,15 +129,7 @@ fn right_hand_side_with_a_damped_housing_support_does_not_allocate() {
     let m = gearbox.size();
     let mut y = common::at_rest(&state.x);
     y[m + o] = 1e-3;
-    let mut dy = vec![0.0; 2 * m];
-    gearbox.rhs(0.0, &y, &mut dy);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for k in 0..1000 {
-        gearbox.rhs(1e-5 * k as f64, &y, &mut dy);
-    }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "the right-hand side allocated {} times in 1000 calls", after - before);
-    assert!(dy.iter().all(|v| v.is_finite()));
+    assert_rhs_does_not_allocate(&gearbox, &y);
 }
 
 /// The locating laws (a ribbed roller bearing, a ball bearing with ±α lines: 2N + N + 2
@@ -127,7 +138,6 @@ fn right_hand_side_with_a_damped_housing_support_does_not_allocate() {
 #[test]
 fn locating_bearings_do_not_allocate() {
     let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    use gearvib_ode::System;
     let text = common::helical_reference_text(true, 0.2617993877991494);
     let model = gearvib::model::Model::from_toml_str(&text, "helical.toml").unwrap();
     let options = gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: None };
@@ -135,22 +145,8 @@ fn locating_bearings_do_not_allocate() {
     let m = gearbox.size();
     let mut y = common::at_rest(&state.x);
     y[m + 3] = 1e-3;
-    let mut system = gearvib::simulate::GearboxSystem::new(&gearbox, 0.0, &y);
     let contacts: usize = gearbox.bearings.iter().map(|b| b.bearing.contact_count()).sum();
     assert_eq!(contacts, 22 + 20 + 24 + 20);
-    let mut dy = vec![0.0; 2 * m];
-    let mut g = vec![0.0; system.switching_count()];
-    system.rhs(0.0, &y, &mut dy);
-    system.switching(0.0, &y, &mut g);
-    gearbox.rhs(0.0, &y, &mut dy);
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    for k in 0..1000 {
-        let t = 1e-5 * k as f64;
-        system.rhs(t, &y, &mut dy);
-        system.switching(t, &y, &mut g);
-        gearbox.rhs(t, &y, &mut dy);
-    }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "allocated {} times in 1000 steps' calls", after - before);
-    assert!(g.iter().all(|v| v.is_finite()) && dy.iter().all(|v| v.is_finite()));
+    assert_rhs_does_not_allocate(&gearbox, &y);
+    assert_adapter_does_not_allocate(&gearbox, &y);
 }
