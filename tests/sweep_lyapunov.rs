@@ -199,13 +199,12 @@ fn a_chaotic_point_has_a_positive_exponent_and_k_near_one() {
 #[test]
 fn the_flag_adds_columns_changes_nothing_else_and_resumes() {
     let dir = scratch("flag");
-    let (text, _) = model_text(0.5, FA);
+    let (text, r0) = model_text(0.5, FA);
     let model = dir.join("pair.toml");
     std::fs::write(&model, text).unwrap();
-    let (_, r0) = model_text(0.5, FA);
     let (_, r1) = model_text(0.6, FA);
     let (r0, r1) = (format!("{r0}"), format!("{r1}"));
-    let run = |name: &str, extra: &[&str]| -> PathBuf {
+    let sweep = |name: &str, extra: &[&str]| -> (PathBuf, Output) {
         let out = dir.join(name);
         let mut args = vec![
             "sweep",
@@ -229,6 +228,10 @@ fn the_flag_adds_columns_changes_nothing_else_and_resumes() {
         ];
         args.extend_from_slice(extra);
         let o = gearvib(&args);
+        (out, o)
+    };
+    let run = |name: &str, extra: &[&str]| -> PathBuf {
+        let (out, o) = sweep(name, extra);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         out
     };
@@ -256,26 +259,7 @@ fn the_flag_adds_columns_changes_nothing_else_and_resumes() {
     run("with", &["--lyapunov", "--lyapunov-periods", "50", "--resume"]);
     assert_eq!(std::fs::read(with.join("sweep.csv")).unwrap(), full);
     // Resuming without the flag is another request.
-    let out = dir.join("with");
-    let o = gearvib(&[
-        "sweep",
-        model.to_str().unwrap(),
-        "--param",
-        "rpm",
-        "--from",
-        &r0,
-        "--to",
-        &r1,
-        "--steps",
-        "3",
-        "--transient",
-        "100",
-        "--record",
-        "100",
-        "--resume",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (_, o) = sweep("with", &["--resume"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("another model or other settings"));
 }
