@@ -32,6 +32,7 @@ mod drive_campbell;
 mod drive_modes;
 mod error;
 mod housing;
+mod map;
 mod modes;
 mod response;
 mod simulate;
@@ -136,6 +137,18 @@ pub enum Command {
     /// table), extrema.npy, poincare.npy, bifurcation.png/.svg (like the paper's Figs. 4–8) and
     /// summary.json.
     Sweep(sweep::SweepArgs),
+    /// Regime maps: the attractor over a plane of two parameters.
+    ///
+    /// --x P1:A:B:N and --y P2:C:D:M take any parameter of `sweep --param`. Each row (one y
+    /// value) is a warm-started sweep chain over x with the point engine of `sweep` (transient,
+    /// settling test, record window, located extrema, regimes, period; --lyapunov for the
+    /// chaos indicators); rows run side by side on all cores, and the results do not depend on
+    /// the thread count. Writes map.csv (x, y and the per-point columns of sweep.csv) as points
+    /// finish (--resume continues an interrupted map with the same table), one sweep folder per
+    /// row, per mesh a map of the mesh regime (constant / interruption / inverse) and of the
+    /// period (1, 2, 4, 8, other, aperiodic; with --lyapunov also the motion type), and
+    /// summary.json.
+    Map(map::MapArgs),
     /// Draw the mesh stiffness of each mesh (the seed paper's Fig. 2).
     ///
     /// Cai's law for one tooth pair (eq. 9, thin lines) and the sum over the pairs in mesh
@@ -207,6 +220,7 @@ fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Simulate(a) => simulate::run(&a),
         Command::Response(a) => response::run(&a),
         Command::Sweep(a) => sweep::run(&a),
+        Command::Map(a) => map::run(&a),
         Command::Demo(a) => demo::run(&a),
     }
 }

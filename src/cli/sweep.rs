@@ -3,7 +3,7 @@
 
 use super::{load_model_with_sets, CliError};
 use gearvib::condensed::gearbox::GearboxOptions;
-use gearvib::model::exact;
+use gearvib::model::{exact, Model};
 use gearvib::sweep::store::{direction_of, Request, Store, StoredPoint};
 use gearvib::sweep::{self, Direction, Parameter, PointGearbox, PointSettings, Range};
 use gearvib_output::{write_summary, BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
@@ -26,11 +26,6 @@ pub enum Directions {
 pub struct SweepArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
-    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
-    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
-    /// For research models; see "Plausibility" in docs/model-reference.md.
-    #[arg(long)]
-    pub no_plausibility: bool,
     /// The swept parameter: `rpm` (speed of the driving shaft, rpm), `load` (static twist Δφ,
     /// rad), `damping:<mesh>` (damping ratio b/b_ref, see --damping-reference), `backlash:<mesh>`
     /// (m), `te:<mesh>` (scale of the transmission-error amplitudes, 1 = the model's), or any
@@ -54,6 +49,32 @@ pub struct SweepArgs {
     /// excitation phase continuous.
     #[arg(long, value_enum, default_value = "up")]
     pub direction: Directions,
+    /// Split each direction into this many contiguous chains (each from its own static state)
+    /// so that a single direction can use several cores.
+    #[arg(long, default_value_t = 1)]
+    pub chains: usize,
+    #[command(flatten)]
+    pub point: PointArgs,
+    /// Continue an interrupted sweep in --out: finished points are kept, each chain goes on
+    /// from its last finished point; the model and every setting must be the same.
+    #[arg(long)]
+    pub resume: bool,
+    /// Folder for sweep.csv (one row per point and direction), extrema.npy/.csv, poincare.npy/.csv,
+    /// points/ (one file per finished point), timing.csv, bifurcation.png/.svg and summary.json.
+    #[arg(long, default_value = "gearvib-out/sweep")]
+    pub out: PathBuf,
+}
+
+/// What every point of a chain is run with, shared by `sweep` and `map` (one chain per
+/// sweep direction, one per map row): the model's options, the point's transient, record
+/// window, settling and period tests, the chaos indicators, tolerances and resources.
+#[derive(Debug, clap::Args)]
+pub struct PointArgs {
+    /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
+    /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
+    /// For research models; see "Plausibility" in docs/model-reference.md.
+    #[arg(long)]
+    pub no_plausibility: bool,
     /// Excitation periods (mesh periods of the first mesh) integrated before each point's
     /// record window. The settling test then lengthens it, a record window at a time, while
     /// some mesh's Poincaré samples show no period, up to --max-transient.
@@ -80,7 +101,7 @@ pub struct SweepArgs {
     /// mesh's stroboscopic GD samples of the record window (needs --record ≥ 100; a few
     /// hundred for a clear answer; with fewer `chaos_01` is NaN), and the motion type
     /// (periodic-N, periodic-long, quasi-periodic, chaotic, unknown; see
-    /// docs/sweeps.md): columns lyapunov_1, chaos_01 and motion in sweep.csv. The chain still
+    /// docs/sweeps.md): columns lyapunov_1, chaos_01 and motion in the table. The chain still
     /// continues from the record window's end, so every other column is as without it.
     #[arg(long)]
     pub lyapunov: bool,
@@ -89,10 +110,6 @@ pub struct SweepArgs {
     /// λ₁·T is of order 1/this.
     #[arg(long, default_value_t = sweep::point::DEFAULT_LYAPUNOV_PERIODS, requires = "lyapunov")]
     pub lyapunov_periods: u64,
-    /// Split each direction into this many contiguous chains (each from its own static state)
-    /// so that a single direction can use several cores.
-    #[arg(long, default_value_t = 1)]
-    pub chains: usize,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -109,22 +126,121 @@ pub struct SweepArgs {
     /// Step attempts per integration segment before a point fails [default: 10⁷].
     #[arg(long)]
     pub max_steps: Option<u64>,
-    /// Set a numeric model key for this sweep, `PATH=VALUE` (repeatable), e.g.
+    /// Set a numeric model key for this run, `PATH=VALUE` (repeatable), e.g.
     /// `--set mesh.G1.backlash=1.5e-5`.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
-    /// Continue an interrupted sweep in --out: finished points are kept, each chain goes on
-    /// from its last finished point; the model and every setting must be the same.
-    #[arg(long)]
-    pub resume: bool,
-    /// Folder for sweep.csv (one row per point and direction), extrema.npy/.csv, poincare.npy/.csv,
-    /// points/ (one file per finished point), timing.csv, bifurcation.png/.svg and summary.json.
-    #[arg(long, default_value = "gearvib-out/sweep")]
-    pub out: PathBuf,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
     #[command(flatten)]
     pub memory: super::MemoryArgs,
+}
+
+impl PointArgs {
+    /// The model file with the `--set` keys, checked for plausibility unless refused.
+    pub(super) fn load_model(&self, path: &std::path::Path) -> Result<Model, CliError> {
+        self.memory.apply();
+        load_model_with_sets(path, &self.sets, !self.no_plausibility)
+    }
+
+    /// The point settings, every option checked before any work.
+    pub(super) fn point_settings(&self, model: &Model) -> Result<PointSettings, CliError> {
+        let usage = |m: String| Err(CliError::Usage(m));
+        if self.transient == 0 || self.record == 0 {
+            return usage(format!(
+                "--transient ({}) and --record ({}) must each be at least one excitation period",
+                self.transient, self.record
+            ));
+        }
+        if self.max_period == 0 || 2 * self.max_period > self.record as usize {
+            return usage(format!(
+                "--max-period {} must lie between 1 and --record / 2 = {} (each Poincaré point must be seen twice)",
+                self.max_period,
+                self.record / 2
+            ));
+        }
+        if self.lyapunov && self.lyapunov_periods == 0 {
+            return usage("--lyapunov-periods must be at least 1".into());
+        }
+        if !(self.period_tolerance > 0.0 && self.period_tolerance < 1.0) {
+            return usage(format!("--period-tolerance must lie in (0, 1), got {}", exact(self.period_tolerance)));
+        }
+        if let Some(b) = self.damping_reference.filter(|b| !(b.is_finite() && *b > 0.0)) {
+            return usage(format!("--damping-reference must be positive, got {}", exact(b)));
+        }
+        let rtol = self.rtol.unwrap_or(model.analysis.rtol);
+        let atol = self.atol.unwrap_or(model.analysis.atol);
+        if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
+            return usage(format!(
+                "--rtol must lie in (0, 1) and --atol be positive, got {} and {}",
+                exact(rtol),
+                exact(atol)
+            ));
+        }
+        let max_transient = self.max_transient.unwrap_or(2 * self.transient);
+        if max_transient < self.transient {
+            return usage(format!("--max-transient {max_transient} is below --transient {}", self.transient));
+        }
+        self.threads()?;
+        Ok(PointSettings {
+            transient_periods: self.transient,
+            record_periods: self.record,
+            max_transient_periods: max_transient,
+            rtol,
+            atol,
+            max_steps: self.max_steps,
+            period_tolerance: self.period_tolerance,
+            max_period: self.max_period,
+            lyapunov: self.lyapunov.then_some(sweep::LyapunovSettings {
+                periods: self.lyapunov_periods,
+                align_periods: self.lyapunov_periods.div_ceil(4),
+            }),
+        })
+    }
+
+    /// Worker threads (all cores unless given; at least one).
+    pub(super) fn threads(&self) -> Result<usize, CliError> {
+        let threads = self.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        if threads == 0 {
+            return Err(CliError::Usage("--threads must be at least 1".into()));
+        }
+        Ok(threads)
+    }
+
+    /// b_ref of a `damping:<mesh>` parameter: --damping-reference, else the mesh's own, else
+    /// the paper's (the value is unused for other parameters).
+    pub(super) fn damping_reference(&self, parameter: &Parameter, model: &Model) -> f64 {
+        match (self.damping_reference, parameter) {
+            (Some(b), _) => b,
+            (None, Parameter::Damping { mesh }) => {
+                model.meshes[*mesh].damping_reference.unwrap_or(sweep::PAPER_DAMPING_REFERENCE)
+            }
+            (None, _) => sweep::PAPER_DAMPING_REFERENCE,
+        }
+    }
+
+    /// The folder's request for these points: the model as run, the settings that decide
+    /// the results, and the table's layout (mesh and rolling-bearing names).
+    pub(super) fn request(&self, model: &Model, settings: serde_json::Value, parameter: String) -> Request {
+        Request::new(
+            &model.to_toml_string(),
+            model.name.clone(),
+            settings,
+            model.meshes.iter().map(|m| m.name.clone()).collect(),
+            model
+                .bearings
+                .iter()
+                .filter(|b| matches!(b.model, gearvib::model::BearingModel::Rolling(_)))
+                .map(|b| b.name.clone())
+                .collect(),
+            parameter,
+        )
+        .with_lyapunov(self.lyapunov)
+    }
+
+    pub(super) fn gearbox_options(&self) -> GearboxOptions {
+        GearboxOptions { shaft_modes: None, housing_modes: None, cache: self.cache.cache() }
+    }
 }
 
 #[derive(Serialize)]
@@ -148,8 +264,7 @@ struct Results {
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let usage = |m: String| CliError::Usage(m);
-    args.memory.apply();
-    let model = load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
+    let model = args.point.load_model(&args.model)?;
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
     let directions = match args.direction {
         Directions::Up => vec![Direction::Up],
@@ -165,91 +280,21 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     if !matches!(parameter, Parameter::Rpm) {
         super::require_speed(&model, "--set operating.speed_rpm=...")?;
     }
-    if args.transient == 0 || args.record == 0 {
-        return Err(usage(format!(
-            "--transient ({}) and --record ({}) must each be at least one excitation period",
-            args.transient, args.record
-        )));
-    }
-    if args.max_period == 0 || 2 * args.max_period > args.record as usize {
-        return Err(usage(format!(
-            "--max-period {} must lie between 1 and --record / 2 = {} (each Poincaré point must be seen twice)",
-            args.max_period,
-            args.record / 2
-        )));
-    }
-    if args.lyapunov && args.lyapunov_periods == 0 {
-        return Err(usage("--lyapunov-periods must be at least 1".into()));
-    }
-    if !(args.period_tolerance > 0.0 && args.period_tolerance < 1.0) {
-        return Err(usage(format!("--period-tolerance must lie in (0, 1), got {}", exact(args.period_tolerance))));
-    }
-    let damping_reference = match (args.damping_reference, &parameter) {
-        (Some(b), _) if !(b.is_finite() && b > 0.0) => {
-            return Err(usage(format!("--damping-reference must be positive, got {}", exact(b))));
-        }
-        (Some(b), _) => b,
-        (None, Parameter::Damping { mesh }) => {
-            model.meshes[*mesh].damping_reference.unwrap_or(sweep::PAPER_DAMPING_REFERENCE)
-        }
-        (None, _) => sweep::PAPER_DAMPING_REFERENCE,
-    };
-    let rtol = args.rtol.unwrap_or(model.analysis.rtol);
-    let atol = args.atol.unwrap_or(model.analysis.atol);
-    if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
-        return Err(usage(format!(
-            "--rtol must lie in (0, 1) and --atol be positive, got {} and {}",
-            exact(rtol),
-            exact(atol)
-        )));
-    }
-    let max_transient = args.max_transient.unwrap_or(2 * args.transient);
-    if max_transient < args.transient {
-        return Err(usage(format!("--max-transient {max_transient} is below --transient {}", args.transient)));
-    }
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if threads == 0 {
-        return Err(usage("--threads must be at least 1".into()));
-    }
-    let point = PointSettings {
-        transient_periods: args.transient,
-        record_periods: args.record,
-        max_transient_periods: max_transient,
-        rtol,
-        atol,
-        max_steps: args.max_steps,
-        period_tolerance: args.period_tolerance,
-        max_period: args.max_period,
-        lyapunov: args.lyapunov.then_some(sweep::LyapunovSettings {
-            periods: args.lyapunov_periods,
-            align_periods: args.lyapunov_periods.div_ceil(4),
-        }),
-    };
+    let point = args.point.point_settings(&model)?;
+    let threads = args.point.threads()?;
+    let damping_reference = args.point.damping_reference(&parameter, &model);
     let label = parameter.label(&model);
-    let settings = Settings { parameter: &label, range: &range, point: &point, damping_reference, sets: &args.sets };
+    let settings =
+        Settings { parameter: &label, range: &range, point: &point, damping_reference, sets: &args.point.sets };
     let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;
-    let request = Request::new(
-        &model.to_toml_string(),
-        model.name.clone(),
-        settings_json,
-        model.meshes.iter().map(|m| m.name.clone()).collect(),
-        model
-            .bearings
-            .iter()
-            .filter(|b| matches!(b.model, gearvib::model::BearingModel::Rolling(_)))
-            .map(|b| b.name.clone())
-            .collect(),
-        label.clone(),
-    )
-    .with_lyapunov(args.lyapunov);
+    let request = args.point.request(&model, settings_json, label.clone());
     // The folder is checked (a directory, writable) and locked against a second sweep before
     // any work, and temporary files of a killed sweep are removed from it. It is written in
     // place (every finished point at once), not staged: --resume and `kill -9` depend on that.
     let folder = gearvib_output::InPlaceDir::open(&args.out, &["points"])?;
     // Condensed (and a key path checked) before the folder's contents are touched.
-    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
-    let gearboxes =
-        PointGearbox::new(&model, &parameter, options, damping_reference).map_err(|e| usage(e.to_string()))?;
+    let gearboxes = PointGearbox::new(&model, &parameter, args.point.gearbox_options(), damping_reference)
+        .map_err(|e| usage(e.to_string()))?;
     let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
     let chains = range.plan();
     let total: usize = chains.iter().map(|c| c.len()).sum();
@@ -270,7 +315,9 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let write_error = std::sync::Mutex::new(None::<String>);
     let cancel = AtomicBool::new(false);
     let sink = |p: &sweep::PlannedPoint, r: &sweep::PointResult| match store.record(p, r) {
-        Ok(done) => progress.point(done, p, r, &model),
+        Ok(done) => {
+            progress.point(done, &format!("{} {} = {}", p.direction.name(), p.step, readable(p.value)), r, &model)
+        }
         Err(e) => {
             *write_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e.to_string());
             cancel.store(true, std::sync::atomic::Ordering::Relaxed);
@@ -293,16 +340,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         points: points.len(),
         failed: points.iter().filter(|p| !p.ok).count(),
         not_settled: points.iter().filter(|p| p.ok && !p.settled).count(),
-        regimes: model
-            .meshes
-            .iter()
-            .enumerate()
-            .map(|(k, m)| {
-                let count =
-                    |name: &str| points.iter().filter(|p| p.meshes.get(k).is_some_and(|x| x.regime == name)).count();
-                (m.name.clone(), [count("constant"), count("interruption"), count("inverse")])
-            })
-            .collect(),
+        regimes: regime_counts(&points, &model),
         wall_seconds: wall,
         points_per_minute: 60.0 * computed as f64 / wall.max(1e-9),
     };
@@ -338,8 +376,22 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Per mesh, how many points are in constant mesh, interruption and inverse mesh.
+pub(super) fn regime_counts(points: &[StoredPoint], model: &Model) -> Vec<(String, [usize; 3])> {
+    model
+        .meshes
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let count =
+                |name: &str| points.iter().filter(|p| p.meshes.get(k).is_some_and(|x| x.regime == name)).count();
+            (m.name.clone(), [count("constant"), count("interruption"), count("inverse")])
+        })
+        .collect()
+}
+
 /// Progress: a bar with rate and time left on a terminal, one line per point otherwise.
-struct Progress {
+pub(super) struct Progress {
     total: usize,
     before: usize,
     start: std::time::Instant,
@@ -347,12 +399,13 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(total: usize, before: usize) -> Self {
+    pub(super) fn new(total: usize, before: usize) -> Self {
         use std::io::IsTerminal;
         Progress { total, before, start: std::time::Instant::now(), terminal: std::io::stderr().is_terminal() }
     }
 
-    fn point(&self, done: usize, p: &sweep::PlannedPoint, r: &sweep::PointResult, model: &gearvib::model::Model) {
+    /// Reports a finished point, `at` saying where it lies (`up 3 = 2500`).
+    pub(super) fn point(&self, done: usize, at: &str, r: &sweep::PointResult, model: &Model) {
         use std::io::Write;
         let elapsed = self.start.elapsed().as_secs_f64();
         let new = (done - self.before).max(1) as f64;
@@ -393,11 +446,8 @@ impl Progress {
             };
             let _ = writeln!(
                 err,
-                "point {done}/{} ({} {} = {}): {} ({:.1} s; {} left)",
+                "point {done}/{} ({at}): {} ({:.1} s; {} left)",
                 self.total,
-                p.direction.name(),
-                p.step,
-                readable(p.value),
                 what.join("; "),
                 r.wall_seconds,
                 clock(left)
@@ -405,7 +455,7 @@ impl Progress {
         }
     }
 
-    fn finish(&self) {
+    pub(super) fn finish(&self) {
         if self.terminal {
             eprintln!();
         }
@@ -414,7 +464,7 @@ impl Progress {
 
 /// A parameter value for people: 12 significant digits, so that 0.001 + 15·0.003 reads 0.046
 /// and not 0.046000000000000006 (the table keeps every digit).
-fn readable(value: f64) -> String {
+pub(super) fn readable(value: f64) -> String {
     let text = format!("{value:.11e}");
     text.parse::<f64>().map_or(text, |v| v.to_string())
 }
@@ -422,6 +472,41 @@ fn readable(value: f64) -> String {
 fn clock(seconds: f64) -> String {
     let s = seconds.max(0.0).round() as u64;
     format!("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60)
+}
+
+/// The mesh regimes as stored, their names in figures and their colours (bifurcation bands,
+/// regime maps).
+pub(super) const REGIMES: [(&str, &str, Color); 3] = [
+    ("constant", "constant mesh", Color::Rgb(166, 206, 227)),
+    ("interruption", "interruption", Color::Rgb(253, 191, 111)),
+    ("inverse", "inverse mesh", Color::Rgb(227, 26, 28)),
+];
+
+/// The index in [`REGIMES`] of a stored regime name.
+pub(super) fn regime_category(regime: &str) -> Option<usize> {
+    REGIMES.iter().position(|r| r.0 == regime)
+}
+
+/// The period classes of figures: 1, 2, 4, 8 (a cascade's), any other period, aperiodic.
+pub(super) const PERIODS: [(&str, Color); 6] = [
+    ("1", Color::Rgb(199, 233, 192)),
+    ("2", Color::Rgb(116, 196, 118)),
+    ("4", Color::Rgb(35, 139, 69)),
+    ("8", Color::Rgb(0, 68, 27)),
+    ("other", Color::Rgb(158, 154, 200)),
+    ("aperiodic", Color::Rgb(120, 120, 120)),
+];
+
+/// The index in [`PERIODS`] of a stored period (0 = aperiodic).
+pub(super) fn period_category(period: usize) -> usize {
+    match period {
+        1 => 0,
+        2 => 1,
+        4 => 2,
+        8 => 3,
+        0 => 5,
+        _ => 4,
+    }
 }
 
 /// The paper's bifurcation diagram: every GD maximum (grey) and minimum (black) versus the
@@ -490,39 +575,13 @@ fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, par
                 let tag = if both { format!(" ({})", direction.name()) } else { String::new() };
                 let band = BandStrip::new(format!("{quantity} {}{tag}", mesh.name));
                 figure = figure.with_band(if quantity == "mesh regime" {
-                    let regime: Vec<Option<usize>> = chain
-                        .iter()
-                        .map(|p| {
-                            p.meshes.get(k).and_then(|m| {
-                                ["constant", "interruption", "inverse"].iter().position(|r| *r == m.regime)
-                            })
-                        })
-                        .collect();
-                    band.with_category("constant mesh", Color::Rgb(166, 206, 227))
-                        .with_category("interruption", Color::Rgb(253, 191, 111))
-                        .with_category("inverse mesh", Color::Rgb(227, 26, 28))
-                        .with_samples(&x, &regime)
+                    let regime: Vec<Option<usize>> =
+                        chain.iter().map(|p| p.meshes.get(k).and_then(|m| regime_category(&m.regime))).collect();
+                    REGIMES.iter().fold(band, |b, &(_, label, c)| b.with_category(label, c)).with_samples(&x, &regime)
                 } else {
-                    let period: Vec<Option<usize>> = chain
-                        .iter()
-                        .map(|p| {
-                            p.meshes.get(k).map(|m| match m.period {
-                                1 => 0,
-                                2 => 1,
-                                4 => 2,
-                                8 => 3,
-                                0 => 5,
-                                _ => 4,
-                            })
-                        })
-                        .collect();
-                    band.with_category("1", Color::Rgb(199, 233, 192))
-                        .with_category("2", Color::Rgb(116, 196, 118))
-                        .with_category("4", Color::Rgb(35, 139, 69))
-                        .with_category("8", Color::Rgb(0, 68, 27))
-                        .with_category("other", Color::Rgb(158, 154, 200))
-                        .with_category("aperiodic", Color::Rgb(120, 120, 120))
-                        .with_samples(&x, &period)
+                    let period: Vec<Option<usize>> =
+                        chain.iter().map(|p| p.meshes.get(k).map(|m| period_category(m.period))).collect();
+                    PERIODS.iter().fold(band, |b, &(label, c)| b.with_category(label, c)).with_samples(&x, &period)
                 });
             }
         }

@@ -18,6 +18,7 @@
 //! chain can be resumed from any finished point's end state with the same results.
 //! [`store`] keeps a sweep in a folder, point by point, and resumes it.
 
+pub mod map;
 pub mod parameter;
 pub mod period;
 pub mod point;
@@ -206,7 +207,7 @@ impl PointGearbox {
 }
 
 /// The model with the numeric key `path` set to `value` (`None`: only check the path).
-fn keyed_model(model: &Model, path: &str, value: Option<f64>) -> Result<Model, SweepError> {
+pub(crate) fn keyed_model(model: &Model, path: &str, value: Option<f64>) -> Result<Model, SweepError> {
     let text = model.to_toml_string();
     let current = crate::model::keypath::numeric_keys(&text).map_err(|e| SweepError::Model(e.to_string()))?;
     if !current.iter().any(|k| k == path) {
@@ -245,13 +246,27 @@ pub fn run(
     sink: &(dyn Fn(&PlannedPoint, &PointResult) + Sync),
     cancel: &AtomicBool,
 ) {
+    run_chains(&|_, value| gearboxes.at(value), chains, settings, threads, resume, &|_, p, r| sink(p, r), cancel);
+}
+
+/// [`run`] with a gearbox per chain: `gearbox(chain, value)` builds the point's drive (a
+/// regime map's rows each fix another parameter), and `sink` is told the chain of every point.
+pub fn run_chains(
+    gearbox: &(dyn Fn(usize, f64) -> Result<Gearbox, String> + Sync),
+    chains: &[Vec<PlannedPoint>],
+    settings: &PointSettings,
+    threads: usize,
+    resume: &(dyn Fn(usize) -> (usize, Option<ChainState>) + Sync),
+    sink: &(dyn Fn(usize, &PlannedPoint, &PointResult) + Sync),
+    cancel: &AtomicBool,
+) {
     let run_chain = |c: usize| {
         let (done, mut state) = resume(c);
         for p in &chains[c][done..] {
             if cancel.load(Ordering::Relaxed) || crate::interrupt::requested() {
                 return;
             }
-            let result = match gearboxes.at(p.value) {
+            let result = match gearbox(c, p.value) {
                 Ok(g) => {
                     let start = match state.take() {
                         Some(s) if s.state.len() == 2 * g.size() => Ok(s),
@@ -269,7 +284,7 @@ pub fn run(
                 return;
             }
             state = result.end.clone();
-            sink(p, &result);
+            sink(c, p, &result);
         }
     };
     let threads = threads.clamp(1, chains.len().max(1));

@@ -335,11 +335,18 @@ impl Store {
 /// `sweep.csv`: one row per finished point (see the module docs for the columns).
 pub fn sweep_table(request: &Request, points: &[StoredPoint]) -> Table {
     let col = |f: &dyn Fn(&StoredPoint) -> f64| points.iter().map(f).collect::<Vec<f64>>();
-    let mut t = Table::new()
+    let t = Table::new()
         .with_column("row", col(&|p| p.row as f64))
         .with_text_column("direction", points.iter().map(|p| p.direction.clone()).collect())
-        .with_column("param", col(&|p| p.value))
-        .with_column("ok", col(&|p| p.ok as u8 as f64));
+        .with_column("param", col(&|p| p.value));
+    with_point_columns(t, request, points)
+}
+
+/// `t` with the per-point columns of `sweep.csv` appended (from `ok` to `error`), one row per
+/// point: the part of the table that a regime map's `map.csv` shares.
+pub fn with_point_columns(mut t: Table, request: &Request, points: &[StoredPoint]) -> Table {
+    let col = |f: &dyn Fn(&StoredPoint) -> f64| points.iter().map(f).collect::<Vec<f64>>();
+    t.push_column("ok", col(&|p| p.ok as u8 as f64));
     for (k, name) in request.meshes.iter().enumerate() {
         let mesh = |p: &StoredPoint| p.meshes.get(k).cloned();
         t.push_column(format!("gd_max_{name}_m"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.gd_max)));

@@ -42,8 +42,8 @@ pub use atomic::{ensure_dir, write_atomic, write_atomic_with};
 pub use error::OutputError;
 pub use folder::{process_alive, remove_stale_temporaries, DirLock, InPlaceDir, OutputDir, MANIFEST};
 pub use plot::{
-    BandCategory, BandStrip, Color, Figure, FigureLayout, Legend, LineKind, Marker, MarkerShape, Panel, PixelRect,
-    RefLine, Series, Style, VLine,
+    BandCategory, BandStrip, Cell, Color, Figure, FigureLayout, Legend, LineKind, Marker, MarkerShape, Panel,
+    PixelRect, RefLine, Series, Style, VLine,
 };
 pub use summary::{write_json, write_summary};
 pub use table::{

@@ -237,6 +237,12 @@ impl Series {
         Series { label: label.into(), x, y, style }
     }
 
+    /// A legend entry only: a filled square of `color` named `label`, no data
+    /// (for the colours of [`Cell`]s).
+    pub fn swatch(label: impl Into<String>, color: Color) -> Self {
+        Series::new(label, Vec::new(), Vec::new(), Style::markers(MarkerShape::Square, 5.0, color))
+    }
+
     /// Solid line.
     pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, color: Color) -> Self {
         Self::new(label, x, y, Style::solid(color))
@@ -511,6 +517,27 @@ pub struct Panel {
     pub log_y: bool,
     /// Legend placement.
     pub legend: Legend,
+    /// Filled rectangles in data units, drawn under the series (the cells of a
+    /// regime map, see [`Cell`]); they count for the automatic ranges.
+    pub cells: Vec<Cell>,
+}
+
+/// A filled rectangle `[x0, x1] × [y0, y1]` in data units: one cell of a 2-D
+/// map over two parameters (mesh regime or motion type per grid point). A map
+/// names its colours in the legend with label-only series
+/// ([`Series::swatch`]). Cells with a non-finite corner are skipped; cells are
+/// clipped to the plotting area and drawn at least one pixel wide and high, so
+/// a fine grid never loses a cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    /// Left and right edge.
+    pub x0: f64,
+    pub x1: f64,
+    /// Lower and upper edge.
+    pub y0: f64,
+    pub y1: f64,
+    /// Fill colour.
+    pub color: Color,
 }
 
 impl Panel {
@@ -524,7 +551,14 @@ impl Panel {
             v_lines: Vec::new(),
             log_y: false,
             legend: Legend::Auto,
+            cells: Vec::new(),
         }
+    }
+
+    /// Adds a filled cell (builder style; see [`Cell`]).
+    pub fn with_cell(mut self, cell: Cell) -> Self {
+        self.cells.push(cell);
+        self
     }
 
     /// Adds a vertical reference line (builder style).

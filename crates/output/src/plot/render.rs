@@ -18,7 +18,9 @@ use plotters::style::{Color as _, FontDesc, FontFamily, FontStyle, FontTransform
 use super::geom::{self, Mapping, Rect};
 use super::raster::{self, Mask, Stamp};
 use super::ticks::{self, Axis};
-use super::{BandStrip, Figure, FigureLayout, Legend, LineKind, MarkerShape, Panel, PixelRect, RefLine, Series, VLine};
+use super::{
+    BandStrip, Cell, Figure, FigureLayout, Legend, LineKind, MarkerShape, Panel, PixelRect, RefLine, Series, VLine,
+};
 use crate::font::FAMILY;
 
 /// Which backend is drawn on; text placement differs between them.
@@ -250,6 +252,10 @@ fn extent(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     })
 }
 
+fn finite_cells(p: &Panel) -> impl Iterator<Item = &Cell> + '_ {
+    p.cells.iter().filter(|c| [c.x0, c.x1, c.y0, c.y1].iter().all(|v| v.is_finite()))
+}
+
 fn finite_points(s: &Series) -> impl Iterator<Item = (f64, f64)> + '_ {
     s.x.iter().zip(&s.y).map(|(&x, &y)| (x, y)).filter(|(x, y)| x.is_finite() && y.is_finite())
 }
@@ -282,8 +288,14 @@ pub(crate) fn layout(fig: &Figure, w: f64, h: f64, res: Res) -> Scene<'_> {
     // ---- ranges -----------------------------------------------------------
     let band_x =
         fig.bands.iter().flat_map(|b| b.intervals.iter()).flat_map(|&(a, b, _)| [a, b]).filter(|x| x.is_finite());
+    let cell_x = panels.iter().flat_map(|p| finite_cells(p)).flat_map(|c| [c.x0, c.x1]);
     let x_data = extent(
-        panels.iter().flat_map(|p| p.series.iter()).flat_map(|s| finite_points(s).map(|(x, _)| x)).chain(band_x),
+        panels
+            .iter()
+            .flat_map(|p| p.series.iter())
+            .flat_map(|s| finite_points(s).map(|(x, _)| x))
+            .chain(band_x)
+            .chain(cell_x),
     );
     let x_range = ticks::resolve_range(fig.x_range, x_data, 0.02);
     let in_x = |x: f64| fig.x_range.is_none() || (x >= x_range.0 && x <= x_range.1);
@@ -300,8 +312,16 @@ pub(crate) fn layout(fig: &Figure, w: f64, h: f64, res: Res) -> Scene<'_> {
         .iter()
         .map(|&p| {
             let refs = p.ref_lines.iter().map(|r| r.y).filter(|y| y.is_finite());
-            let y_data =
-                extent(p.series.iter().flat_map(finite_points).filter(|&(x, _)| in_x(x)).map(|(_, y)| y).chain(refs));
+            let cells = finite_cells(p).filter(|c| in_x(c.x0) || in_x(c.x1)).flat_map(|c| [c.y0, c.y1]);
+            let y_data = extent(
+                p.series
+                    .iter()
+                    .flat_map(finite_points)
+                    .filter(|&(x, _)| in_x(x))
+                    .map(|(_, y)| y)
+                    .chain(refs)
+                    .chain(cells),
+            );
             let (lo, hi) = ticks::resolve_range(p.y_range, y_data, 0.05);
             let target = (panel_h / (80.0 * z.s)).round().clamp(2.0, 8.0) as usize;
             let entries: Vec<&Series> = p.series.iter().filter(|s| !s.label.is_empty()).collect();
@@ -371,7 +391,8 @@ pub(crate) fn layout(fig: &Figure, w: f64, h: f64, res: Res) -> Scene<'_> {
             l.geoms = l.panel.series.iter().map(|s| series_geom(s, &map, res)).collect();
             // "No data" means nothing visible, e.g. also all points outside an
             // explicit range, but not a line that merely crosses the area.
-            l.has_data = l.geoms.iter().any(|g| !g.lines.is_empty() || !g.points.is_empty());
+            l.has_data = l.geoms.iter().any(|g| !g.lines.is_empty() || !g.points.is_empty())
+                || finite_cells(l.panel).next().is_some();
             l.refs = ref_geoms(l.panel, &map, &z);
             l.vrefs = v_geoms(l.panel, &map, &z);
         }
@@ -735,6 +756,19 @@ fn draw_panel<DB: DrawingBackend>(
                 c.line(vec![(x0, py), (x1, py)], grid)?;
             }
         }
+    }
+
+    // Cells (over the grid: a map's cells tile the area), clipped to the frame.
+    for cell in finite_cells(l.panel) {
+        let (a, b) = (map.px(cell.x0).min(map.px(cell.x1)), map.px(cell.x0).max(map.px(cell.x1)));
+        let (t, u) = (map.py(cell.y0).min(map.py(cell.y1)), map.py(cell.y0).max(map.py(cell.y1)));
+        let (a, b) = (a.max(r.x0), b.min(r.x1));
+        let (t, u) = (t.max(r.y0), u.min(r.y1));
+        if a > b || t > u {
+            continue;
+        }
+        let (ia, it) = (ip(a), ip(t));
+        c.fill((ia, it), (ip(b).max(ia + 1), ip(u).max(it + 1)), cell.color.to_plotters())?;
     }
 
     // Data, then the reference lines over it.

@@ -1,0 +1,339 @@
+//! `gearvib map MODEL --x P1:A:B:N --y P2:C:D:M`: regime maps over a plane of two parameters
+//! (issue 14, item 4): each row (fixed y) a warm-started sweep chain over x, rows in parallel.
+
+use super::sweep::{period_category, readable, regime_category, regime_counts, PointArgs, Progress, PERIODS, REGIMES};
+use super::CliError;
+use gearvib::model::Model;
+use gearvib::sweep::map::{row_chain, row_dir, Axis, AxisRecord, MapStore, PlaneGearbox};
+use gearvib::sweep::store::StoredPoint;
+use gearvib::sweep::{self, Parameter, PointSettings};
+use gearvib_output::{write_summary, Cell, Color, Figure, Legend, Panel, Series};
+use serde::Serialize;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+#[derive(Debug, clap::Args)]
+pub struct MapArgs {
+    /// The model file (TOML, see docs/model-reference.md).
+    pub model: PathBuf,
+    /// The x axis, PARAMETER:FROM:TO:POINTS (FROM below TO, POINTS ≥ 1 equally spaced values
+    /// including both ends), e.g. `rpm:1000:3000:21`. PARAMETER as `sweep --param` takes it:
+    /// `rpm`, `load` (Δφ, rad), `damping:<mesh>` (b/b_ref), `backlash:<mesh>` (m), `te:<mesh>`
+    /// (transmission-error scale) or a numeric model key path such as `mesh.G1.damping`. Each
+    /// row is a warm-started chain over x from FROM to TO, as `sweep --direction up` walks it.
+    #[arg(long, allow_hyphen_values = true, value_name = "P:FROM:TO:N")]
+    pub x: String,
+    /// The y axis, PARAMETER:FROM:TO:POINTS like --x (another parameter): one row per value,
+    /// each from its own static state, rows side by side on --threads.
+    #[arg(long, allow_hyphen_values = true, value_name = "P:FROM:TO:M")]
+    pub y: String,
+    #[command(flatten)]
+    pub point: PointArgs,
+    /// Continue an interrupted map in --out: finished points are kept, each row goes on from
+    /// its last finished point; the model and every setting must be the same.
+    #[arg(long)]
+    pub resume: bool,
+    /// Folder for map.csv (one line per point, row by row), rows/row-NNNN/ (each row as a
+    /// sweep folder: sweep.csv, points/), regime_<mesh>.png/.svg, motion_<mesh>.png/.svg
+    /// (with --lyapunov also motion.png/.svg) and summary.json.
+    #[arg(long, default_value = "gearvib-out/map")]
+    pub out: PathBuf,
+}
+
+#[derive(Serialize)]
+struct Settings<'a> {
+    x: &'a AxisRecord,
+    y: &'a AxisRecord,
+    point: &'a PointSettings,
+    /// b_ref of a damping ratio on x and on y, N s/m.
+    damping_reference: [f64; 2],
+    sets: &'a [String],
+}
+
+#[derive(Serialize)]
+struct Results {
+    points: usize,
+    failed: usize,
+    not_settled: usize,
+    regimes: Vec<(String, [usize; 3])>,
+    wall_seconds: f64,
+    points_per_minute: f64,
+}
+
+pub fn run(args: &MapArgs) -> Result<(), CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    let model = args.point.load_model(&args.model)?;
+    let x = Axis::parse("--x", &args.x, &model).map_err(|e| usage(e.to_string()))?;
+    let y = Axis::parse("--y", &args.y, &model).map_err(|e| usage(e.to_string()))?;
+    if x.parameter == y.parameter {
+        return Err(usage(format!(
+            "--x and --y are both `{}`: a map needs two different parameters",
+            x.parameter.label(&model)
+        )));
+    }
+    if !matches!(x.parameter, Parameter::Rpm) && !matches!(y.parameter, Parameter::Rpm) {
+        super::require_speed(&model, "--set operating.speed_rpm=...")?;
+    }
+    let point = args.point.point_settings(&model)?;
+    let threads = args.point.threads()?;
+    let damping_reference =
+        [args.point.damping_reference(&x.parameter, &model), args.point.damping_reference(&y.parameter, &model)];
+    let (x_record, y_record) = (x.record(&model), y.record(&model));
+    let settings = Settings { x: &x_record, y: &y_record, point: &point, damping_reference, sets: &args.point.sets };
+    let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;
+    let y_values = y.values();
+    // A row's request: the map's, its index and its y value (so a row folder says what it is).
+    let rows = y_values
+        .iter()
+        .enumerate()
+        .map(|(r, &yv)| {
+            let row = serde_json::json!({ "map": &settings_json, "row": r, "y": yv });
+            args.point.request(&model, row, x_record.parameter.clone())
+        })
+        .collect();
+    let request = args.point.request(&model, settings_json, format!("{} × {}", x_record.parameter, y_record.parameter));
+    // Checked and locked before any work; temporaries of a killed map removed from every row.
+    let subfolders: Vec<String> = (0..y.points)
+        .flat_map(|r| {
+            let d = row_dir(std::path::Path::new(""), r);
+            [d.display().to_string(), d.join("points").display().to_string()]
+        })
+        .collect();
+    let subfolders: Vec<&str> = subfolders.iter().map(String::as_str).collect();
+    let folder = gearvib_output::InPlaceDir::open(&args.out, &subfolders)?;
+    let gearboxes =
+        PlaneGearbox::new(&model, &x, &y, args.point.gearbox_options(), (damping_reference[0], damping_reference[1]))
+            .map_err(|e| usage(e.to_string()))?;
+    let store =
+        MapStore::open(&args.out, &request, rows, y_values.clone(), args.resume).map_err(|e| usage(e.to_string()))?;
+    let chain = row_chain(&x);
+    let chains = vec![chain; y.points];
+    let total = x.points * y.points;
+    let done_before = store.points().len();
+    say!(
+        "map of {} ({} to {}, {} points) × {} ({} to {}, {} rows): {total} points on {} threads{}",
+        x_record.parameter,
+        readable(x.from),
+        readable(x.to),
+        x.points,
+        y_record.parameter,
+        readable(y.from),
+        readable(y.to),
+        y.points,
+        threads.min(y.points),
+        if done_before > 0 { format!(", {done_before} finished before") } else { String::new() }
+    );
+
+    let clock = std::time::Instant::now();
+    let progress = Progress::new(total, done_before);
+    let write_error = std::sync::Mutex::new(None::<String>);
+    let cancel = AtomicBool::new(false);
+    let sink = |r: usize, p: &sweep::PlannedPoint, result: &sweep::PointResult| match store.record(r, p, result) {
+        Ok(done) => {
+            let at = format!("row {r} col {}: x = {}, y = {}", p.step, readable(p.value), readable(y_values[r]));
+            progress.point(done, &at, result, &model)
+        }
+        Err(e) => {
+            *write_error.lock().unwrap_or_else(|e| e.into_inner()) = Some(e.to_string());
+            cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    };
+    let resume = |r: usize| store.row(r).resume_point(&chains[r]);
+    sweep::run_chains(&|r, v| gearboxes.at(r, v), &chains, &point, threads, &resume, &sink, &cancel);
+    progress.finish();
+    if let Some(e) = write_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(usage(format!("writing the map failed: {e}; finished points are in {}", args.out.display())));
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    // Also when nothing was left to compute: the table of what the rows hold.
+    store.write_table().map_err(|e| usage(e.to_string()))?;
+    let points = store.points();
+    for figure in figures(&points, &model, &x, &y, args.point.lyapunov) {
+        figure.1.write_all(&args.out, &figure.0).map_err(|e| usage(e.to_string()))?;
+    }
+    let stored: Vec<StoredPoint> = points.iter().map(|(_, _, p)| p.clone()).collect();
+    let computed = points.len() - done_before;
+    let results = Results {
+        points: points.len(),
+        failed: stored.iter().filter(|p| !p.ok).count(),
+        not_settled: stored.iter().filter(|p| p.ok && !p.settled).count(),
+        regimes: regime_counts(&stored, &model),
+        wall_seconds: wall,
+        points_per_minute: 60.0 * computed as f64 / wall.max(1e-9),
+    };
+    let summary_settings = serde_json::json!({
+        "model_hash": request.hash,
+        "map": &request.settings,
+        "threads": threads,
+    });
+    write_summary(
+        &args.out,
+        &super::summary::Summary::new(
+            "map",
+            &model,
+            Some(args.model.display().to_string()),
+            summary_settings,
+            &results,
+        ),
+    )
+    .map_err(|e| usage(e.to_string()))?;
+    let rate = if computed == 0 {
+        "all finished before: nothing computed".to_string()
+    } else {
+        format!("{computed} computed in {wall:.1} s, {:.1} points per minute", results.points_per_minute)
+    };
+    let missing = total - points.len();
+    say!(
+        "{} of {total} points ({} failed, {} not settled{}; {rate}); wrote {}",
+        results.points,
+        results.failed,
+        results.not_settled,
+        if missing > 0 { format!(", {missing} not run: --resume continues") } else { String::new() },
+        args.out.display()
+    );
+    drop(folder);
+    Ok(())
+}
+
+/// Cell edges of equally spaced values: half-way to the neighbours, the ends as far out as
+/// the next edge is in; a single value gets a cell of ±5 % of its size (±0.5 at zero), so
+/// that a 1-D map still shows as a strip.
+fn edges(values: &[f64]) -> Vec<(f64, f64)> {
+    let n = values.len();
+    (0..n)
+        .map(|i| {
+            if n == 1 {
+                let h = if values[0] == 0.0 { 0.5 } else { 0.05 * values[0].abs() };
+                return (values[0] - h, values[0] + h);
+            }
+            let lo = if i == 0 { values[0] - 0.5 * (values[1] - values[0]) } else { 0.5 * (values[i - 1] + values[i]) };
+            let hi = if i + 1 == n {
+                values[n - 1] + 0.5 * (values[n - 1] - values[n - 2])
+            } else {
+                0.5 * (values[i] + values[i + 1])
+            };
+            (lo, hi)
+        })
+        .collect()
+}
+
+/// The motion classes of `--lyapunov` (the `motion` column), with their colours.
+const MOTIONS: [(&str, Color); 9] = [
+    ("periodic-1", Color::Rgb(199, 233, 192)),
+    ("periodic-2", Color::Rgb(116, 196, 118)),
+    ("periodic-4", Color::Rgb(35, 139, 69)),
+    ("periodic-8", Color::Rgb(0, 68, 27)),
+    ("periodic, other", Color::Rgb(158, 154, 200)),
+    ("periodic-long", Color::Rgb(198, 219, 239)),
+    ("quasi-periodic", Color::Rgb(253, 174, 97)),
+    ("chaotic", Color::Rgb(215, 25, 28)),
+    ("unknown", Color::Rgb(120, 120, 120)),
+];
+
+fn motion_category(motion: &str) -> Option<usize> {
+    if let Some(i) = MOTIONS.iter().position(|m| m.0 == motion) {
+        return Some(i);
+    }
+    motion.strip_prefix("periodic-").and_then(|n| n.parse::<usize>().ok()).map(|_| 4)
+}
+
+/// A point that failed: its own colour in every map.
+const FAILED: (&str, Color) = ("failed", Color::Rgb(40, 40, 40));
+
+/// One map: a cell per finished point, coloured by `category` (an index into `categories`;
+/// `None` for a failed point), with a legend of the categories that occur.
+fn map_figure(
+    title: String,
+    points: &[(usize, f64, StoredPoint)],
+    x: &Axis,
+    y: &Axis,
+    model: &Model,
+    categories: &[(&str, Color)],
+    category: &dyn Fn(&StoredPoint) -> Option<usize>,
+) -> Figure {
+    let (sx, sy) = (x.parameter.axis_scale(), y.parameter.axis_scale());
+    let (xe, ye) = (edges(&x.values()), edges(&y.values()));
+    let mut panel = Panel::new(y.parameter.axis_label(model)).with_legend(Legend::Outside);
+    let mut used = vec![false; categories.len()];
+    let mut failed = false;
+    for (r, _, p) in points {
+        let c = if p.ok { category(p) } else { None };
+        let color = match c {
+            Some(i) => {
+                used[i] = true;
+                categories[i].1
+            }
+            None => {
+                failed = true;
+                FAILED.1
+            }
+        };
+        let ((x0, x1), (y0, y1)) = (xe[p.step], ye[*r]);
+        panel = panel.with_cell(Cell { x0: x0 * sx, x1: x1 * sx, y0: y0 * sy, y1: y1 * sy, color });
+    }
+    // The legend names the categories that occur, in the table's fixed order (the same on
+    // every map).
+    for (i, (label, color)) in categories.iter().enumerate() {
+        if used[i] {
+            panel = panel.with_series(Series::swatch(*label, *color));
+        }
+    }
+    if failed {
+        panel = panel.with_series(Series::swatch(FAILED.0, FAILED.1));
+    }
+    let (xa, xb) = (xe[0].0 * sx, xe[xe.len() - 1].1 * sx);
+    let (ya, yb) = (ye[0].0 * sy, ye[ye.len() - 1].1 * sy);
+    let mut figure = Figure::panels(title, x.parameter.axis_label(model), vec![panel]).with_x_range(xa, xb);
+    figure = figure.with_y_range(ya, yb).with_size(1200, 900);
+    figure.grid = false;
+    figure
+}
+
+/// Per mesh the regime map and the period map; with --lyapunov the motion map.
+fn figures(
+    points: &[(usize, f64, StoredPoint)],
+    model: &Model,
+    x: &Axis,
+    y: &Axis,
+    lyapunov: bool,
+) -> Vec<(String, Figure)> {
+    let over = format!("over {} and {}", x.parameter.label(model), y.parameter.label(model));
+    let regimes: Vec<(&str, Color)> = REGIMES.iter().map(|&(_, label, c)| (label, c)).collect();
+    let periods: Vec<(&str, Color)> = PERIODS.iter().map(|&(label, c)| (label, c)).collect();
+    let mut out = Vec::new();
+    for (k, mesh) in model.meshes.iter().enumerate() {
+        let regime = |p: &StoredPoint| p.meshes.get(k).and_then(|m| regime_category(&m.regime));
+        let title = format!("Mesh regime of {} {over}", mesh.name);
+        out.push((format!("regime_{}", mesh.name), map_figure(title, points, x, y, model, &regimes, &regime)));
+        let period = |p: &StoredPoint| p.meshes.get(k).map(|m| period_category(m.period));
+        let title = format!("Period of {} (Poincaré points per mesh period) {over}", mesh.name);
+        out.push((format!("motion_{}", mesh.name), map_figure(title, points, x, y, model, &periods, &period)));
+    }
+    if lyapunov {
+        let motion = |p: &StoredPoint| p.lyapunov.as_ref().and_then(|l| motion_category(&l.motion));
+        let title = format!("Motion type (period, λ₁, 0–1 test) {over}");
+        out.push(("motion".to_string(), map_figure(title, points, x, y, model, &MOTIONS, &motion)));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{edges, motion_category};
+
+    #[test]
+    fn cells_tile_the_axis_and_a_single_value_gets_a_strip() {
+        assert_eq!(edges(&[1.0, 2.0, 3.0]), vec![(0.5, 1.5), (1.5, 2.5), (2.5, 3.5)]);
+        assert_eq!(edges(&[200.0]), vec![(190.0, 210.0)]);
+        assert_eq!(edges(&[0.0]), vec![(-0.5, 0.5)]);
+    }
+
+    #[test]
+    fn motions_fall_into_their_classes() {
+        assert_eq!(motion_category("periodic-2"), Some(1));
+        assert_eq!(motion_category("periodic-3"), Some(4));
+        assert_eq!(motion_category("periodic-long"), Some(5));
+        assert_eq!(motion_category("chaotic"), Some(7));
+        assert_eq!(motion_category(""), None);
+    }
+}
