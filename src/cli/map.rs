@@ -128,8 +128,12 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
     let progress = Progress::new(total, done_before);
     let write_error = std::sync::Mutex::new(None::<String>);
     let cancel = AtomicBool::new(false);
+    // Counted here, not from the table: two rows finishing at once would both see the later
+    // count there.
+    let finished = std::sync::atomic::AtomicUsize::new(done_before);
     let sink = |r: usize, p: &sweep::PlannedPoint, result: &sweep::PointResult| match store.record(r, p, result) {
-        Ok(done) => {
+        Ok(_) => {
+            let done = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             let at = format!("row {r} col {}: x = {}, y = {}", p.step, readable(p.value), readable(y_values[r]));
             progress.point(done, &at, result, &model)
         }
@@ -306,7 +310,7 @@ fn figures(
         let title = format!("Mesh regime of {} {over}", mesh.name);
         out.push((format!("regime_{}", mesh.name), map_figure(title, points, x, y, model, &regimes, &regime)));
         let period = |p: &StoredPoint| p.meshes.get(k).map(|m| period_category(m.period));
-        let title = format!("Period of {} (Poincaré points per mesh period) {over}", mesh.name);
+        let title = format!("Period of {} in mesh periods (distinct Poincaré points) {over}", mesh.name);
         out.push((format!("motion_{}", mesh.name), map_figure(title, points, x, y, model, &periods, &period)));
     }
     if lyapunov {

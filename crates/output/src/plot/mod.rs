@@ -240,7 +240,7 @@ impl Series {
     /// A legend entry only: a filled square of `color` named `label`, no data
     /// (for the colours of [`Cell`]s).
     pub fn swatch(label: impl Into<String>, color: Color) -> Self {
-        Series::new(label, Vec::new(), Vec::new(), Style::markers(MarkerShape::Square, 5.0, color))
+        Series::new(label, Vec::new(), Vec::new(), Style::markers(MarkerShape::Square, 7.0, color))
     }
 
     /// Solid line.
