@@ -216,3 +216,42 @@ fn bad_map_requests_are_refused_before_any_work() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("holds a map of another model or other settings"), "{err}");
 }
+
+/// The other order of gearbox set-up: x a model key (condensed per point), y an operating
+/// point (the speed, applied to each condensed drive). A row is again the sweep of x with y
+/// set for the whole sweep, here through `--set operating.speed_rpm`: the sweep condenses the
+/// model at that speed, the map changes the speed of a drive condensed at the model's speed
+/// (`Gearbox::set_driving_speed`). Measured: the same cells on this pair; a drive whose
+/// condensation depended on the speed beyond what that update changes would show here.
+#[test]
+fn a_row_over_a_key_at_an_operating_y_is_the_sweep_at_that_speed() {
+    let dir = scratch("map-key-x");
+    let (model, from, to) = model_file(&dir);
+    let model = model.to_str().unwrap();
+    let b = damping();
+    let (b0, b1) = (format!("{}", 0.8 * b), format!("{}", 1.2 * b));
+    let x = format!("mesh.G.damping:{b0}:{b1}:3");
+    let y = format!("rpm:{from}:{to}:2");
+    let out = dir.join("map");
+    run(&map_args(model, out.to_str().unwrap(), &x, &y, &["--threads", "2"]));
+    let (header, rows) = cells(&std::fs::read_to_string(out.join("map.csv")).unwrap());
+    for (r, speed) in [from, to].iter().enumerate() {
+        let sweep_out = dir.join(format!("sweep-{r}"));
+        let set = format!("operating.speed_rpm={speed}");
+        let mut a: Vec<String> = ["sweep", model, "--param", "mesh.G.damping", "--from", &b0, "--to", &b1]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        a.extend(["--steps", "3", "--set", &set, "--out", sweep_out.to_str().unwrap()].iter().map(|s| s.to_string()));
+        a.extend(POINT.iter().map(|s| s.to_string()));
+        run(&a);
+        let (sweep_header, sweep_rows) = cells(&std::fs::read_to_string(sweep_out.join("sweep.csv")).unwrap());
+        let ok = sweep_header.iter().position(|h| h == "ok").unwrap();
+        assert_eq!(header[4..], sweep_header[ok..]);
+        let row: Vec<&Vec<String>> = rows.iter().filter(|c| c[0] == r.to_string()).collect();
+        assert_eq!(row.len(), 3);
+        for (c, (map_row, sweep_row)) in row.iter().zip(&sweep_rows).enumerate() {
+            assert_eq!(map_row[4..], sweep_row[ok..], "row {r} col {c}: map and sweep differ");
+        }
+    }
+}

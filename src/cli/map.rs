@@ -7,7 +7,7 @@ use gearvib::model::Model;
 use gearvib::sweep::map::{row_chain, row_dir, Axis, AxisRecord, MapStore, PlaneGearbox};
 use gearvib::sweep::store::StoredPoint;
 use gearvib::sweep::{self, Parameter, PointSettings};
-use gearvib_output::{write_summary, Cell, Color, Figure, Legend, Panel, Series};
+use gearvib_output::{write_summary, Cell, Color, Figure, Legend, MarkerShape, Panel, Series};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -244,17 +244,26 @@ fn motion_category(motion: &str) -> Option<usize> {
 /// A point that failed: its own colour in every map.
 const FAILED: (&str, Color) = ("failed", Color::Rgb(40, 40, 40));
 
+/// What every map of a run shows: the finished points on the two axes.
+#[derive(Clone, Copy)]
+struct Plane<'a> {
+    points: &'a [(usize, f64, StoredPoint)],
+    x: &'a Axis,
+    y: &'a Axis,
+    model: &'a Model,
+}
+
 /// One map: a cell per finished point, coloured by `category` (an index into `categories`;
-/// `None` for a failed point), with a legend of the categories that occur.
+/// `None` for a failed point), with a legend of the categories that occur; with
+/// `mark_unsettled` a dot on every point whose settling test ran out (settled = 0).
 fn map_figure(
     title: String,
-    points: &[(usize, f64, StoredPoint)],
-    x: &Axis,
-    y: &Axis,
-    model: &Model,
+    plane: &Plane,
     categories: &[(&str, Color)],
     category: &dyn Fn(&StoredPoint) -> Option<usize>,
+    mark_unsettled: bool,
 ) -> Figure {
+    let Plane { points, x, y, model } = *plane;
     let (sx, sy) = (x.parameter.axis_scale(), y.parameter.axis_scale());
     let (xe, ye) = (edges(&x.values()), edges(&y.values()));
     let mut panel = Panel::new(y.parameter.axis_label(model)).with_legend(Legend::Outside);
@@ -285,6 +294,18 @@ fn map_figure(
     if failed {
         panel = panel.with_series(Series::swatch(FAILED.0, FAILED.1));
     }
+    if mark_unsettled {
+        // The period of these points is that of a transient cut at --max-transient.
+        let unsettled: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|(_, _, p)| p.ok && !p.settled)
+            .map(|(r, _, p)| (0.5 * (xe[p.step].0 + xe[p.step].1) * sx, 0.5 * (ye[*r].0 + ye[*r].1) * sy))
+            .collect();
+        if !unsettled.is_empty() {
+            let (xs, ys) = unsettled.into_iter().unzip();
+            panel = panel.with_series(Series::markers("not settled", xs, ys, MarkerShape::Circle, 5.0, Color::Orange));
+        }
+    }
     let (xa, xb) = (xe[0].0 * sx, xe[xe.len() - 1].1 * sx);
     let (ya, yb) = (ye[0].0 * sy, ye[ye.len() - 1].1 * sy);
     let mut figure = Figure::panels(title, x.parameter.axis_label(model), vec![panel]).with_x_range(xa, xb);
@@ -304,19 +325,20 @@ fn figures(
     let over = format!("over {} and {}", x.parameter.label(model), y.parameter.label(model));
     let regimes: Vec<(&str, Color)> = REGIMES.iter().map(|&(_, label, c)| (label, c)).collect();
     let periods: Vec<(&str, Color)> = PERIODS.iter().map(|&(label, c)| (label, c)).collect();
+    let plane = Plane { points, x, y, model };
     let mut out = Vec::new();
     for (k, mesh) in model.meshes.iter().enumerate() {
         let regime = |p: &StoredPoint| p.meshes.get(k).and_then(|m| regime_category(&m.regime));
         let title = format!("Mesh regime of {} {over}", mesh.name);
-        out.push((format!("regime_{}", mesh.name), map_figure(title, points, x, y, model, &regimes, &regime)));
+        out.push((format!("regime_{}", mesh.name), map_figure(title, &plane, &regimes, &regime, false)));
         let period = |p: &StoredPoint| p.meshes.get(k).map(|m| period_category(m.period));
         let title = format!("Period of {} in mesh periods (distinct Poincaré points) {over}", mesh.name);
-        out.push((format!("motion_{}", mesh.name), map_figure(title, points, x, y, model, &periods, &period)));
+        out.push((format!("motion_{}", mesh.name), map_figure(title, &plane, &periods, &period, true)));
     }
     if lyapunov {
         let motion = |p: &StoredPoint| p.lyapunov.as_ref().and_then(|l| motion_category(&l.motion));
         let title = format!("Motion type (period, λ₁, 0–1 test) {over}");
-        out.push(("motion".to_string(), map_figure(title, points, x, y, model, &MOTIONS, &motion)));
+        out.push(("motion".to_string(), map_figure(title, &plane, &MOTIONS, &motion, true)));
     }
     out
 }

@@ -527,7 +527,9 @@ pub struct Panel {
 /// names its colours in the legend with label-only series
 /// ([`Series::swatch`]). Cells with a non-finite corner are skipped; cells are
 /// clipped to the plotting area and drawn at least one pixel wide and high, so
-/// a fine grid never loses a cell.
+/// a fine grid never loses a cell; cells of 6 px and more leave a one-pixel
+/// seam of background at their right and lower edge, so that the grid of a
+/// coarse map shows where neighbours share a colour.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cell {
     /// Left and right edge.

@@ -767,8 +767,12 @@ fn draw_panel<DB: DrawingBackend>(
         if a > b || t > u {
             continue;
         }
+        // Cells of 6 px and more keep a seam of background at their right and lower edge, so
+        // that the grid of a coarse map stays visible where neighbours share a colour.
+        let seam = |w: f64| if w >= 6.0 * z.s { z.s.max(1.0) } else { 0.0 };
         let (ia, it) = (ip(a), ip(t));
-        c.fill((ia, it), (ip(b).max(ia + 1), ip(u).max(it + 1)), cell.color.to_plotters())?;
+        let (ib, iu) = (ip(b - seam(b - a)), ip(u - seam(u - t)));
+        c.fill((ia, it), (ib.max(ia + 1), iu.max(it + 1)), cell.color.to_plotters())?;
     }
 
     // Data, then the reference lines over it.
