@@ -12,21 +12,10 @@
 mod common;
 
 use common::ks_pair::Variant;
+use common::{gearvib, scratch};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 const FA: f64 = 0.15;
-
-fn gearvib(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gearvib")).args(args).output().expect("run gearvib")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// The pair's model file and the speeds (rpm) of Ω̄ = 0.35 and 0.95.
 fn model_file(dir: &Path) -> (PathBuf, f64, f64) {

@@ -1,13 +1,13 @@
 //! `gearvib map MODEL --x P1:A:B:N --y P2:C:D:M`: regime maps over a plane of two parameters
 //! (issue 14, item 4): each row (fixed y) a warm-started sweep chain over x, rows in parallel.
 
-use super::sweep::{period_category, readable, regime_category, regime_counts, PointArgs, Progress, PERIODS, REGIMES};
+use super::sweep::{period_category, readable, regime_category, PointArgs, Progress, Results, PERIODS, REGIMES};
 use super::CliError;
 use gearvib::model::Model;
 use gearvib::sweep::map::{row_chain, row_dir, Axis, AxisRecord, MapStore, PlaneGearbox};
 use gearvib::sweep::store::StoredPoint;
 use gearvib::sweep::{self, Parameter, PointSettings};
-use gearvib_output::{write_summary, Cell, Color, Figure, Legend, MarkerShape, Panel, Series};
+use gearvib_output::{Cell, Color, Figure, Legend, MarkerShape, Panel, Series};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -48,16 +48,6 @@ struct Settings<'a> {
     /// b_ref of a damping ratio on x and on y, N s/m.
     damping_reference: [f64; 2],
     sets: &'a [String],
-}
-
-#[derive(Serialize)]
-struct Results {
-    points: usize,
-    failed: usize,
-    not_settled: usize,
-    regimes: Vec<(String, [usize; 3])>,
-    wall_seconds: f64,
-    points_per_minute: f64,
 }
 
 pub fn run(args: &MapArgs) -> Result<(), CliError> {
@@ -156,36 +146,14 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
         figure.1.write_all(&args.out, &figure.0).map_err(|e| usage(e.to_string()))?;
     }
     let stored: Vec<StoredPoint> = points.iter().map(|(_, _, p)| p.clone()).collect();
-    let computed = points.len() - done_before;
-    let results = Results {
-        points: points.len(),
-        failed: stored.iter().filter(|p| !p.ok).count(),
-        not_settled: stored.iter().filter(|p| p.ok && !p.settled).count(),
-        regimes: regime_counts(&stored, &model),
-        wall_seconds: wall,
-        points_per_minute: 60.0 * computed as f64 / wall.max(1e-9),
-    };
+    let results = Results::new(&stored, &model, wall, points.len() - done_before);
     let summary_settings = serde_json::json!({
         "model_hash": request.hash,
         "map": &request.settings,
         "threads": threads,
     });
-    write_summary(
-        &args.out,
-        &super::summary::Summary::new(
-            "map",
-            &model,
-            Some(args.model.display().to_string()),
-            summary_settings,
-            &results,
-        ),
-    )
-    .map_err(|e| usage(e.to_string()))?;
-    let rate = if computed == 0 {
-        "all finished before: nothing computed".to_string()
-    } else {
-        format!("{computed} computed in {wall:.1} s, {:.1} points per minute", results.points_per_minute)
-    };
+    results.write_summary(&args.out, "map", &model, &args.model, summary_settings)?;
+    let rate = results.rate();
     let missing = total - points.len();
     say!(
         "{} of {total} points ({} failed, {} not settled{}; {rate}); wrote {}",

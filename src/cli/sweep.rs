@@ -252,14 +252,58 @@ struct Settings<'a> {
     sets: &'a [String],
 }
 
+/// The results block of `summary.json` of a run of chains (`sweep`, `map`).
 #[derive(Serialize)]
-struct Results {
-    points: usize,
-    failed: usize,
-    not_settled: usize,
-    regimes: Vec<(String, [usize; 3])>,
-    wall_seconds: f64,
-    points_per_minute: f64,
+pub(super) struct Results {
+    pub points: usize,
+    pub failed: usize,
+    pub not_settled: usize,
+    pub regimes: Vec<(String, [usize; 3])>,
+    pub wall_seconds: f64,
+    pub points_per_minute: f64,
+    /// Of `points`, how many this run computed (the rest were finished before a resume).
+    #[serde(skip)]
+    pub computed: usize,
+}
+
+impl Results {
+    pub(super) fn new(points: &[StoredPoint], model: &Model, wall: f64, computed: usize) -> Self {
+        Results {
+            points: points.len(),
+            failed: points.iter().filter(|p| !p.ok).count(),
+            not_settled: points.iter().filter(|p| p.ok && !p.settled).count(),
+            regimes: regime_counts(points, model),
+            wall_seconds: wall,
+            points_per_minute: 60.0 * computed as f64 / wall.max(1e-9),
+            computed,
+        }
+    }
+
+    /// What this run computed and how fast, for the closing line.
+    pub(super) fn rate(&self) -> String {
+        if self.computed == 0 {
+            "all finished before: nothing computed".to_string()
+        } else {
+            format!(
+                "{} computed in {:.1} s, {:.1} points per minute",
+                self.computed, self.wall_seconds, self.points_per_minute
+            )
+        }
+    }
+
+    /// Writes `summary.json` with `settings` and these results.
+    pub(super) fn write_summary(
+        &self,
+        out: &std::path::Path,
+        command: &'static str,
+        model: &Model,
+        model_file: &std::path::Path,
+        settings: serde_json::Value,
+    ) -> Result<(), CliError> {
+        let summary =
+            super::summary::Summary::new(command, model, Some(model_file.display().to_string()), settings, self);
+        write_summary(out, &summary).map(|_| ()).map_err(|e| CliError::Usage(e.to_string()))
+    }
 }
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
@@ -335,36 +379,14 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     bifurcation_figure(&points, &model, &parameter)
         .write_all(&args.out, "bifurcation")
         .map_err(|e| usage(e.to_string()))?;
-    let computed = points.len() - done_before;
-    let results = Results {
-        points: points.len(),
-        failed: points.iter().filter(|p| !p.ok).count(),
-        not_settled: points.iter().filter(|p| p.ok && !p.settled).count(),
-        regimes: regime_counts(&points, &model),
-        wall_seconds: wall,
-        points_per_minute: 60.0 * computed as f64 / wall.max(1e-9),
-    };
+    let results = Results::new(&points, &model, wall, points.len() - done_before);
     let summary_settings = serde_json::json!({
         "model_hash": store.request().hash,
         "sweep": &store.request().settings,
         "threads": threads,
     });
-    write_summary(
-        &args.out,
-        &super::summary::Summary::new(
-            "sweep",
-            &model,
-            Some(args.model.display().to_string()),
-            summary_settings,
-            &results,
-        ),
-    )
-    .map_err(|e| usage(e.to_string()))?;
-    let rate = if computed == 0 {
-        "all finished before: nothing computed".to_string()
-    } else {
-        format!("{computed} computed in {wall:.1} s, {:.1} points per minute", results.points_per_minute)
-    };
+    results.write_summary(&args.out, "sweep", &model, &args.model, summary_settings)?;
+    let rate = results.rate();
     say!(
         "{} points ({} failed, {} not settled; {rate}); wrote {}",
         results.points,

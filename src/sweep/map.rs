@@ -283,10 +283,7 @@ impl MapStore {
     ) -> Result<Self, MapStoreError> {
         let marker = dir.join("map.json");
         if marker.exists() {
-            let text = std::fs::read_to_string(&marker)
-                .map_err(|e| StoreError::File { path: marker.clone(), message: e.to_string() })?;
-            let found: Request = serde_json::from_str(&text)
-                .map_err(|e| StoreError::File { path: marker.clone(), message: format!("not a map record: {e}") })?;
+            let found = Request::read(&marker, "a map")?;
             if !resume {
                 return Err(MapStoreError::Exists { dir: dir.to_path_buf() });
             }

@@ -190,6 +190,16 @@ impl Request {
         }
     }
 
+    /// The request recorded in `path` (`sweep.json`, `map.json`), which holds `what`.
+    pub fn read(path: &Path, what: &str) -> Result<Self, StoreError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| StoreError::File { path: path.to_path_buf(), message: e.to_string() })?;
+        serde_json::from_str(&text).map_err(|e| StoreError::File {
+            path: path.to_path_buf(),
+            message: format!("not the record of {what}: {e}"),
+        })
+    }
+
     /// With the chaos columns in `sweep.csv` (the settings, and so the hash, must hold the
     /// Lyapunov settings too).
     pub fn with_lyapunov(mut self, on: bool) -> Self {
@@ -213,10 +223,7 @@ impl Store {
         let existing = read_points(&points_dir)?;
         let marker = dir.join("sweep.json");
         if marker.exists() {
-            let text = std::fs::read_to_string(&marker)
-                .map_err(|e| StoreError::File { path: marker.clone(), message: e.to_string() })?;
-            let found: Request = serde_json::from_str(&text)
-                .map_err(|e| StoreError::File { path: marker.clone(), message: format!("not a sweep record: {e}") })?;
+            let found = Request::read(&marker, "a sweep")?;
             if !resume {
                 return Err(StoreError::Exists { dir: dir.to_path_buf(), points: existing.len() });
             }

@@ -22,6 +22,19 @@ pub fn reference_gearbox() -> (Gearbox, StaticState) {
     Gearbox::from_model(&reference_model(), &options).unwrap()
 }
 
+/// Runs the gearvib binary with `args`.
+pub fn gearvib(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_gearvib")).args(args).output().expect("run gearvib")
+}
+
+/// An empty folder `name` in the test target folder (removed first if a run left it).
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 /// `[x; 0]`: a state at rest at the displacement x.
 #[allow(unused_imports)] // not every test binary that shares this module uses it
 pub use gearvib::sweep::at_rest;
