@@ -27,6 +27,7 @@ from . import _gearvib
 from ._gearvib import GearvibError, __version__
 from ._results import (
     CampbellResult,
+    MapResult,
     ModesResult,
     ResponseResult,
     Result,
@@ -43,6 +44,7 @@ __all__ = [
     "Result",
     "SimulationResult",
     "SweepResult",
+    "MapResult",
     "ModesResult",
     "CampbellResult",
     "ResponseResult",
@@ -91,6 +93,35 @@ def _range(name: str, values) -> str:
                 f"START:STOP:COUNT ranges"
             )
     return f"{_number(name, float(start))}:{_number(name, float(stop))}:{int(count)}"
+
+
+def _point_options(*, cache, **options) -> List[str]:
+    """The command-line options of a sweep's or a map's points (``None``: the default)."""
+    opts = []
+    for name, value in options.items():
+        if value is None:
+            continue
+        flag = name.replace("_", "-")
+        if name in ("period_tolerance", "damping_reference", "rtol", "atol"):
+            opts.append(f"--{flag}={_number(flag, value)}")
+        else:
+            opts.append(f"--{flag}={int(value)}")
+    if cache is not None:
+        opts.append(f"--cache={os.fspath(cache)}")
+    return opts
+
+
+def _axis(name: str, axis) -> str:
+    """``param:start:stop:count`` of a map axis given as ``(param, values)`` (values as
+    :func:`_range` takes them) or as that string."""
+    if isinstance(axis, str):
+        return axis
+    if not (isinstance(axis, tuple) and len(axis) == 2 and isinstance(axis[0], str)):
+        raise GearvibError(
+            f"{name} must be (parameter, values), e.g. ('rpm', numpy.linspace(2000, 2400, 5)), "
+            f"or 'parameter:start:stop:count'"
+        )
+    return f"{axis[0]}:{_range(name, axis[1])}"
 
 
 class Model:
@@ -272,28 +303,65 @@ class Model:
             f"--steps={int(steps)}",
             f"--direction={direction}",
         ]
-        for name, value in [
-            ("threads", threads),
-            ("chains", chains),
-            ("transient", transient),
-            ("record", record),
-            ("max-transient", max_transient),
-            ("max-period", max_period),
-            ("max-steps", max_steps),
-        ]:
-            if value is not None:
-                opts.append(f"--{name}={int(value)}")
-        for name, value in [
-            ("period-tolerance", period_tolerance),
-            ("damping-reference", damping_reference),
-            ("rtol", rtol),
-            ("atol", atol),
-        ]:
-            if value is not None:
-                opts.append(f"--{name}={_number(name, value)}")
-        if cache is not None:
-            opts.append(f"--cache={os.fspath(cache)}")
+        if chains is not None:
+            opts.append(f"--chains={int(chains)}")
+        opts += _point_options(
+            threads=threads,
+            transient=transient,
+            record=record,
+            max_transient=max_transient,
+            max_period=max_period,
+            max_steps=max_steps,
+            period_tolerance=period_tolerance,
+            damping_reference=damping_reference,
+            rtol=rtol,
+            atol=atol,
+            cache=cache,
+        )
         return self._run("sweep", SweepResult, opts, out, with_set=True)
+
+    def map(
+        self,
+        x,
+        y,
+        *,
+        threads: Optional[int] = None,
+        transient: Optional[int] = None,
+        record: Optional[int] = None,
+        max_transient: Optional[int] = None,
+        max_period: Optional[int] = None,
+        period_tolerance: Optional[float] = None,
+        damping_reference: Optional[float] = None,
+        rtol: Optional[float] = None,
+        atol: Optional[float] = None,
+        max_steps: Optional[int] = None,
+        cache: Optional[PathLike] = None,
+        out: Optional[PathLike] = None,
+    ) -> MapResult:
+        """A regime map (``gearvib map``): ``x`` and ``y`` are each ``(param, values)`` —
+        a parameter of :meth:`sweep` and an equally spaced array
+        (``numpy.linspace(start, stop, count)``) or ``(start, stop, count)`` — or the
+        command's ``"param:start:stop:count"``. Each value of ``y`` is a row, a warm-started
+        sweep chain over ``x``; rows run side by side on ``threads`` threads [all cores]. The
+        other options are those of :meth:`sweep`. With ``out``, a map stopped with Ctrl-C
+        keeps its finished points there, and ``gearvib map … --resume --out`` (the same
+        options) continues it.
+        """
+        opts = [f"--x={_axis('x', x)}", f"--y={_axis('y', y)}"]
+        opts += _point_options(
+            threads=threads,
+            transient=transient,
+            record=record,
+            max_transient=max_transient,
+            max_period=max_period,
+            max_steps=max_steps,
+            period_tolerance=period_tolerance,
+            damping_reference=damping_reference,
+            rtol=rtol,
+            atol=atol,
+            cache=cache,
+        )
+        return self._run("map", MapResult, opts, out, with_set=True)
 
     def modes(
         self,

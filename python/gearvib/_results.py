@@ -266,6 +266,34 @@ class SweepResult(Result):
         return ax
 
 
+class MapResult(Result):
+    """A regime map (``Model.map``): ``points`` is ``map.csv`` (one row per point: ``row`` and
+    ``col``, the values ``x`` and ``y``, then the columns of a sweep's table: each mesh's GD
+    range, regime and period, …), row by row, each row in x order."""
+
+    command = "map"
+    _main_table = "map"
+
+    @property
+    def points(self) -> Table:
+        return self.table("map")
+
+    @property
+    def axes(self) -> Dict[str, Any]:
+        """The two axes as run: ``{"x": {"parameter", "label", "from", "to", "points"}, "y": …}``."""
+        m = self.summary.get("settings", {}).get("map", {})
+        return {"x": m.get("x", {}), "y": m.get("y", {})}
+
+    def grid(self, column: str) -> np.ndarray:
+        """A numeric column as a (rows = y values) × (columns = x values) array, NaN where a
+        point is missing."""
+        x, y = self.axes["x"], self.axes["y"]
+        g = np.full((int(y["points"]), int(x["points"])), np.nan)
+        p = self.points
+        g[p["row"].astype(int), p["col"].astype(int)] = p[column]
+        return g
+
+
 class ModesResult(Result):
     """Coupled (or subsystem) modes (``Model.modes``): the ``modes`` table (frequencies, damping,
     type, energy shares) and the mode shapes."""

@@ -7,6 +7,7 @@ import json
 import numpy as np
 
 import gearvib
+from conftest import ROOT
 
 
 def test_simulate_gd_equals_cli_npy_bit_for_bit(cli, reference_path, tmp_path):
@@ -78,3 +79,26 @@ def test_sweep_of_five_points_equals_cli_bit_for_bit(cli, reference_path, tmp_pa
                 assert column[i] == cell, (name, i)
     assert sweep.summary["results"]["points"] == 5
     assert len(np.unique(sweep.extrema["param"])) == 5
+
+
+def test_map_equals_cli_map_csv(cli, tmp_path):
+    """``Model.map`` passes its axes and options as ``gearvib map`` takes them: the same
+    map.csv, text and all (the Kahraman–Singh example, 4 × 2 cheap points across its
+    contact-loss region)."""
+    model = ROOT / "examples" / "kahraman-singh.toml"
+    out = tmp_path / "cli"
+    cli(
+        "map", model, "--x", "rpm:700:1300:4", "--y", "load:0.1:0.3:2", "--transient", "100", "--record", "16",
+        "--max-period", "8", "--threads", "2", "--out", out,
+    )
+    result = gearvib.load(model).map(
+        ("rpm", np.linspace(700, 1300, 4)), ("load", (0.1, 0.3, 2)), transient=100, record=16, max_period=8,
+        threads=2, out=tmp_path / "py",
+    )
+    assert (tmp_path / "py" / "map.csv").read_text() == (out / "map.csv").read_text()
+    assert len(result.points) == 8
+    assert result.axes["x"]["parameter"] == "rpm" and result.axes["y"]["parameter"] == "load"
+    assert result.grid("x")[1].tolist() == np.linspace(700, 1300, 4).tolist()
+    assert result.grid("y")[:, 0].tolist() == [0.1, 0.3]
+    # Not one kind of point only.
+    assert len(set(result.points["regime_G"])) >= 2
