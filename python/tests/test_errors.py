@@ -54,6 +54,13 @@ def test_refused_option_raises():
         model.simulate(rpm=-5, t_end=0.001)
     with pytest.raises(gearvib.GearvibError, match="equally spaced"):
         model.sweep("rpm", [2000.0, 2100.0, 2400.0])
+    # A map's axes: (parameter, values), and the command's own refusals (before any work).
+    with pytest.raises(gearvib.GearvibError, match=r"x must be \(parameter, values\)"):
+        model.map(2000.0, ("load", (0.02, 0.04, 3)))
+    with pytest.raises(gearvib.GearvibError, match="at least 1 point"):
+        model.map(("rpm", (2000, 2400, 0)), ("load", (0.02, 0.04, 3)))
+    with pytest.raises(gearvib.GearvibError, match="both `rpm`"):
+        model.map(("rpm", (2000, 2400, 2)), ("rpm", (1000, 1400, 2)))
 
 
 def test_set_and_to_toml_round_trip(reference_path):
