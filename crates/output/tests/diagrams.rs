@@ -216,3 +216,47 @@ fn log_axes_map_decades_linearly_and_vertical_lines_mark_abscissae() {
     assert!(svg.contains("10⁻⁶") && svg.contains("10⁻⁸") && svg.contains("1×"));
     assert!(!svg.contains("outside"));
 }
+
+/// The cells of a regime map: each in its place with its colour, clipped to the plotting
+/// area, the grid readable (a seam between same-coloured neighbours), and named in the legend
+/// by label-only swatches.
+#[test]
+fn cells_fill_their_data_rectangles_and_stay_inside_the_frame() {
+    use gearvib_output::Cell;
+    let cell = |x0: f64, x1: f64, y0: f64, y1: f64, color: Color| Cell { x0, x1, y0, y1, color };
+    let panel = Panel::new("load [rad]")
+        .with_cell(cell(0.0, 1.0, 0.0, 1.0, CONSTANT))
+        .with_cell(cell(1.0, 2.0, 0.0, 1.0, CONSTANT))
+        // Reaches beyond the x range: clipped there.
+        .with_cell(cell(0.0, 5.0, 1.0, 2.0, INVERSE))
+        // A non-finite corner: skipped.
+        .with_cell(cell(f64::NAN, 1.0, 0.0, 1.0, Color::Green))
+        .with_series(Series::swatch("constant mesh", CONSTANT))
+        .with_series(Series::swatch("inverse mesh", INVERSE));
+    let fig = Figure::panels("Cells", "rpm", vec![panel]).with_x_range(0.0, 2.0).with_y_range(0.0, 2.0);
+    let dir = tmp("cells");
+    let files = fig.write_all(&dir, "cells").unwrap();
+    let img = decode(&files[0]);
+    let p = fig.layout().unwrap().panels[0];
+    let at = |x: f64, y: f64| {
+        let i = (p.x0 + x / 2.0 * (p.x1 - p.x0)) as u32;
+        let j = (p.y1 - y / 2.0 * (p.y1 - p.y0)) as u32;
+        pixel(&img, i, j)
+    };
+    assert_eq!(at(0.5, 0.5), CONSTANT.rgb());
+    assert_eq!(at(1.5, 0.5), CONSTANT.rgb());
+    assert_eq!(at(0.5, 1.5), INVERSE.rgb());
+    assert_eq!(at(1.9, 1.5), INVERSE.rgb());
+    // The seam at x = 1 between the two constant cells is not all cell colour.
+    let j = (p.y1 - 0.25 * (p.y1 - p.y0)) as u32;
+    let seam = (p.x0 + 0.5 * (p.x1 - p.x0)) as u32;
+    assert!((seam - 3..=seam + 3).any(|i| pixel(&img, i, j) != CONSTANT.rgb()), "no seam between the cells");
+    // Nothing of the clipped cell right of the frame.
+    let row = (p.y1 - 0.75 * (p.y1 - p.y0)) as u32;
+    assert_ne!(pixel(&img, p.x1 as u32 + 3, row), INVERSE.rgb());
+    // Not "no data", and the swatches are in the legend.
+    let svg = std::fs::read_to_string(&files[1]).unwrap();
+    assert!(!svg.contains("no data"));
+    assert!(svg.contains("constant mesh") && svg.contains("inverse mesh"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
