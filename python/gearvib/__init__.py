@@ -95,19 +95,24 @@ def _range(name: str, values) -> str:
     return f"{_number(name, float(start))}:{_number(name, float(stop))}:{int(count)}"
 
 
-def _point_options(*, cache, **options) -> List[str]:
-    """The command-line options of a sweep's or a map's points (``None``: the default)."""
+# The options of a sweep's or a map's points: keyword arguments of Model.sweep and Model.map
+# under these names, whole numbers and then real ones, in this order on the command line.
+_POINT_INTEGERS = ("threads", "transient", "record", "max_transient", "max_period", "max_steps")
+_POINT_REALS = ("period_tolerance", "damping_reference", "rtol", "atol")
+
+
+def _point_options(arguments: dict) -> List[str]:
+    """The command-line options of a sweep's or a map's points from the method's arguments
+    (``None``: the command's default)."""
     opts = []
-    for name, value in options.items():
+    for name in _POINT_INTEGERS + _POINT_REALS:
+        value = arguments.get(name)
         if value is None:
             continue
         flag = name.replace("_", "-")
-        if name in ("period_tolerance", "damping_reference", "rtol", "atol"):
-            opts.append(f"--{flag}={_number(flag, value)}")
-        else:
-            opts.append(f"--{flag}={int(value)}")
-    if cache is not None:
-        opts.append(f"--cache={os.fspath(cache)}")
+        opts.append(f"--{flag}={int(value)}" if name in _POINT_INTEGERS else f"--{flag}={_number(flag, value)}")
+    if arguments.get("cache") is not None:
+        opts.append(f"--cache={os.fspath(arguments['cache'])}")
     return opts
 
 
@@ -305,19 +310,7 @@ class Model:
         ]
         if chains is not None:
             opts.append(f"--chains={int(chains)}")
-        opts += _point_options(
-            threads=threads,
-            transient=transient,
-            record=record,
-            max_transient=max_transient,
-            max_period=max_period,
-            max_steps=max_steps,
-            period_tolerance=period_tolerance,
-            damping_reference=damping_reference,
-            rtol=rtol,
-            atol=atol,
-            cache=cache,
-        )
+        opts += _point_options(locals())
         return self._run("sweep", SweepResult, opts, out, with_set=True)
 
     def map(
@@ -348,19 +341,7 @@ class Model:
         options) continues it.
         """
         opts = [f"--x={_axis('x', x)}", f"--y={_axis('y', y)}"]
-        opts += _point_options(
-            threads=threads,
-            transient=transient,
-            record=record,
-            max_transient=max_transient,
-            max_period=max_period,
-            max_steps=max_steps,
-            period_tolerance=period_tolerance,
-            damping_reference=damping_reference,
-            rtol=rtol,
-            atol=atol,
-            cache=cache,
-        )
+        opts += _point_options(locals())
         return self._run("map", MapResult, opts, out, with_set=True)
 
     def modes(
