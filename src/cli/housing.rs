@@ -83,7 +83,7 @@ pub struct ModesArgs {
 }
 
 /// Where the housing's reduced bases are cached.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, Clone, clap::Args)]
 pub struct CacheArgs {
     /// Folder of the housing's reduced-basis cache [default: $GEARVIB_CACHE,
     /// $XDG_CACHE_HOME/gearvib or ~/.cache/gearvib].

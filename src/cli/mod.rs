@@ -148,13 +148,16 @@ pub enum Command {
     /// `housing check` validates Matrix Market files, `housing modes` computes the lowest modes
     /// with residuals and a Sturm check, `housing export` writes the built-in generated housing.
     Housing(housing::HousingArgs),
-    /// Run the built-in demonstration models (no files needed).
+    /// Run the paper's case study on the built-in models (no files needed), with a report.
     ///
-    /// First the paper's two-stage test gearbox (examples/reference-gearbox.toml) at 2300 rpm
-    /// and Δφ = 0.03 rad: condensed model, static state and a simulation whose gearing
-    /// deformations are plotted like the paper's Figs. 9–10. Then a textbook two-disc rotor
-    /// (Friswell et al. 2010, Example 5.9.1): modes and a Campbell diagram from 0 to 10 000 rpm.
-    /// Everything is written to the folder it prints.
+    /// The paper's two-stage test gearbox (examples/reference-gearbox.toml): time courses,
+    /// spectra and phase portraits at three operating points (one per mesh regime of G1);
+    /// bifurcation diagrams of GD versus speed (wide and zoomed on 2200–2400 rpm, up and down),
+    /// versus load and versus G1's damping ratio with constant and with Cai's time-varying
+    /// stiffness (the paper's Figs. 4–8); the damping study of Figs. 9–10. Then a textbook
+    /// two-disc rotor (Friswell et al. 2010, Example 5.9.1): modes and a Campbell diagram.
+    /// Everything goes into one folder with report.html (figures embedded, reads offline) and
+    /// report.md. The full study takes about 10 minutes on two cores, --quick under one.
     Demo(demo::DemoArgs),
 }
 

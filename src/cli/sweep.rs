@@ -3,7 +3,7 @@
 
 use super::{load_model_with_sets, CliError};
 use gearvib::condensed::gearbox::GearboxOptions;
-use gearvib::model::exact;
+use gearvib::model::{exact, Model};
 use gearvib::sweep::store::{direction_of, Request, Store, StoredPoint};
 use gearvib::sweep::{self, Direction, Parameter, PointGearbox, PointSettings, Range};
 use gearvib_output::{write_summary, BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
@@ -147,9 +147,17 @@ struct Results {
 }
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
-    let usage = |m: String| CliError::Usage(m);
     args.memory.apply();
     let model = load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
+    run_model(args, &model, Some(args.model.display().to_string())).map(|_| ())
+}
+
+/// The sweep of `args` over `model` (`args.model`, `args.sets` and `args.no_plausibility` are
+/// not read: the model is given, already set); `model_file` names it in `summary.json`. Returns
+/// the finished points, so that `demo` reads its findings from the same table it writes.
+pub fn run_model(args: &SweepArgs, model: &Model, model_file: Option<String>) -> Result<Vec<StoredPoint>, CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    let model = model.clone();
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
     let directions = match args.direction {
         Directions::Up => vec![Direction::Up],
@@ -316,7 +324,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         &super::summary::Summary::new(
             "sweep",
             &model,
-            Some(args.model.display().to_string()),
+            model_file,
             summary_settings,
             &results,
         ),
@@ -335,7 +343,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         args.out.display()
     );
     drop(folder);
-    Ok(())
+    Ok(points)
 }
 
 /// Progress: a bar with rate and time left on a terminal, one line per point otherwise.
@@ -414,7 +422,7 @@ impl Progress {
 
 /// A parameter value for people: 12 significant digits, so that 0.001 + 15·0.003 reads 0.046
 /// and not 0.046000000000000006 (the table keeps every digit).
-fn readable(value: f64) -> String {
+pub(crate) fn readable(value: f64) -> String {
     let text = format!("{value:.11e}");
     text.parse::<f64>().map_or(text, |v| v.to_string())
 }

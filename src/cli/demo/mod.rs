@@ -1,0 +1,621 @@
+//! `gearvib demo`: the paper's case study on the built-in reference gearbox, analysed with no
+//! input files, written into one folder with `report.html` and `report.md`.
+//!
+//! The demo is a list of stages ([`stages`]), each producing its files, figures and findings
+//! for the report; what each stage runs (operating points, ranges, grids) is in [`plan`].
+
+mod findings;
+pub mod plan;
+mod report;
+
+use super::campbell::{analyse, Sweep};
+use super::CliError;
+use gearvib::model::{Model, StiffnessModel};
+use gearvib::sweep::store::StoredPoint;
+use gearvib::sweep::Parameter;
+use gearvib_output::{Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
+use plan::{Plan, Point, Stiffness, SweepPlan};
+use report::{Report, Section};
+use std::path::{Path, PathBuf};
+
+/// The paper's two-stage test gearbox (also shipped as examples/reference-gearbox.toml).
+pub const GEARBOX_MODEL: &str = include_str!("../../../examples/reference-gearbox.toml");
+/// A textbook rotor for the Campbell diagram (examples/friswell-5.9.1.toml).
+pub const ROTOR_MODEL: &str = include_str!("../../../examples/friswell-5.9.1.toml");
+
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// Folder for the demo's results and report (created if needed).
+    #[arg(long, default_value = "gearvib-demo")]
+    pub out: PathBuf,
+    /// Coarse grids and short runs (under a minute on two cores) instead of the full study
+    /// (about ten minutes on two cores): the same figures, the report says it is a quick run.
+    #[arg(long)]
+    pub quick: bool,
+    /// Simulated time of each of the three operating points, s [default: 0.03; 0.01 with --quick].
+    #[arg(long)]
+    pub t_end: Option<f64>,
+    /// Simulated time of the damping study (the paper's Figs. 9–10: four G1 damping values at
+    /// 2300 rpm, Δφ = 0.03 rad), s [default: 0.1; 0.01 with --quick]. The paper's own
+    /// integration went unstable after 0.076 s.
+    #[arg(long)]
+    pub damping_t_end: Option<f64>,
+    #[command(flatten)]
+    pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
+}
+
+/// What every stage reads: the plan, the models, the folder being written.
+pub struct Context<'a> {
+    pub plan: &'a Plan,
+    pub gearbox: &'a Model,
+    pub rotor: &'a Model,
+    /// The staging folder of the demo (published as a whole at the end).
+    pub out: &'a Path,
+    pub cache: &'a super::housing::CacheArgs,
+}
+
+/// One part of the case study: runs, writes its files into the demo folder and returns its
+/// report section. To add one (a cascade, a regime map), implement this and list it in
+/// [`stages`].
+pub trait Stage {
+    /// Shown on the console and as the report's heading.
+    fn title(&self, plan: &Plan) -> String;
+    fn run(&self, cx: &Context) -> Result<Section, CliError>;
+}
+
+/// The stages in the order they run and appear in the report.
+pub fn stages(plan: &Plan) -> Vec<Box<dyn Stage + '_>> {
+    let mut list: Vec<Box<dyn Stage>> = vec![Box::new(TimeCourses)];
+    list.extend(plan.sweeps.iter().map(|s| Box::new(SweepStage(s)) as Box<dyn Stage>));
+    list.push(Box::new(DampingTimeCourses));
+    list.push(Box::new(RotorCampbell));
+    list
+}
+
+pub fn run(args: &DemoArgs) -> Result<(), CliError> {
+    args.memory.apply();
+    let mut plan = if args.quick { Plan::quick() } else { Plan::full() };
+    // Every option is checked before the first part runs.
+    for (name, v) in [("--t-end", args.t_end), ("--damping-t-end", args.damping_t_end)] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(CliError::Usage(format!(
+                    "{name} must be a positive time in s, got {}",
+                    gearvib::model::exact(v)
+                )));
+            }
+        }
+    }
+    plan.t_end = args.t_end.unwrap_or(plan.t_end);
+    plan.damping.t_end = args.damping_t_end.unwrap_or(plan.damping.t_end);
+    let gearbox = Model::from_toml_str(GEARBOX_MODEL, "<built-in demo: examples/reference-gearbox.toml>")
+        .map_err(CliError::Model)?;
+    let rotor =
+        Model::from_toml_str(ROTOR_MODEL, "<built-in demo: examples/friswell-5.9.1.toml>").map_err(CliError::Model)?;
+    gearvib::resources::check_model(&gearbox)?;
+    gearvib::resources::check_model(&rotor)?;
+    // The operating points are planned (and so checked) before any work.
+    for p in plan.points {
+        super::simulate::plan(&gearbox, &point_request(&plan, p))?;
+    }
+    // The whole demo is one folder: written beside the target and moved into place at the end.
+    let dir = super::output_dir(&args.out)?;
+    let out = dir.path();
+    let cx = Context { plan: &plan, gearbox: &gearbox, rotor: &rotor, out, cache: &args.cache };
+    let list = stages(&plan);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    say!(
+        "gearvib demo: {} in {} stages on {cores} cores{}",
+        if plan.quick { "the QUICK case study (--quick: coarse grids, short runs)" } else { "the full case study" },
+        list.len(),
+        if plan.quick { "" } else { " (about 10 minutes on two cores; --quick for a one-minute overview)" }
+    );
+    let clock = std::time::Instant::now();
+    let mut sections = Vec::new();
+    for (k, stage) in list.iter().enumerate() {
+        let title = stage.title(&plan);
+        say!("gearvib demo {}/{}: {title}", k + 1, list.len());
+        let start = std::time::Instant::now();
+        let mut section = stage.run(&cx)?;
+        section.seconds = start.elapsed().as_secs_f64();
+        say!("  ({:.1} s; {:.0} s so far)", section.seconds, clock.elapsed().as_secs_f64());
+        sections.push(section);
+    }
+    let report = Report {
+        title: format!("gearvib demo: the case study of the {}", gearbox.description.as_deref().unwrap_or(&gearbox.name)),
+        intro: intro(&plan, &gearbox, cores, clock.elapsed().as_secs_f64()),
+        sections,
+    };
+    write_text(&out.join("report.md"), &report.markdown())?;
+    write_text(&out.join("report.html"), &report.html(out))?;
+    let written = super::publish(dir)?;
+    say!(
+        "demo results are in {}/: report.html (open it in a browser; figures embedded) and report.md; \
+         constant mesh: gearing_deformation.png, spectrum.png, summary.json; the same in interruption/ and \
+         inverse-mesh/; bifurcation diagrams in {}; damping/fig9-gd-g1.png and fig10-gd-g2.png; rotor/campbell.png",
+        written.display(),
+        plan.sweeps.iter().map(|s| format!("{}/", s.folder)).collect::<Vec<_>>().join(", ")
+    );
+    Ok(())
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), CliError> {
+    std::fs::write(path, text).map_err(|e| CliError::Usage(format!("cannot write {}: {e}", path.display())))
+}
+
+fn intro(plan: &Plan, model: &Model, cores: usize, seconds: f64) -> Vec<String> {
+    let kind = if plan.quick {
+        "**Quick run** (`gearvib demo --quick`): coarse parameter grids, short transients and runs. The figures \
+         show where to look, not converged results: boundaries are known only to the coarse grid step, and \
+         \"no period\" often means \"not settled yet\". Run `gearvib demo` for the full study."
+    } else {
+        "**Full run** (`gearvib demo`)."
+    };
+    vec![
+        kind.to_string(),
+        format!(
+            "Model: `{}` (the built-in examples/reference-gearbox.toml; docs/reference-gearbox.md lists its data \
+             and which values are the paper's). gearvib {}; {:.0} s on {cores} cores. Every finding below is \
+             computed from the tables in this folder (`sweep.csv`, `summary.json`), not written by hand.",
+            model.name,
+            env!("CARGO_PKG_VERSION"),
+            seconds
+        ),
+        "GD is the gearing deformation of a mesh along its line of action: positive in normal mesh, negative \
+         once the teeth separate (mesh interruption), below −c (the backlash) when the back flanks strike \
+         (inverse mesh)."
+            .to_string(),
+    ]
+}
+
+/// The `simulate` request of one operating point, with the single-point views.
+fn point_request(plan: &Plan, p: &Point) -> super::simulate::Request<'static> {
+    super::simulate::Request {
+        overrides: super::simulate::Overrides {
+            rpm: Some(p.rpm),
+            load: Some(p.load),
+            t_end: Some(plan.t_end),
+            ..Default::default()
+        },
+        points: 40,
+        dofs: &[],
+        continue_from: None,
+        force: false,
+        max_steps: None,
+        analysis: Some(None),
+    }
+}
+
+/// The folder's name in the report ("." for the demo folder itself).
+fn folder_name(folder: &str) -> &str {
+    if folder.is_empty() {
+        "."
+    } else {
+        folder
+    }
+}
+
+/// A path inside the demo folder with `/`.
+fn rel(folder: &str, file: &str) -> String {
+    if folder.is_empty() {
+        file.to_string()
+    } else {
+        format!("{folder}/{file}")
+    }
+}
+
+/// Time courses, spectra and phase portraits at the three operating points.
+struct TimeCourses;
+
+impl Stage for TimeCourses {
+    fn title(&self, plan: &Plan) -> String {
+        let at: Vec<String> = plan.points.iter().map(|p| format!("{} rpm at Δφ = {} rad", p.rpm, p.load)).collect();
+        format!("Time courses, spectra and phase portraits at {}", at.join(", "))
+    }
+
+    fn run(&self, cx: &Context) -> Result<Section, CliError> {
+        let mut section = Section::new(self.title(cx.plan)).text(format!(
+            "Each point is simulated from its static state for {} s (40 output samples per mesh period of G1); \
+             regimes, GD ranges, spectra, phase portraits and Poincaré points are taken over the second half of \
+             the run, after the start-up transient. The spectrum marks the mesh harmonics, Cai's stiffness jumps \
+             and the bearing frequencies; the phase portrait plots dGD/dt against GD with the Poincaré points \
+             (one per mesh period).",
+            cx.plan.t_end
+        ));
+        for (k, p) in cx.plan.points.iter().enumerate() {
+            say!("  point {}/{}: {} rpm, Δφ = {} rad — {}", k + 1, cx.plan.points.len(), p.rpm, p.load, p.what);
+            let request = point_request(cx.plan, p);
+            let plan = super::simulate::plan(cx.gearbox, &request)?;
+            let part = cx.out.join(p.folder);
+            if let super::simulate::Outcome::Failed { report, .. } =
+                super::simulate::run_model(&plan, None, &request, &part, cx.cache.cache())?
+            {
+                return Err(CliError::Usage(format!("demo, {} rpm at Δφ = {}: the integration stopped early: {report}", p.rpm, p.load)));
+            }
+            let at = format!("{} rpm, Δφ = {} rad ({}; folder `{}`)", p.rpm, p.load, p.what, folder_name(p.folder));
+            section = section
+                .figure(rel(p.folder, "gearing_deformation.png"), format!("GD of both meshes over time, {at}"))
+                .figure(rel(p.folder, "spectrum.png"), format!("Amplitude spectrum of GD (second half), {at}"));
+            for mesh in &cx.gearbox.meshes {
+                section = section.figure(
+                    rel(p.folder, &format!("phase_portrait_{}.png", mesh.name)),
+                    format!("Phase portrait of {} with Poincaré points, {at}", mesh.name),
+                );
+            }
+            for f in point_findings(&part.join("summary.json"), p)? {
+                section.finding(f);
+            }
+        }
+        Ok(section)
+    }
+}
+
+/// What one operating point's summary.json says: regime and GD range of each mesh over the
+/// second half, the spectrum's peak, the spread of the Poincaré points.
+fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Usage(format!("cannot read {}: {e}", path.display())))?;
+    let s: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
+    let r = &s["results"];
+    let number = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let mut out = Vec::new();
+    let empty = Vec::new();
+    let analysis = r["analysis"]["meshes"].as_array().unwrap_or(&empty);
+    for m in r["meshes"].as_array().unwrap_or(&empty) {
+        let name = m["mesh"].as_str().unwrap_or("?");
+        let mut sentence = format!(
+            "{} rpm, Δφ = {} rad: {name} in {} (GD {:.2}…{:.2} µm over the second half, backlash {:.1} µm)",
+            p.rpm,
+            p.load,
+            m["regime"].as_str().unwrap_or("?"),
+            number(&m["gd_min_second_half"]) * 1e6,
+            number(&m["gd_max_second_half"]) * 1e6,
+            number(&m["backlash"]) * 1e6
+        );
+        if let Some(a) = analysis.iter().find(|a| a["mesh"] == name) {
+            sentence.push_str(&format!(
+                "; spectrum peak {:.1} Hz ({:.2}× its mesh frequency {:.1} Hz), {:.3} µm; {} Poincaré points \
+                 spread over {:.3} µm",
+                number(&a["peak_frequency_hz"]),
+                number(&a["peak_frequency_hz"]) / number(&a["mesh_frequency_hz"]),
+                number(&a["mesh_frequency_hz"]),
+                number(&a["peak_amplitude_m"]) * 1e6,
+                a["poincare_points"].as_u64().unwrap_or(0),
+                number(&a["poincare_gd_spread_m"]) * 1e6
+            ));
+        }
+        sentence.push('.');
+        out.push(sentence);
+    }
+    Ok(out)
+}
+
+/// One bifurcation diagram through `gearvib sweep`'s engine, into the demo folder.
+struct SweepStage<'a>(&'a SweepPlan);
+
+impl SweepStage<'_> {
+    /// The model at the sweep's fixed operating point and stiffness law.
+    fn model(&self, base: &Model) -> Model {
+        let s = self.0;
+        let mut m = base.clone();
+        m.operating.speed_rpm = s.rpm;
+        m.operating.load_twist = s.load;
+        if s.stiffness == Stiffness::Cai {
+            if let Some(first) = m.meshes.first_mut() {
+                first.stiffness_model = StiffnessModel::Cai;
+                first.stiffness_phase = 0.0;
+            }
+        }
+        m
+    }
+
+    fn args(&self, cx: &Context) -> super::sweep::SweepArgs {
+        use gearvib::sweep::point;
+        let (s, g) = (self.0, cx.plan.grid);
+        super::sweep::SweepArgs {
+            model: PathBuf::from("<built-in demo: examples/reference-gearbox.toml>"),
+            no_plausibility: false,
+            param: s.param.to_string(),
+            from: s.from,
+            to: s.to,
+            steps: cx.plan.steps(s),
+            direction: if s.both { super::sweep::Directions::Both } else { super::sweep::Directions::Up },
+            transient: g.transient,
+            record: g.record,
+            max_transient: Some(g.max_transient),
+            max_period: g.max_period,
+            period_tolerance: point::DEFAULT_PERIOD_TOLERANCE,
+            lyapunov: false,
+            lyapunov_periods: point::DEFAULT_LYAPUNOV_PERIODS,
+            chains: 1,
+            threads: None,
+            damping_reference: Some(plan::B1_REF),
+            rtol: None,
+            atol: None,
+            max_steps: None,
+            sets: Vec::new(),
+            resume: false,
+            out: cx.out.join(s.folder),
+            cache: cx.cache.clone(),
+            memory: super::MemoryArgs { max_memory: None },
+        }
+    }
+}
+
+impl Stage for SweepStage<'_> {
+    fn title(&self, _plan: &Plan) -> String {
+        format!("{} (cf. the paper's {})", self.0.title, self.0.paper)
+    }
+
+    fn run(&self, cx: &Context) -> Result<Section, CliError> {
+        let s = self.0;
+        let model = self.model(cx.gearbox);
+        let args = self.args(cx);
+        let points = super::sweep::run_model(&args, &model, None)?;
+        let parameter = Parameter::parse(s.param, &model).map_err(|e| CliError::Usage(e.to_string()))?;
+        poincare_figure(&points, &model, &parameter).write_all(cx.out.join(s.folder), "poincare")?;
+        let steps = args.steps;
+        let grid_step = (s.to - s.from) / (steps.max(2) - 1) as f64;
+        let g = cx.plan.grid;
+        let fixed = match parameter {
+            Parameter::Rpm => format!("at Δφ = {} rad", s.load),
+            Parameter::Load => format!("at {} rpm", s.rpm),
+            _ => format!("at {} rpm and Δφ = {} rad", s.rpm, s.load),
+        };
+        let stiffness = match s.stiffness {
+            Stiffness::Model => "constant mesh stiffness (the model's)".to_string(),
+            Stiffness::Cai => format!(
+                "Cai's time-varying stiffness in {} (no phase shift to the transmission error)",
+                model.meshes.first().map_or("the first mesh", |m| m.name.as_str())
+            ),
+        };
+        let what = parameter.label(&model);
+        let ratio = if matches!(parameter, Parameter::Damping { .. }) {
+            format!(" (b/b_ref with b_ref = {} N s/m, the paper's b₁^ref)", plan::B1_REF)
+        } else {
+            String::new()
+        };
+        let mut section = Section::new(self.title(cx.plan))
+            .text(format!(
+                "{what}{ratio} from {} to {} in {steps} points per direction (grid step {}), {}, {fixed}, {stiffness}. \
+                 Per point {} excitation periods (mesh periods of G1) of transient, lengthened up to {} while no \
+                 period shows, then {} recorded; periods up to {} are detected from the Poincaré samples. Each \
+                 direction is one warm-started chain: every point starts from the previous one's end state. \
+                 Files in `{}/` (`sweep.csv`, `extrema.npy`, `poincare.npy`, `summary.json`).",
+                findings::with_unit(s.from, s.unit),
+                findings::with_unit(s.to, s.unit),
+                findings::with_unit(grid_step, s.unit),
+                if s.both { "swept up and then down (two chains side by side: hysteresis shows as a difference)" } else { "swept up" },
+                g.transient,
+                g.max_transient,
+                g.record,
+                g.max_period,
+                s.folder
+            ))
+            .figure(
+                rel(s.folder, "bifurcation.png"),
+                format!(
+                    "Bifurcation diagram of GD over {what}: every located maximum (light) and minimum (dark) of the \
+                     record window per point, up (triangles up) and down (triangles down); beneath, the mesh \
+                     regime and the period per mesh and direction ({})",
+                    s.paper
+                ),
+            )
+            .figure(
+                rel(s.folder, "poincare.png"),
+                format!(
+                    "Poincaré samples of GD (one per mesh period of each mesh) over {what}: one point per period-1 \
+                     orbit, n for period n, a cloud for aperiodic motion"
+                ),
+            );
+        let meshes: Vec<String> = model.meshes.iter().map(|m| m.name.clone()).collect();
+        for f in findings::sweep_findings(&points, &meshes, s.unit, grid_step) {
+            section.finding(f);
+        }
+        let cost: f64 = points.iter().map(|p| p.wall_seconds).sum();
+        section.finding(format!(
+            "{} points, {:.2} s of computing per point on average ({:.0} core-seconds in all).",
+            points.len(),
+            cost / points.len().max(1) as f64,
+            cost
+        ));
+        Ok(section)
+    }
+}
+
+/// The Poincaré samples of every point versus the parameter, one panel per mesh (the
+/// bifurcation diagram's stroboscopic counterpart).
+fn poincare_figure(points: &[StoredPoint], model: &Model, parameter: &Parameter) -> Figure {
+    let scale = parameter.axis_scale();
+    let both = points.iter().any(|p| p.direction == "down") && points.iter().any(|p| p.direction == "up");
+    let mut panels = Vec::new();
+    for (k, mesh) in model.meshes.iter().enumerate() {
+        let mut panel = Panel::new(format!("GD {} [µm]", mesh.name)).with_legend(Legend::Outside);
+        for (direction, color, shape) in [
+            ("up", Color::Black, if both { MarkerShape::TriangleUp } else { MarkerShape::Circle }),
+            ("down", Color::Rgb(0xb2, 0x18, 0x2b), MarkerShape::TriangleDown),
+        ] {
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            for p in points.iter().filter(|p| p.direction == direction && p.ok) {
+                for s in p.meshes.get(k).map_or(&[][..], |m| &m.poincare[..]) {
+                    x.push(p.value * scale);
+                    y.push(s[1] * 1e6);
+                }
+            }
+            if !x.is_empty() {
+                let label = if both { format!("Poincaré ({direction})") } else { "Poincaré".to_string() };
+                panel = panel.with_series(Series::markers(label, x, y, shape, 2.0, color));
+            }
+        }
+        let c = mesh.backlash * 1e6;
+        panel = panel
+            .with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue))
+            .with_ref_line(RefLine::new(-c, "GD = −c", Color::Red));
+        panels.push(panel);
+    }
+    Figure::panels(
+        format!("Poincaré map of GD over {} (t = kT of each mesh)", parameter.label(model)),
+        parameter.axis_label(model),
+        panels,
+    )
+}
+
+/// The paper's Figs. 9–10.
+struct DampingTimeCourses;
+
+impl Stage for DampingTimeCourses {
+    fn title(&self, plan: &Plan) -> String {
+        let r: Vec<String> = plan.damping.ratios.iter().map(|r| r.to_string()).collect();
+        format!(
+            "Time courses of GD for G1 damping b₁/b₁ref = {} (cf. the paper's Figs. 9–10)",
+            r.join(", ")
+        )
+    }
+
+    fn run(&self, cx: &Context) -> Result<Section, CliError> {
+        let d = &cx.plan.damping;
+        let findings = damping_study(cx.gearbox, d, &cx.out.join("damping"), cx.cache.cache())?;
+        let mut section = Section::new(self.title(cx.plan))
+            .text(format!(
+                "{} rpm, Δφ = {} rad, b₁ref = {} N s/m, {} s from the static state (the paper's own integration went \
+                 unstable after 0.076 s). Files in `damping/`.",
+                d.rpm,
+                d.load,
+                plan::B1_REF,
+                d.t_end
+            ))
+            .figure("damping/fig9-gd-g1.png", "GD of G1 for the four damping values (cf. the paper's Fig. 9)")
+            .figure("damping/fig10-gd-g2.png", "GD of G2 for the four damping values of G1 (cf. the paper's Fig. 10)");
+        for f in findings {
+            section.finding(f);
+        }
+        Ok(section)
+    }
+}
+
+/// The textbook rotor's Campbell diagram.
+struct RotorCampbell;
+
+impl Stage for RotorCampbell {
+    fn title(&self, _plan: &Plan) -> String {
+        "Campbell diagram of a textbook rotor (Friswell et al. 2010, Example 5.9.1)".to_string()
+    }
+
+    fn run(&self, cx: &Context) -> Result<Section, CliError> {
+        let rotor = cx.rotor;
+        let count = rotor.analysis.modes;
+        let modes = super::modes::compute(rotor, count)?;
+        super::modes::print(&modes);
+        let rotor_dir = cx.out.join("rotor");
+        super::modes::write(&rotor_dir.join("modes"), rotor, None, count, &modes, None)?;
+        let (start, stop, n) = cx.plan.rotor_rpm;
+        let diagram = analyse(rotor, None, None, &Sweep { start, stop, count: n }, 8, &rotor_dir)?;
+        let mut section = Section::new(self.title(cx.plan))
+            .text(format!(
+                "{}: damped natural frequencies versus speed from {start} to {stop} rpm ({n} speeds), forward and \
+                 backward whirl, with the 1× line. A check of the rotor dynamics against a published example \
+                 rather than part of the paper's study. Files in `rotor/`.",
+                rotor.description.as_deref().unwrap_or(&rotor.name)
+            ))
+            .figure("rotor/campbell.png", "Campbell diagram: damped natural frequencies versus speed");
+        let critical: Vec<String> = diagram.critical_speeds_rpm(1.0, 1.0).iter().map(|s| format!("{s:.0}")).collect();
+        section.finding(if critical.is_empty() {
+            format!("No forward-whirl branch crosses the 1× line between {start} and {stop} rpm.")
+        } else {
+            format!("Forward-whirl critical speeds (1× line): {} rpm.", critical.join(", "))
+        });
+        Ok(section)
+    }
+}
+
+/// The paper's Figs. 9 and 10: time courses of GD in G1 and G2 for several damping
+/// coefficients of G1 (b₁ = ratio × b₁ref); returns one finding per damping value.
+fn damping_study(
+    model: &Model,
+    study: &plan::DampingStudy,
+    out: &std::path::Path,
+    cache: Option<gearvib::modal::cache::ModeCache>,
+) -> Result<Vec<String>, CliError> {
+    use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
+    use gearvib::simulate::{simulate, SimulationOptions};
+    use gearvib_output::Table;
+    let t_end = study.t_end;
+    let mut table = Table::new();
+    let mut findings = Vec::new();
+    // Per mesh, one panel per damping value (stacked as in the paper's figures).
+    let mut panels: [Vec<Panel>; 2] = [Vec::new(), Vec::new()];
+    for (k, ratio) in study.ratios.iter().enumerate() {
+        let mut m = model.clone();
+        m.operating.speed_rpm = study.rpm;
+        m.operating.load_twist = study.load;
+        m.meshes[0].damping = ratio * plan::B1_REF;
+        let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: cache.clone() };
+        let (gearbox, state) = Gearbox::from_model(&m, &options).map_err(|e| CliError::Usage(e.to_string()))?;
+        let mut y0 = vec![0.0; 2 * gearbox.size()];
+        y0[..gearbox.size()].copy_from_slice(&state.x);
+        let sim =
+            simulate(&gearbox, &y0, &SimulationOptions { t_end, points_per_mesh_period: 40, ..Default::default() });
+        if let Some(report) = sim.failure_report(&gearbox) {
+            return Err(CliError::Usage(format!("damping study, b₁/b₁ref = {ratio}: {report}")));
+        }
+        if k == 0 {
+            table.push_column("t_s", sim.t.clone());
+        }
+        let t_ms: Vec<f64> = sim.t.iter().map(|t| 1e3 * t).collect();
+        let (t0, t1) = (0.0, 1e3 * t_end);
+        for (mesh, gd) in sim.gearing_deformation.iter().enumerate().take(2) {
+            let mc = &gearbox.meshes[mesh];
+            table.push_column(format!("gd_{}_b{ratio}_m", mc.name), gd.clone());
+            let um: Vec<f64> = gd.iter().map(|v| v * 1e6).collect();
+            let c = mc.mesh.law().backlash() * 1e6;
+            let low = um.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+            let mut panel = Panel::new(format!("b₁/b₁ref = {ratio}")).with_series(Series::line(
+                "",
+                t_ms.clone(),
+                um,
+                Color::cycle(k),
+            ));
+            // The flank lines where the motion comes near them (else they only squash the curve).
+            if low < 0.5 * c {
+                panel = panel.with_series(Series::dashed("", vec![t0, t1], vec![0.0, 0.0], Color::Black));
+            }
+            if low < -0.5 * c {
+                panel = panel.with_series(Series::dashed("", vec![t0, t1], vec![-c, -c], Color::Grey));
+            }
+            panels[mesh].push(panel);
+        }
+        let range = |gd: &[f64]| {
+            (gd.iter().fold(f64::INFINITY, |a, &b| a.min(b)) * 1e6, gd.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) * 1e6)
+        };
+        let (lo, hi) = range(&sim.gearing_deformation[0]);
+        say!(
+            "  b₁/b₁ref = {ratio}: GD G1 in [{lo:.2}, {hi:.2}] µm, {} mesh switches, {} steps",
+            sim.mesh_switches,
+            sim.steps
+        );
+        findings.push(format!(
+            "b₁/b₁ref = {ratio}: GD of {} in {lo:.2}…{hi:.2} µm over the whole run ({}), {} located contact switches \
+             of all meshes.",
+            gearbox.meshes[0].name,
+            if lo < 0.0 { "loses contact" } else { "stays in contact" },
+            sim.mesh_switches
+        ));
+    }
+    table.write_csv(out.join("damping_time_courses.csv"))?;
+    table.write_npy(out.join("damping_time_courses.npy"))?;
+    for ((mesh, stem, fig), list) in
+        [(0, "fig9-gd-g1", "Fig. 9"), (1, "fig10-gd-g2", "Fig. 10")].into_iter().zip(panels)
+    {
+        let name = &model.meshes[mesh].name;
+        Figure::panels(
+            format!("GD of {name} [µm] for four damping values of G1 (cf. the paper's {fig})"),
+            "time [ms]",
+            list,
+        )
+        .write_all(out, stem)?;
+    }
+    Ok(findings)
+}

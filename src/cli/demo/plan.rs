@@ -1,0 +1,228 @@
+//! Every operating point, parameter range and grid of `gearvib demo`, in one place.
+//!
+//! The reference gearbox is being recalibrated (issue 14, item 6), and the ranges where its
+//! findings show will move with it: re-tuning the demo is an edit of the tables below and
+//! nothing else. The report's texts (which point, which range, how fine) are written from
+//! these values, so they cannot disagree with what ran.
+
+/// The paper's reference damping of G1, b₁^ref = 1.63·10³ N s/m (its §3.2).
+pub const B1_REF: f64 = 1.63e3;
+
+/// One operating point simulated from the static state (time courses and single-point views).
+#[derive(Debug, Clone, Copy)]
+pub struct Point {
+    /// Sub-folder of the demo folder ("" = the folder itself).
+    pub folder: &'static str,
+    pub rpm: f64,
+    /// Static twist Δφ, rad.
+    pub load: f64,
+    /// What the point is meant to show (the report adds what it did show).
+    pub what: &'static str,
+}
+
+/// Mesh stiffness of the first mesh during a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stiffness {
+    /// As in the model file (constant k̄ for the reference gearbox).
+    Model,
+    /// Cai's time-varying law on the first mesh, no phase shift to the transmission error (the
+    /// paper's Fig. 8: "time varying meshing stiffness … in the gear mesh G₁ only").
+    Cai,
+}
+
+/// One bifurcation diagram: a `gearvib sweep` run inside the demo folder.
+#[derive(Debug, Clone, Copy)]
+pub struct SweepPlan {
+    /// Sub-folder of the demo folder.
+    pub folder: &'static str,
+    /// Heading in the report.
+    pub title: &'static str,
+    /// The paper's figure it corresponds to.
+    pub paper: &'static str,
+    /// `--param` of `gearvib sweep`.
+    pub param: &'static str,
+    /// Unit of the parameter as the report prints it.
+    pub unit: &'static str,
+    pub from: f64,
+    pub to: f64,
+    /// Points per direction, full demo and `--quick`.
+    pub steps: usize,
+    pub quick_steps: usize,
+    /// Up and down (hysteresis), or up only.
+    pub both: bool,
+    /// The fixed operating point (the swept one of the two is ignored).
+    pub rpm: f64,
+    pub load: f64,
+    pub stiffness: Stiffness,
+}
+
+/// Periods per sweep point (`--transient`, `--record`, `--max-transient`, `--max-period`).
+#[derive(Debug, Clone, Copy)]
+pub struct Grid {
+    pub transient: u64,
+    pub record: u64,
+    pub max_transient: u64,
+    pub max_period: usize,
+}
+
+/// The time courses of the paper's Figs. 9–10: G1's damping varied at one operating point.
+#[derive(Debug, Clone)]
+pub struct DampingStudy {
+    pub rpm: f64,
+    pub load: f64,
+    /// b₁/b₁^ref of each run.
+    pub ratios: &'static [f64],
+    /// Simulated time, s.
+    pub t_end: f64,
+}
+
+/// The whole demo.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub quick: bool,
+    /// Simulated time of each operating point, s.
+    pub t_end: f64,
+    pub points: &'static [Point],
+    pub sweeps: &'static [SweepPlan],
+    pub grid: Grid,
+    pub damping: DampingStudy,
+    /// Speeds of the rotor's Campbell diagram: from, to (rpm), count.
+    pub rotor_rpm: (f64, f64, usize),
+}
+
+/// The three operating points, one per mesh regime of G1 (tests/cli.rs checks the regimes;
+/// docs/reference-gearbox.md names them). G2's free gear rattles at all of them.
+const POINTS: &[Point] = &[
+    Point { folder: "", rpm: 2300.0, load: 0.03, what: "the paper's load: G1 in constant mesh" },
+    Point {
+        folder: "interruption",
+        rpm: 2300.0,
+        load: 0.002,
+        what: "light load: G1 loses contact (mesh interruption)",
+    },
+    Point {
+        folder: "inverse-mesh",
+        rpm: 3500.0,
+        load: 0.001,
+        what: "very light load: G1 strikes the back flanks (inverse mesh)",
+    },
+];
+
+/// The bifurcation diagrams (the paper's Figs. 4–8), in the report's order.
+const SWEEPS: &[SweepPlan] = &[
+    SweepPlan {
+        folder: "speed",
+        title: "GD versus speed, wide range",
+        paper: "Fig. 4",
+        param: "rpm",
+        unit: "rpm",
+        from: 1000.0,
+        to: 4000.0,
+        steps: 61,
+        quick_steps: 7,
+        both: true,
+        rpm: 2300.0,
+        load: 0.03,
+        stiffness: Stiffness::Model,
+    },
+    SweepPlan {
+        folder: "speed-zoom",
+        title: "GD versus speed, zoomed on the paper's period-doubling range",
+        paper: "Fig. 5",
+        param: "rpm",
+        unit: "rpm",
+        from: 2200.0,
+        to: 2400.0,
+        steps: 41,
+        quick_steps: 5,
+        both: true,
+        rpm: 2300.0,
+        load: 0.03,
+        stiffness: Stiffness::Model,
+    },
+    SweepPlan {
+        folder: "load",
+        title: "GD versus load",
+        paper: "Fig. 6",
+        param: "load",
+        unit: "rad",
+        from: 0.001,
+        to: 0.1,
+        steps: 34,
+        quick_steps: 6,
+        both: true,
+        rpm: 2300.0,
+        load: 0.03,
+        stiffness: Stiffness::Model,
+    },
+    SweepPlan {
+        folder: "damping-constant",
+        title: "GD versus the damping ratio of G1, constant mesh stiffness",
+        paper: "Fig. 7",
+        param: "damping:G1",
+        unit: "",
+        from: 0.2,
+        to: 2.0,
+        steps: 19,
+        quick_steps: 4,
+        both: false,
+        rpm: 2300.0,
+        load: 0.03,
+        stiffness: Stiffness::Model,
+    },
+    SweepPlan {
+        folder: "damping-cai",
+        title: "GD versus the damping ratio of G1, time-varying (Cai) mesh stiffness",
+        paper: "Fig. 8",
+        param: "damping:G1",
+        unit: "",
+        from: 0.2,
+        to: 2.0,
+        steps: 19,
+        quick_steps: 4,
+        both: false,
+        rpm: 2300.0,
+        load: 0.03,
+        stiffness: Stiffness::Cai,
+    },
+];
+
+impl Plan {
+    /// The full case study (under 15 minutes on two cores; see README, "Set-up").
+    pub fn full() -> Self {
+        Plan {
+            quick: false,
+            t_end: 0.03,
+            points: POINTS,
+            sweeps: SWEEPS,
+            // `gearvib sweep`'s defaults.
+            grid: Grid { transient: 100, record: 64, max_transient: 200, max_period: 32 },
+            damping: DampingStudy { rpm: 2300.0, load: 0.03, ratios: &[0.5, 1.0, 1.5, 2.0], t_end: 0.1 },
+            rotor_rpm: (0.0, 10_000.0, 101),
+        }
+    }
+
+    /// `--quick`: the same figures on coarse grids and short runs (under a minute on two
+    /// cores): periods up to 8 only, transients of 20 periods, so "aperiodic" there often means
+    /// "not settled yet".
+    pub fn quick() -> Self {
+        let full = Plan::full();
+        Plan {
+            quick: true,
+            t_end: 0.01,
+            grid: Grid { transient: 20, record: 16, max_transient: 20, max_period: 8 },
+            damping: DampingStudy { t_end: 0.01, ..full.damping },
+            rotor_rpm: (0.0, 10_000.0, 21),
+            ..full
+        }
+    }
+
+    /// Points per direction of a sweep under this plan.
+    pub fn steps(&self, sweep: &SweepPlan) -> usize {
+        if self.quick {
+            sweep.quick_steps
+        } else {
+            sweep.steps
+        }
+    }
+}
