@@ -230,6 +230,7 @@ fn demo_runs_without_files() {
     let cache = dir.join("cache");
     let out = gearvib(&[
         "demo",
+        "--quick",
         "--t-end",
         "0.01",
         "--damping-t-end",
@@ -260,7 +261,44 @@ fn demo_runs_without_files() {
         assert_eq!(s["results"]["meshes"][0]["mesh"], "G1");
         assert_eq!(s["results"]["meshes"][0]["regime"], regime, "{sub}");
         assert!(dir.join(sub).join("bearing_forces.png").exists());
+        // The single-point views of each operating point.
+        assert!(dir.join(sub).join("spectrum.png").exists() && dir.join(sub).join("phase_portrait_G1.png").exists());
     }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("QUICK"), "the console says it is the quick run: {stdout}");
+    // The bifurcation diagrams of the paper's Figs. 4–8, each a sweep folder.
+    for sub in ["speed", "speed-zoom", "load", "damping-constant", "damping-cai"] {
+        for f in ["sweep.csv", "bifurcation.png", "poincare.png", "summary.json"] {
+            assert!(dir.join(sub).join(f).exists(), "{sub}/{f}");
+        }
+    }
+    // The report: every figure of report.md embedded in report.html, nothing fetched from
+    // outside, and it says that it is a quick run.
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(md.contains("**Quick run**") && html.contains("<b>Quick run</b>"));
+    let figures = md.matches("![").count();
+    assert!(figures >= 20, "{figures} figures");
+    assert_eq!(html.matches("src=\"data:image/png;base64,").count(), figures);
+    for bad in ["<script", "<link", "src=\"http", "url(", "could not be read"] {
+        assert!(!html.contains(bad), "{bad}");
+    }
+    // The load section's finding for G1 is read from load/sweep.csv: at Δφ = 0.001 rad (the
+    // first point) the static mesh deformation, about 0.2 µm, is far below the 5 µm transmission
+    // error, so G1 must lose contact there, and the table and the report must both say so.
+    let csv = std::fs::read_to_string(dir.join("load/sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let first_up = csv.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).find(|r| r[col("direction")] == "up");
+    let first_up = first_up.unwrap();
+    assert_eq!(first_up[col("param")], "0.001");
+    assert_ne!(first_up[col("regime_G1")], "constant");
+    let load = md.split("## ").find(|s| s.contains("GD versus load")).unwrap();
+    assert!(
+        load.contains("G1 loses contact (up sweep) at 0.001 rad")
+            || load.contains("G1 loses contact (up sweep) 0.001–"),
+        "{load}"
+    );
 }
 
 /// `gearvib simulate` writes time courses, plots and a summary with regimes and counters.

@@ -319,17 +319,8 @@ pub fn run_model(args: &SweepArgs, model: &Model, model_file: Option<String>) ->
         "sweep": &store.request().settings,
         "threads": threads,
     });
-    write_summary(
-        &args.out,
-        &super::summary::Summary::new(
-            "sweep",
-            &model,
-            model_file,
-            summary_settings,
-            &results,
-        ),
-    )
-    .map_err(|e| usage(e.to_string()))?;
+    write_summary(&args.out, &super::summary::Summary::new("sweep", &model, model_file, summary_settings, &results))
+        .map_err(|e| usage(e.to_string()))?;
     let rate = if computed == 0 {
         "all finished before: nothing computed".to_string()
     } else {

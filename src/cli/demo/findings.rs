@@ -72,7 +72,8 @@ pub fn sweep_findings(points: &[StoredPoint], meshes: &[String], unit: &str, gri
     let mut out = Vec::new();
     let failed: Vec<&StoredPoint> = points.iter().filter(|p| !p.ok).collect();
     if !failed.is_empty() {
-        let at: Vec<String> = failed.iter().map(|p| format!("{} ({})", with_unit(p.value, unit), p.direction)).collect();
+        let at: Vec<String> =
+            failed.iter().map(|p| format!("{} ({})", with_unit(p.value, unit), p.direction)).collect();
         out.push(format!("{} point(s) failed and are left out: {}.", failed.len(), at.join(", ")));
     }
     let up = chain(points, "up");
@@ -95,8 +96,9 @@ pub fn sweep_findings(points: &[StoredPoint], meshes: &[String], unit: &str, gri
         // The main chain: up where it ran, else down.
         let (main, name) = if u.is_empty() { (&d, "down") } else { (&u, "up") };
         let regimes = runs(&main.iter().map(|s| (s.0, s.1.clone())).collect::<Vec<_>>());
-        let losing: Vec<String> =
-            regimes.iter().filter(|r| r.0 != "constant").map(|r| span(r.1, r.2, unit)).collect();
+        // Interruption and inverse mesh both lose contact: their neighbouring runs are one span.
+        let contact = runs(&main.iter().map(|s| (s.0, s.1 == "constant")).collect::<Vec<_>>());
+        let losing: Vec<String> = contact.iter().filter(|r| !r.0).map(|r| span(r.1, r.2, unit)).collect();
         if losing.is_empty() {
             out.push(format!(
                 "{mesh} stays in constant mesh over the whole range ({name} sweep); GD between {lo:.2} and {hi:.2} µm.",
@@ -221,7 +223,10 @@ mod tests {
         let f = sweep_findings(&points, &["G1".into()], "rpm", 10.0);
         let text = f.join("\n");
         assert!(text.contains("G1 loses contact (up sweep) 20–30 rpm; GD between -2.00 and 8.00 µm"), "{text}");
-        assert!(text.contains("constant mesh at 10 rpm; mesh interruption at 20 rpm; inverse mesh at 30 rpm"), "{text}");
+        assert!(
+            text.contains("constant mesh at 10 rpm; mesh interruption at 20 rpm; inverse mesh at 30 rpm"),
+            "{text}"
+        );
         assert!(text.contains("1→2 between 10 and 20 rpm"), "{text}");
         assert!(text.contains("differ at 1 of 4 points"), "{text}");
         assert!(text.contains("20 rpm (mesh interruption up, constant mesh down)"), "{text}");

@@ -124,7 +124,10 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         sections.push(section);
     }
     let report = Report {
-        title: format!("gearvib demo: the case study of the {}", gearbox.description.as_deref().unwrap_or(&gearbox.name)),
+        title: format!(
+            "gearvib demo: the case study of the {}",
+            gearbox.description.as_deref().unwrap_or(&gearbox.name)
+        ),
         intro: intro(&plan, &gearbox, cores, clock.elapsed().as_secs_f64()),
         sections,
     };
@@ -165,7 +168,10 @@ fn intro(plan: &Plan, model: &Model, cores: usize, seconds: f64) -> Vec<String> 
         ),
         "GD is the gearing deformation of a mesh along its line of action: positive in normal mesh, negative \
          once the teeth separate (mesh interruption), below −c (the backlash) when the back flanks strike \
-         (inverse mesh)."
+         (inverse mesh). G2's free gear can float far below −c without touching its back flanks: G1's \
+         separating force pushes the shafts apart and opens G2's gap beyond its 12 µm backlash (to about 24 µm \
+         at the paper's load; docs/reference-gearbox.md), so for G2 the regime bands, not the line GD = −c, say \
+         which flanks touch."
             .to_string(),
     ]
 }
@@ -232,14 +238,17 @@ impl Stage for TimeCourses {
             if let super::simulate::Outcome::Failed { report, .. } =
                 super::simulate::run_model(&plan, None, &request, &part, cx.cache.cache())?
             {
-                return Err(CliError::Usage(format!("demo, {} rpm at Δφ = {}: the integration stopped early: {report}", p.rpm, p.load)));
+                return Err(CliError::Usage(format!(
+                    "demo, {} rpm at Δφ = {}: the integration stopped early: {report}",
+                    p.rpm, p.load
+                )));
             }
             let at = format!("{} rpm, Δφ = {} rad ({}; folder `{}`)", p.rpm, p.load, p.what, folder_name(p.folder));
             section = section
                 .figure(rel(p.folder, "gearing_deformation.png"), format!("GD of both meshes over time, {at}"))
                 .figure(rel(p.folder, "spectrum.png"), format!("Amplitude spectrum of GD (second half), {at}"));
             for mesh in &cx.gearbox.meshes {
-                section = section.figure(
+                section = section.half_figure(
                     rel(p.folder, &format!("phase_portrait_{}.png", mesh.name)),
                     format!("Phase portrait of {} with Poincaré points, {at}", mesh.name),
                 );
@@ -255,8 +264,8 @@ impl Stage for TimeCourses {
 /// What one operating point's summary.json says: regime and GD range of each mesh over the
 /// second half, the spectrum's peak, the spread of the Poincaré points.
 fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::Usage(format!("cannot read {}: {e}", path.display())))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| CliError::Usage(format!("cannot read {}: {e}", path.display())))?;
     let s: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| CliError::Usage(format!("{}: {e}", path.display())))?;
     let r = &s["results"];
@@ -372,15 +381,17 @@ impl Stage for SweepStage<'_> {
                 model.meshes.first().map_or("the first mesh", |m| m.name.as_str())
             ),
         };
-        let what = parameter.label(&model);
+        // "speed of the driving shaft", "static load Δφ", "damping ratio b/b_ref of G1".
+        let axis = parameter.axis_label(&model);
+        let what = axis.rsplit_once(" [").map_or(axis.as_str(), |(name, _)| name).to_string();
         let ratio = if matches!(parameter, Parameter::Damping { .. }) {
-            format!(" (b/b_ref with b_ref = {} N s/m, the paper's b₁^ref)", plan::B1_REF)
+            format!(" (b_ref = {} N s/m, the paper's b₁^ref)", plan::B1_REF)
         } else {
             String::new()
         };
         let mut section = Section::new(self.title(cx.plan))
             .text(format!(
-                "{what}{ratio} from {} to {} in {steps} points per direction (grid step {}), {}, {fixed}, {stiffness}. \
+                "Swept: the {what}{ratio} from {} to {} in {steps} points per direction (grid step {}), {}, {fixed}, {stiffness}. \
                  Per point {} excitation periods (mesh periods of G1) of transient, lengthened up to {} while no \
                  period shows, then {} recorded; periods up to {} are detected from the Poincaré samples. Each \
                  direction is one warm-started chain: every point starts from the previous one's end state. \
@@ -451,9 +462,11 @@ fn poincare_figure(points: &[StoredPoint], model: &Model, parameter: &Parameter)
             }
         }
         let c = mesh.backlash * 1e6;
-        panel = panel
-            .with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue))
-            .with_ref_line(RefLine::new(-c, "GD = −c", Color::Red));
+        panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue)).with_ref_line(RefLine::new(
+            -c,
+            "GD = −c",
+            Color::Red,
+        ));
         panels.push(panel);
     }
     Figure::panels(
@@ -469,10 +482,7 @@ struct DampingTimeCourses;
 impl Stage for DampingTimeCourses {
     fn title(&self, plan: &Plan) -> String {
         let r: Vec<String> = plan.damping.ratios.iter().map(|r| r.to_string()).collect();
-        format!(
-            "Time courses of GD for G1 damping b₁/b₁ref = {} (cf. the paper's Figs. 9–10)",
-            r.join(", ")
-        )
+        format!("Time courses of GD for G1 damping b₁/b₁ref = {} (cf. the paper's Figs. 9–10)", r.join(", "))
     }
 
     fn run(&self, cx: &Context) -> Result<Section, CliError> {
@@ -588,7 +598,10 @@ fn damping_study(
             panels[mesh].push(panel);
         }
         let range = |gd: &[f64]| {
-            (gd.iter().fold(f64::INFINITY, |a, &b| a.min(b)) * 1e6, gd.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) * 1e6)
+            (
+                gd.iter().fold(f64::INFINITY, |a, &b| a.min(b)) * 1e6,
+                gd.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b)) * 1e6,
+            )
         };
         let (lo, hi) = range(&sim.gearing_deformation[0]);
         say!(

@@ -14,6 +14,8 @@ pub struct FigureRef {
     /// Path relative to the demo folder, with `/`.
     pub path: String,
     pub caption: String,
+    /// Half the page's width (square plots such as phase portraits, shown side by side).
+    pub half: bool,
 }
 
 /// One section of the report: what was run, its figures, what the results show.
@@ -40,7 +42,13 @@ impl Section {
     }
 
     pub fn figure(mut self, path: impl Into<String>, caption: impl Into<String>) -> Self {
-        self.figures.push(FigureRef { path: path.into(), caption: caption.into() });
+        self.figures.push(FigureRef { path: path.into(), caption: caption.into(), half: false });
+        self
+    }
+
+    /// A figure at half the page's width (two side by side).
+    pub fn half_figure(mut self, path: impl Into<String>, caption: impl Into<String>) -> Self {
+        self.figures.push(FigureRef { path: path.into(), caption: caption.into(), half: true });
         self
     }
 
@@ -91,14 +99,13 @@ impl Report {
     /// Self-contained HTML: figures as data URIs read from `dir`, no external scripts, fonts or
     /// style sheets. A figure that cannot be read is named in its place.
     pub fn html(&self, dir: &Path) -> String {
-        let mut s = String::from(
-            "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>",
-        );
+        let mut s = String::from("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>");
         s.push_str(&escape(&self.title));
         s.push_str(
             "</title>\n<style>\nbody{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;\
              line-height:1.45;color:#222}\nh1{font-size:1.6em}h2{font-size:1.3em;border-bottom:1px solid #ccc;\
-             padding-top:.6em}\nfigure{margin:1.2em 0}figure img{max-width:100%;border:1px solid #ddd}\n\
+             padding-top:.6em}\nfigure{margin:1.2em 0}figure img{width:100%;max-width:900px;border:1px solid #ddd}\n\
+             figure.half{display:inline-block;vertical-align:top;width:48%;margin-right:2%}\n\
              figcaption{font-size:.9em;color:#444}\n.findings{background:#f4f7fb;border-left:4px solid #4a78b0;\
              padding:.4em 1em}\ncode{font-size:.9em}\n</style>\n</head>\n<body>\n",
         );
@@ -118,16 +125,17 @@ impl Report {
             }
             for f in &sec.figures {
                 let img = match std::fs::read(dir.join(&f.path)) {
-                    Ok(bytes) => format!(
-                        "<img src=\"data:image/png;base64,{}\" alt=\"{}\">",
-                        base64(&bytes),
-                        escape(&f.caption)
-                    ),
-                    Err(e) => format!("<p>(figure {} could not be read: {})</p>", escape(&f.path), escape(&e.to_string())),
+                    Ok(bytes) => {
+                        format!("<img src=\"data:image/png;base64,{}\" alt=\"{}\">", base64(&bytes), escape(&f.caption))
+                    }
+                    Err(e) => {
+                        format!("<p>(figure {} could not be read: {})</p>", escape(&f.path), escape(&e.to_string()))
+                    }
                 };
                 let _ = writeln!(
                     s,
-                    "<figure>{img}<figcaption>{} (<code>{}</code>)</figcaption></figure>",
+                    "<figure{}>{img}<figcaption>{} (<code>{}</code>)</figcaption></figure>",
+                    if f.half { " class=\"half\"" } else { "" },
                     inline(&f.caption),
                     escape(&f.path)
                 );
