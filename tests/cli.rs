@@ -293,7 +293,8 @@ fn demo_runs_without_files() {
     let first_up = first_up.unwrap();
     assert_eq!(first_up[col("param")], "0.001");
     assert_ne!(first_up[col("regime_G1")], "constant");
-    let load = md.split("## ").find(|s| s.contains("GD versus load")).unwrap();
+    let load = md.split("\n## ").find(|s| s.starts_with(|c: char| c.is_ascii_digit()) && s.contains("GD versus load"));
+    let load = load.unwrap();
     assert!(
         load.contains("G1 loses contact (up sweep) at 0.001 rad")
             || load.contains("G1 loses contact (up sweep) 0.001–"),
