@@ -14,7 +14,8 @@ pub struct FigureRef {
     /// Path relative to the demo folder, with `/`.
     pub path: String,
     pub caption: String,
-    /// Half the page's width (square plots such as phase portraits, shown side by side).
+    /// Narrower than the others (square plots such as phase portraits, which at full width
+    /// would fill the screen).
     pub half: bool,
 }
 
@@ -46,7 +47,7 @@ impl Section {
         self
     }
 
-    /// A figure at half the page's width (two side by side).
+    /// A narrower figure (see [`FigureRef::half`]).
     pub fn half_figure(mut self, path: impl Into<String>, caption: impl Into<String>) -> Self {
         self.figures.push(FigureRef { path: path.into(), caption: caption.into(), half: true });
         self
@@ -105,7 +106,7 @@ impl Report {
             "</title>\n<style>\nbody{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;\
              line-height:1.45;color:#222}\nh1{font-size:1.6em}h2{font-size:1.3em;border-bottom:1px solid #ccc;\
              padding-top:.6em}\nfigure{margin:1.2em 0}figure img{width:100%;max-width:900px;border:1px solid #ddd}\n\
-             figure.half{display:inline-block;vertical-align:top;width:48%;margin-right:2%}\n\
+             figure.half img{max-width:700px}\n\
              figcaption{font-size:.9em;color:#444}\n.findings{background:#f4f7fb;border-left:4px solid #4a78b0;\
              padding:.4em 1em}\ncode{font-size:.9em}\n</style>\n</head>\n<body>\n",
         );
