@@ -124,10 +124,7 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         sections.push(section);
     }
     let report = Report {
-        title: format!(
-            "gearvib demo: the case study of the {}",
-            gearbox.description.as_deref().unwrap_or(&gearbox.name)
-        ),
+        title: "gearvib demo: the seed paper's case study on the reference gearbox".to_string(),
         intro: intro(&plan, &gearbox, cores, clock.elapsed().as_secs_f64()),
         sections,
     };
@@ -159,19 +156,20 @@ fn intro(plan: &Plan, model: &Model, cores: usize, seconds: f64) -> Vec<String> 
     vec![
         kind.to_string(),
         format!(
-            "Model: `{}` (the built-in examples/reference-gearbox.toml; docs/reference-gearbox.md lists its data \
-             and which values are the paper's). gearvib {}; {:.0} s on {cores} cores. Every finding below is \
-             computed from the tables in this folder (`sweep.csv`, `summary.json`), not written by hand.",
+            "Model: `{}`, {} (the built-in examples/reference-gearbox.toml; docs/reference-gearbox.md lists \
+             its data and which values are the paper's). gearvib {}; {:.0} s on {cores} cores. Every finding \
+             below is computed from the tables in this folder (`sweep.csv`, `summary.json`), not written by hand.",
             model.name,
+            model.description.as_deref().unwrap_or("no description"),
             env!("CARGO_PKG_VERSION"),
             seconds
         ),
         "GD is the gearing deformation of a mesh along its line of action: positive in normal mesh, negative \
          once the teeth separate (mesh interruption), below −c (the backlash) when the back flanks strike \
-         (inverse mesh). G2's free gear can float far below −c without touching its back flanks: G1's \
-         separating force pushes the shafts apart and opens G2's gap beyond its 12 µm backlash (to about 24 µm \
-         at the paper's load; docs/reference-gearbox.md), so for G2 the regime bands, not the line GD = −c, say \
-         which flanks touch."
+         (inverse mesh). G2's GD can go far below −c without its back flanks touching: G1's separating \
+         force pushes the shafts apart and opens G2's gap beyond its 12 µm backlash (docs/reference-gearbox.md), \
+         so for G2 the regimes (from the located contact switches), not the line GD = −c, say which flanks \
+         touch."
             .to_string(),
     ]
 }
