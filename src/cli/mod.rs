@@ -157,7 +157,7 @@ pub enum Command {
     /// stiffness (the paper's Figs. 4–8); the damping study of Figs. 9–10. Then a textbook
     /// two-disc rotor (Friswell et al. 2010, Example 5.9.1): modes and a Campbell diagram.
     /// Everything goes into one folder with report.html (figures embedded, reads offline) and
-    /// report.md. The full study takes about 10 minutes on two cores, --quick under one.
+    /// report.md. The full study takes about 6 minutes on two free cores, --quick under one.
     Demo(demo::DemoArgs),
 }
 

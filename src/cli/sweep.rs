@@ -427,7 +427,11 @@ fn clock(seconds: f64) -> String {
 /// parameter, one panel per mesh, with GD = 0 and GD = −c; the down sweep in other colours
 /// and markers where both directions ran; beneath, the mesh regime and the period of each
 /// point, per direction.
-fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, parameter: &Parameter) -> Figure {
+pub(crate) fn bifurcation_figure(
+    points: &[StoredPoint],
+    model: &gearvib::model::Model,
+    parameter: &Parameter,
+) -> Figure {
     let scale = parameter.axis_scale();
     let both = points.iter().any(|p| direction_of(p) == Direction::Down)
         && points.iter().any(|p| direction_of(p) == Direction::Up);

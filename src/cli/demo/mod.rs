@@ -29,7 +29,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "gearvib-demo")]
     pub out: PathBuf,
     /// Coarse grids and short runs (under a minute on two cores) instead of the full study
-    /// (about ten minutes on two cores): the same figures, the report says it is a quick run.
+    /// (about 6 minutes on two free cores): the same figures, the report says it is a quick run.
     #[arg(long)]
     pub quick: bool,
     /// Simulated time of each of the three operating points, s [default: 0.03; 0.01 with --quick].
@@ -110,7 +110,11 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         "gearvib demo: {} in {} stages on {cores} cores{}",
         if plan.quick { "the QUICK case study (--quick: coarse grids, short runs)" } else { "the full case study" },
         list.len(),
-        if plan.quick { "" } else { " (about 10 minutes on two cores; --quick for a one-minute overview)" }
+        if plan.quick {
+            ""
+        } else {
+            " (about 6 minutes on two free cores, longer on a busy machine; --quick for a one-minute overview)"
+        }
     );
     let clock = std::time::Instant::now();
     let mut sections = Vec::new();
@@ -363,7 +367,15 @@ impl Stage for SweepStage<'_> {
         let args = self.args(cx);
         let points = super::sweep::run_model(&args, &model, None)?;
         let parameter = Parameter::parse(s.param, &model).map_err(|e| CliError::Usage(e.to_string()))?;
-        poincare_figure(&points, &model, &parameter).write_all(cx.out.join(s.folder), "poincare")?;
+        // The sweep's own figures are titled by the parameter alone; here they say which of the
+        // paper's figures they are (the two damping diagrams differ only in the stiffness law).
+        let folder = cx.out.join(s.folder);
+        let mut figure = super::sweep::bifurcation_figure(&points, &model, &parameter);
+        figure.title = format!("{} ({})", s.title, s.paper);
+        figure.write_all(&folder, "bifurcation")?;
+        let mut figure = poincare_figure(&points, &model, &parameter);
+        figure.title = format!("Poincaré: {} ({})", s.title, s.paper);
+        figure.write_all(&folder, "poincare")?;
         let steps = args.steps;
         let grid_step = (s.to - s.from) / (steps.max(2) - 1) as f64;
         let g = cx.plan.grid;
@@ -426,7 +438,8 @@ impl Stage for SweepStage<'_> {
         }
         let cost: f64 = points.iter().map(|p| p.wall_seconds).sum();
         section.finding(format!(
-            "{} points, {:.2} s of computing per point on average ({:.0} core-seconds in all).",
+            "{} points, {:.2} s wall-clock per point on average ({:.0} s summed over the points; on a busy \
+             machine this is longer than the CPU time).",
             points.len(),
             cost / points.len().max(1) as f64,
             cost

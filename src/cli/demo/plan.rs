@@ -127,7 +127,7 @@ const SWEEPS: &[SweepPlan] = &[
     },
     SweepPlan {
         folder: "speed-zoom",
-        title: "GD versus speed, zoomed on the paper's period-doubling range",
+        title: "GD versus speed, zoomed on the paper's period doubling",
         paper: "Fig. 5",
         param: "rpm",
         unit: "rpm",
@@ -157,7 +157,7 @@ const SWEEPS: &[SweepPlan] = &[
     },
     SweepPlan {
         folder: "damping-constant",
-        title: "GD versus the damping ratio of G1, constant mesh stiffness",
+        title: "GD versus G1's damping ratio, constant stiffness",
         paper: "Fig. 7",
         param: "damping:G1",
         unit: "",
@@ -172,7 +172,7 @@ const SWEEPS: &[SweepPlan] = &[
     },
     SweepPlan {
         folder: "damping-cai",
-        title: "GD versus the damping ratio of G1, time-varying (Cai) mesh stiffness",
+        title: "GD versus G1's damping ratio, Cai's time-varying stiffness",
         paper: "Fig. 8",
         param: "damping:G1",
         unit: "",
