@@ -152,7 +152,7 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
         "map": &request.settings,
         "threads": threads,
     });
-    results.write_summary(&args.out, "map", &model, &args.model, summary_settings)?;
+    results.write_summary(&args.out, "map", &model, Some(args.model.display().to_string()), summary_settings)?;
     let rate = results.rate();
     let missing = total - points.len();
     say!(

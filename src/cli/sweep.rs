@@ -297,18 +297,25 @@ impl Results {
         out: &std::path::Path,
         command: &'static str,
         model: &Model,
-        model_file: &std::path::Path,
+        model_file: Option<String>,
         settings: serde_json::Value,
     ) -> Result<(), CliError> {
-        let summary =
-            super::summary::Summary::new(command, model, Some(model_file.display().to_string()), settings, self);
+        let summary = super::summary::Summary::new(command, model, model_file, settings, self);
         write_summary(out, &summary).map(|_| ()).map_err(|e| CliError::Usage(e.to_string()))
     }
 }
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
-    let usage = |m: String| CliError::Usage(m);
     let model = args.point.load_model(&args.model)?;
+    run_model(args, &model, Some(args.model.display().to_string())).map(|_| ())
+}
+
+/// The sweep of `args` over `model` (`args.model`, `args.sets` and `args.no_plausibility` are
+/// not read: the model is given, already set); `model_file` names it in `summary.json`. Returns
+/// the finished points, so that `demo` reads its findings from the same table it writes.
+pub fn run_model(args: &SweepArgs, model: &Model, model_file: Option<String>) -> Result<Vec<StoredPoint>, CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    let model = model.clone();
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
     let directions = match args.direction {
         Directions::Up => vec![Direction::Up],
@@ -385,7 +392,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         "sweep": &store.request().settings,
         "threads": threads,
     });
-    results.write_summary(&args.out, "sweep", &model, &args.model, summary_settings)?;
+    results.write_summary(&args.out, "sweep", &model, model_file, summary_settings)?;
     let rate = results.rate();
     say!(
         "{} points ({} failed, {} not settled; {rate}); wrote {}",
@@ -395,7 +402,7 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         args.out.display()
     );
     drop(folder);
-    Ok(())
+    Ok(points)
 }
 
 /// Per mesh, how many points are in constant mesh, interruption and inverse mesh.
@@ -486,7 +493,7 @@ impl Progress {
 
 /// A parameter value for people: 12 significant digits, so that 0.001 + 15·0.003 reads 0.046
 /// and not 0.046000000000000006 (the table keeps every digit).
-pub(super) fn readable(value: f64) -> String {
+pub(crate) fn readable(value: f64) -> String {
     let text = format!("{value:.11e}");
     text.parse::<f64>().map_or(text, |v| v.to_string())
 }
@@ -535,7 +542,11 @@ pub(super) fn period_category(period: usize) -> usize {
 /// parameter, one panel per mesh, with GD = 0 and GD = −c; the down sweep in other colours
 /// and markers where both directions ran; beneath, the mesh regime and the period of each
 /// point, per direction.
-fn bifurcation_figure(points: &[StoredPoint], model: &gearvib::model::Model, parameter: &Parameter) -> Figure {
+pub(crate) fn bifurcation_figure(
+    points: &[StoredPoint],
+    model: &gearvib::model::Model,
+    parameter: &Parameter,
+) -> Figure {
     let scale = parameter.axis_scale();
     let both = points.iter().any(|p| direction_of(p) == Direction::Down)
         && points.iter().any(|p| direction_of(p) == Direction::Up);
