@@ -6,11 +6,11 @@ use super::{load_model, CliError};
 use gearvib::modal::{campbell_diagram, CampbellDiagram, Whirl};
 use gearvib::model::Model;
 use gearvib::subsystem::from_model::build_subsystems;
-use gearvib_output::{write_summary, Color, Figure, Legend, MarkerShape, Series, Table};
+use gearvib_output::{Color, Figure, Legend, MarkerShape, Series, Table};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct CampbellArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
@@ -47,7 +47,9 @@ pub struct CampbellArgs {
 /// An evenly spaced speed sweep.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Sweep {
+    #[serde(rename = "start_rpm")]
     pub start: f64,
+    #[serde(rename = "stop_rpm")]
     pub stop: f64,
     pub count: usize,
 }
@@ -96,7 +98,7 @@ struct Settings<'a> {
 /// Compute, print and write the Campbell diagram of one shaft.
 pub fn analyse(
     model: &Model,
-    model_file: Option<String>,
+    summary: Summary<'_>,
     shaft: Option<&str>,
     sweep: &Sweep,
     modes: usize,
@@ -142,14 +144,10 @@ pub fn analyse(
     write_table(out, &diagram)?;
     plot(out, model, index, ratio, &diagram)?;
     let shaft_name = sub.name.as_str();
-    let summary = Summary::new(
-        "campbell",
-        model,
-        model_file,
-        Settings { rpm: sweep, shaft: shaft_name, modes, spin: model.operating.spin },
-        Results { shaft: shaft_name, critical_speeds_rpm_1x: critical, diagram: &diagram },
-    );
-    write_summary(out, &summary)?;
+    summary
+        .settings(&Settings { rpm: sweep, shaft: shaft_name, modes, spin: model.operating.spin })
+        .results(&Results { shaft: shaft_name, critical_speeds_rpm_1x: critical, diagram: &diagram })
+        .write(out)?;
     Ok(diagram)
 }
 
@@ -238,17 +236,17 @@ fn plot(out: &Path, model: &Model, shaft: usize, ratio: f64, d: &CampbellDiagram
 
 pub fn run(args: &CampbellArgs) -> Result<(), CliError> {
     args.memory.apply();
-    let model = load_model(&args.model, !args.no_plausibility)?;
+    let (model, source) = load_model(&args.model, !args.no_plausibility)?;
     if args.modes == Some(0) {
         return Err(CliError::Usage("--modes must be at least 1".into()));
     }
     let dir = super::output_dir(&args.out)?;
-    let file = Some(args.model.display().to_string());
     match &args.subsystem {
         Some(name) => {
-            analyse(&model, file, Some(name), &args.rpm, args.modes.unwrap_or(8), dir.path())?;
+            let summary = Summary::new("campbell", Some(&source), args);
+            analyse(&model, summary, Some(name), &args.rpm, args.modes.unwrap_or(8), dir.path())?;
         }
-        None => super::drive_campbell::run(args, &model, file, dir.path())?,
+        None => super::drive_campbell::run(args, &model, &source, dir.path())?,
     }
     super::publish(dir)?;
     Ok(())

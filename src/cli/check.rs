@@ -10,7 +10,7 @@ use gearvib::model::{
 use gearvib::subsystem::from_model::{build_subsystems, inter_subsystem_couplings};
 use std::path::PathBuf;
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct CheckArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
@@ -19,15 +19,18 @@ pub struct CheckArgs {
     /// For research models; see "Plausibility" in docs/model-reference.md.
     #[arg(long)]
     pub no_plausibility: bool,
+    /// Also write summary.json (the subsystems, their DOF, the shafts' speeds) and model.toml
+    /// to this folder [default: none, print only] — a record of the model as checked.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     #[command(flatten)]
     pub memory: super::MemoryArgs,
 }
 
 pub fn run(args: &CheckArgs) -> Result<(), CliError> {
     args.memory.apply();
-    let model = load_model(&args.model, !args.no_plausibility)?;
-    let src = std::fs::read_to_string(&args.model).ok();
-    let refused = setup_errors(&model, &args.model.display().to_string(), src.as_deref());
+    let (model, source) = load_model(&args.model, !args.no_plausibility)?;
+    let refused = setup_errors(&model, &args.model.display().to_string(), Some(&source.text));
     if !refused.is_empty() {
         return Err(CliError::Model(ModelErrors(refused)));
     }
@@ -127,8 +130,31 @@ pub fn run(args: &CheckArgs) -> Result<(), CliError> {
     }
     say!("speeds at {} rpm of the driving shaft:", model.operating.speed_rpm);
     let speeds = model.shaft_speeds();
-    for (shaft, omega) in model.shafts.iter().zip(speeds) {
+    for (shaft, omega) in model.shafts.iter().zip(&speeds) {
         say!("  {:<16} {:>10.2} rpm {:>10.3} rad/s", shaft.name, omega * 60.0 / (2.0 * std::f64::consts::PI), omega);
+    }
+    if let Some(out) = &args.out {
+        #[derive(serde::Serialize)]
+        struct Subsystem {
+            name: String,
+            dof: usize,
+        }
+        #[derive(serde::Serialize)]
+        struct Results {
+            valid: bool,
+            subsystems: Vec<Subsystem>,
+            couplings: Vec<String>,
+            shaft_speeds_rad_s: Vec<f64>,
+        }
+        let results = Results {
+            valid: true,
+            subsystems: subsystems.iter().map(|s| Subsystem { name: s.name.clone(), dof: s.dof_count() }).collect(),
+            couplings,
+            shaft_speeds_rad_s: speeds,
+        };
+        let dir = super::output_dir(out)?;
+        super::summary::Summary::new("check", Some(&source), args).results(&results).write(dir.path())?;
+        super::publish(dir)?;
     }
     Ok(())
 }

@@ -7,7 +7,7 @@ use gearvib_output::{write_npy_matrix, write_npy_vector};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct CondenseArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
@@ -133,7 +133,7 @@ fn write_matrix(
 
 pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
     args.memory.apply();
-    let model = load_model(&args.model, !args.no_plausibility)?;
+    let (model, source) = load_model(&args.model, !args.no_plausibility)?;
     let out = super::output_dir(&args.out)?;
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
     let (g, state) = Gearbox::from_model(&model, &options).map_err(|e| super::gearbox_error(&model, e))?;
@@ -249,6 +249,17 @@ pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
     };
     let path = dir.join("index.json");
     gearvib_output::write_json(&path, &index)?;
+    #[derive(Serialize)]
+    struct Results {
+        /// The full description of every file and coupling law.
+        index: &'static str,
+        size: usize,
+        driving_speed_rad_s: f64,
+        static_residual: f64,
+    }
+    let results =
+        Results { index: "index.json", size: m, driving_speed_rad_s: g.omega0, static_residual: state.residual };
+    super::summary::Summary::new("condense", Some(&source), args).results(&results).write(dir)?;
     say!(
         "condensed `{}`: m = {m} ({} blocks), {} meshes, {} bearings; static residual {:.2e} N",
         model.name,

@@ -1,7 +1,8 @@
 //! `gearvib demo`: the built-in models, analysed with no input files.
 
 use super::campbell::{analyse, Sweep};
-use super::CliError;
+use super::summary::Summary;
+use super::{CliError, ModelSource};
 use gearvib::model::Model;
 use std::path::PathBuf;
 
@@ -10,10 +11,10 @@ pub const GEARBOX_MODEL: &str = include_str!("../../examples/reference-gearbox.t
 /// A textbook rotor for the Campbell diagram (examples/friswell-5.9.1.toml).
 pub const ROTOR_MODEL: &str = include_str!("../../examples/friswell-5.9.1.toml");
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct DemoArgs {
     /// Folder for the demo's results (created if needed).
-    #[arg(long, default_value = "gearvib-demo")]
+    #[arg(long, default_value = "gearvib-out/demo")]
     pub out: PathBuf,
     /// Simulated time of each of the three operating points, s.
     #[arg(long, default_value_t = 0.03)]
@@ -43,6 +44,8 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         .map_err(CliError::Model)?;
     let rotor =
         Model::from_toml_str(ROTOR_MODEL, "<built-in demo: examples/friswell-5.9.1.toml>").map_err(CliError::Model)?;
+    let gearbox_source = ModelSource::builtin("examples/reference-gearbox.toml", &gearbox, GEARBOX_MODEL);
+    let rotor_source = ModelSource::builtin("examples/friswell-5.9.1.toml", &rotor, ROTOR_MODEL);
     gearvib::resources::check_model(&gearbox)?;
     gearvib::resources::check_model(&rotor)?;
     // Three operating points of the reference gearbox, one per mesh regime of G1 (what each
@@ -78,22 +81,25 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         say!("gearvib demo {}/5: reference gearbox at {rpm} rpm, Δφ = {load} rad — {what}", k + 1);
         let part = out.join(sub);
         if let super::simulate::Outcome::Failed { report, .. } =
-            super::simulate::run_model(plan, None, request, &part, args.cache.cache())?
+            super::simulate::run_model(plan, Summary::new("simulate", Some(&gearbox_source), args), request, &part, args.cache.cache())?
         {
             return Err(CliError::Usage(format!("demo part {}: the integration stopped early: {report}", k + 1)));
         }
     }
 
     say!("gearvib demo 4/5: the paper's Figs. 9–10, G1 damping b₁/b₁ref = 0.5, 1, 1.5, 2 for {} s", args.damping_t_end);
-    damping_study(&gearbox, args.damping_t_end, &out.join("damping"), args.cache.cache())?;
+    let summary = Summary::new("demo", Some(&gearbox_source), args);
+    damping_study(&gearbox, summary, args.damping_t_end, &out.join("damping"), args.cache.cache())?;
 
     say!("gearvib demo 5/5: {}", rotor.description.as_deref().unwrap_or(&rotor.name));
     let count = rotor.analysis.modes;
     let modes = super::modes::compute(&rotor, count)?;
     super::modes::print(&modes);
     let rotor_dir = out.join("rotor");
-    super::modes::write(&rotor_dir.join("modes"), &rotor, None, count, &modes, None)?;
-    analyse(&rotor, None, None, &Sweep { start: 0.0, stop: 10_000.0, count: 101 }, 8, &rotor_dir)?;
+    super::modes::write(&rotor_dir.join("modes"), &rotor, Summary::new("modes", Some(&rotor_source), args), count, &modes, None)?;
+    let summary = Summary::new("campbell", Some(&rotor_source), args);
+    analyse(&rotor, summary, None, &Sweep { start: 0.0, stop: 10_000.0, count: 101 }, 8, &rotor_dir)?;
+
     let written = super::publish(dir)?;
     say!(
         "demo results are in {}/ (constant mesh: gearing_deformation.png, bearing_forces.png, time_courses.csv, \
@@ -108,6 +114,7 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
 /// of G1 (b₁ = 0.5, 1, 1.5, 2 × b₁ref = 1.63·10³ N s/m), at 2300 rpm and Δφ = 0.03 rad.
 fn damping_study(
     model: &Model,
+    summary: Summary<'_>,
     t_end: f64,
     out: &std::path::Path,
     cache: Option<gearvib::modal::cache::ModeCache>,
@@ -170,6 +177,15 @@ fn damping_study(
     }
     table.write_csv(out.join("damping_time_courses.csv"))?;
     table.write_npy(out.join("damping_time_courses.npy"))?;
+    let settings = serde_json::json!({
+        "study": "the paper's Figs. 9-10: G1 damping b1 = ratio x b1_ref",
+        "speed_rpm": 2300.0,
+        "load_twist": 0.03,
+        "t_end": t_end,
+        "b1_ref_ns_per_m": B1_REF,
+        "damping_ratios": ratios,
+    });
+    summary.settings(&settings).write(out)?;
     for ((mesh, stem, fig), list) in
         [(0, "fig9-gd-g1", "Fig. 9"), (1, "fig10-gd-g2", "Fig. 10")].into_iter().zip(panels)
     {

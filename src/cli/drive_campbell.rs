@@ -7,7 +7,7 @@ use super::summary::Summary;
 use super::CliError;
 use gearvib::linear::campbell::{campbell, excitation_lines, DriveCampbell, ExcitationLine, LineKind};
 use gearvib::model::Model;
-use gearvib_output::{write_summary, Color, Figure, Legend, MarkerShape, Series, Table};
+use gearvib_output::{Color, Figure, Legend, MarkerShape, Series, Table};
 use serde::Serialize;
 use std::path::Path;
 
@@ -40,7 +40,7 @@ struct BranchSummary {
 }
 
 /// Writes into `out` (the staging folder of the command's output directory).
-pub fn run(args: &CampbellArgs, model: &Model, file: Option<String>, out: &std::path::Path) -> Result<(), CliError> {
+pub fn run(args: &CampbellArgs, model: &Model, source: &super::ModelSource, out: &std::path::Path) -> Result<(), CliError> {
     let speeds = args.rpm.values();
     let (gearbox, drive) = super::drive_modes::build(model, &args.cache)?;
     let lines = excitation_lines(model, &gearbox);
@@ -135,7 +135,7 @@ pub fn run(args: &CampbellArgs, model: &Model, file: Option<String>, out: &std::
             .collect(),
     };
     let settings = Settings { rpm: &args.rpm, modes: count, max_frequency_hz: fmax, spin: model.operating.spin };
-    write_summary(out, &Summary::new("campbell", model, file, settings, results))?;
+    Summary::new("campbell", Some(source), args).settings(&settings).results(&results).write(out)?;
     Ok(())
 }
 

@@ -8,7 +8,7 @@ use super::CliError;
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::linear::{match_by_mac, BlockKind, CoupledMode, LinearDrive};
 use gearvib::model::Model;
-use gearvib_output::{write_npy_matrix, write_summary, Color, Figure, Legend, Panel, Series, Table};
+use gearvib_output::{write_npy_matrix, Color, Figure, Legend, Panel, Series, Table};
 use serde::Serialize;
 use std::path::Path;
 
@@ -54,7 +54,13 @@ struct Settings {
 }
 
 /// Writes into `out` (the staging folder of `--out`) when given.
-pub fn run(args: &ModesArgs, model: &Model, count: usize, out: Option<&std::path::Path>) -> Result<(), CliError> {
+pub fn run(
+    args: &ModesArgs,
+    model: &Model,
+    source: &super::ModelSource,
+    count: usize,
+    out: Option<&std::path::Path>,
+) -> Result<(), CliError> {
     let (gearbox, drive) = build(model, &args.cache)?;
     let undamped = drive.undamped_modes();
     let count = count.min(undamped.len());
@@ -128,13 +134,9 @@ pub fn run(args: &ModesArgs, model: &Model, count: usize, out: Option<&std::path
     }
 
     if let Some(dir) = out {
-        write(dir, model, Some(args.model.display().to_string()), &drive, &rows)?;
-        let summary = Summary::new(
-            "modes",
-            model,
-            Some(args.model.display().to_string()),
-            Settings { modes: count, speed_rpm: model.operating.speed_rpm },
-            Results {
+        write(dir, model, &drive, &rows)?;
+        let settings = Settings { modes: count, speed_rpm: model.operating.speed_rpm };
+        let results = Results {
                 condensed_size: drive.size(),
                 rigid_body_modes: drive.rigid_body_count,
                 blocks: drive
@@ -148,10 +150,9 @@ pub fn run(args: &ModesArgs, model: &Model, count: usize, out: Option<&std::path
                             / (2.0 * std::f64::consts::PI),
                     })
                     .collect(),
-                modes: &rows,
-            },
-        );
-        write_summary(dir, &summary)?;
+            modes: &rows,
+        };
+        Summary::new("modes", Some(source), args).settings(&settings).results(&results).write(dir)?;
     }
     Ok(())
 }
@@ -159,7 +160,6 @@ pub fn run(args: &ModesArgs, model: &Model, count: usize, out: Option<&std::path
 fn write(
     dir: &Path,
     model: &Model,
-    _file: Option<String>,
     drive: &LinearDrive,
     rows: &[ModeRow],
 ) -> Result<(), CliError> {

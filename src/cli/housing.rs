@@ -3,7 +3,8 @@
 use super::CliError;
 use gearvib::housing::HousingSubsystem;
 use gearvib::modal::cache::ModeCache;
-use gearvib_output::{write_summary, Table};
+use super::summary::Summary;
+use gearvib_output::Table;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -39,7 +40,7 @@ pub enum HousingCommand {
     Export(ExportArgs),
 }
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct FilesArgs {
     /// Mass matrix (Matrix Market).
     #[arg(long)]
@@ -55,7 +56,7 @@ pub struct FilesArgs {
     pub nodes: Option<PathBuf>,
 }
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct ModesArgs {
     /// Mass matrix (Matrix Market); without --mass and --stiffness the built-in generated
     /// housing is used.
@@ -70,9 +71,9 @@ pub struct ModesArgs {
     /// Node table (CSV), optional.
     #[arg(long)]
     pub nodes: Option<PathBuf>,
-    /// Number of lowest modes.
-    #[arg(long, default_value_t = 100)]
-    pub count: usize,
+    /// Number of lowest modes (`--count` is the former name, still accepted).
+    #[arg(long, alias = "count", value_name = "N", default_value_t = 100)]
+    pub modes: usize,
     /// Folder for modes.csv and summary.json.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -83,7 +84,7 @@ pub struct ModesArgs {
 }
 
 /// Where the housing's reduced bases are cached.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct CacheArgs {
     /// Folder of the housing's reduced-basis cache [default: $GEARVIB_CACHE,
     /// $XDG_CACHE_HOME/gearvib or ~/.cache/gearvib].
@@ -104,7 +105,7 @@ impl CacheArgs {
     }
 }
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct ExportArgs {
     /// Folder for mass.mtx, stiffness.mtx and nodes.csv (created if needed).
     #[arg(long, default_value = "gearvib-housing")]
@@ -150,7 +151,9 @@ fn check(a: &FilesArgs) -> Result<(), CliError> {
 struct ModesSettings {
     mass: Option<String>,
     stiffness: Option<String>,
-    count: usize,
+    /// Where the housing comes from (its files, or the built-in generated one).
+    housing: String,
+    modes: usize,
     residual_tolerance: f64,
     cache: Option<String>,
 }
@@ -208,24 +211,24 @@ pub fn print(name: &str, r: &HousingModesResult) {
 
 fn modes(a: &ModesArgs) -> Result<(), CliError> {
     a.memory.apply();
-    if a.count == 0 {
-        return Err(CliError::Usage("--count must be at least 1".into()));
+    if a.modes == 0 {
+        return Err(CliError::Usage("--modes must be at least 1".into()));
     }
     let out = a.out.as_deref().map(super::output_dir).transpose()?;
     let housing = match (&a.mass, &a.stiffness) {
         (Some(m), Some(k)) => HousingSubsystem::import("housing", m, k, a.damping.as_deref(), a.nodes.as_deref())?,
         _ => HousingSubsystem::generated_default()?,
     };
-    if a.count > housing.dof_count() {
+    if a.modes > housing.dof_count() {
         return Err(CliError::Usage(format!(
-            "--count {} asks for more modes than the housing `{}` has DOF ({})",
-            a.count,
+            "--modes {} asks for more modes than the housing `{}` has DOF ({})",
+            a.modes,
             housing.name,
             housing.dof_count()
         )));
     }
     let cache = a.cache.cache();
-    let result = reduce(&housing, a.count, cache.as_ref())?;
+    let result = reduce(&housing, a.modes, cache.as_ref())?;
     print(&housing.name, &result);
     if let Some(out) = out {
         let dir = out.path();
@@ -233,26 +236,12 @@ fn modes(a: &ModesArgs) -> Result<(), CliError> {
         let settings = ModesSettings {
             mass: a.mass.as_ref().map(|p| p.display().to_string()),
             stiffness: a.stiffness.as_ref().map(|p| p.display().to_string()),
-            count: a.count,
+            housing: housing.source.clone(),
+            modes: a.modes,
             residual_tolerance: 1e-8,
             cache: cache.as_ref().map(|c| c.dir().display().to_string()),
         };
-        #[derive(Serialize)]
-        struct Summary<'a> {
-            command: &'static str,
-            gearvib_version: &'static str,
-            housing: &'a str,
-            settings: ModesSettings,
-            results: &'a HousingModesResult,
-        }
-        let summary = Summary {
-            command: "housing modes",
-            gearvib_version: env!("CARGO_PKG_VERSION"),
-            housing: &housing.source,
-            settings,
-            results: &result,
-        };
-        write_summary(dir, &summary)?;
+        Summary::new("housing modes", None, a).settings(&settings).results(&result).write(dir)?;
         super::publish(out)?;
     }
     Ok(())
@@ -272,6 +261,20 @@ fn export(a: &ExportArgs) -> Result<(), CliError> {
     let out = super::output_dir(&a.out)?;
     let housing = HousingSubsystem::generated_default()?;
     let files = housing.export(out.path())?;
+    #[derive(Serialize)]
+    struct Results<'a> {
+        housing: &'a str,
+        dof: usize,
+        nodes: usize,
+        seats: Vec<&'a str>,
+    }
+    let results = Results {
+        housing: &housing.source,
+        dof: housing.dof_count(),
+        nodes: housing.nodes.len(),
+        seats: housing.seats.iter().map(|s| s.name.as_str()).collect(),
+    };
+    Summary::new("housing export", None, a).results(&results).write(out.path())?;
     say!(
         "generated housing: {} DOF, {} nodes, seats {}",
         housing.dof_count(),

@@ -225,7 +225,7 @@ pub(crate) fn publish(dir: gearvib_output::OutputDir) -> Result<std::path::PathB
 }
 
 /// The memory budget of a command that allocates by request (`--max-memory`).
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, clap::Args, serde::Serialize)]
 pub struct MemoryArgs {
     /// Memory this run may use, e.g. `8G`, `512M` or bytes [default: the available physical
     /// memory, MemAvailable of /proc/meminfo; 8G where it cannot be read]. What a request
@@ -246,14 +246,9 @@ impl MemoryArgs {
 }
 
 /// Load and validate a model file (`plausibility`: refuse implausible models, the default) and
-/// print its warnings to stderr.
-pub(crate) fn load_model(path: &Path, plausibility: bool) -> Result<gearvib::model::Model, CliError> {
-    let options = gearvib::model::ValidateOptions { plausibility };
-    let model = gearvib::model::Model::from_path_with(path, options).map_err(CliError::Model)?;
-    print_warnings(&model);
-    // The model's size is checked against the memory budget before anything of it is built.
-    gearvib::resources::check_model(&model)?;
-    Ok(model)
+/// print its warnings to stderr; with the model's text as run, for its summary.json.
+pub(crate) fn load_model(path: &Path, plausibility: bool) -> Result<(gearvib::model::Model, ModelSource), CliError> {
+    load_model_with_sets(path, &[], plausibility)
 }
 
 /// Prints the model's plausibility warnings to stderr, each as a located report.
@@ -319,26 +314,53 @@ pub(crate) fn require_speed(model: &gearvib::model::Model, option: &str) -> Resu
 }
 
 /// Load a model file with `--set PATH=VALUE` assignments applied to its text, then validate it
-/// as that file (so errors still name the file and key).
+/// as that file (so errors still name the file and key). Also returns that text and where it
+/// came from ([`ModelSource`]): what `summary.json` and `model.toml` record.
 pub(crate) fn load_model_with_sets(
     path: &Path,
     sets: &[String],
     plausibility: bool,
-) -> Result<gearvib::model::Model, CliError> {
+) -> Result<(gearvib::model::Model, ModelSource), CliError> {
     use gearvib::model::keypath::{parse_assignment, set_number};
-    if sets.is_empty() {
-        return load_model(path, plausibility);
-    }
-    let mut text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::Usage(format!("{}: cannot read model file: {e}", path.display())))?;
+    let options = gearvib::model::ValidateOptions { plausibility };
+    let mut text = std::fs::read_to_string(path).map_err(|e| match gearvib::model::Model::from_path_with(path, options) {
+        // The model crate's own report of an unreadable file (located, as every model error).
+        Err(errors) => CliError::Model(errors),
+        Ok(_) => CliError::Usage(format!("{}: cannot read model file: {e}", path.display())),
+    })?;
     for s in sets {
         let bad = |e: &dyn std::fmt::Display| CliError::Usage(format!("--set {s}: {e}"));
         let (key, value) = parse_assignment(s).map_err(|e| bad(&e))?;
         text = set_number(&text, &key, value).map_err(|e| bad(&e))?;
     }
-    let options = gearvib::model::ValidateOptions { plausibility };
     let model = gearvib::model::Model::from_toml_str_at_with(&text, path, options).map_err(CliError::Model)?;
     print_warnings(&model);
+    // The model's size is checked against the memory budget before anything of it is built.
     gearvib::resources::check_model(&model)?;
-    Ok(model)
+    let source = ModelSource {
+        model: std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()).display().to_string(),
+        name: model.name.clone(),
+        text,
+        sets: sets.to_vec(),
+    };
+    Ok((model, source))
+}
+
+/// Where a model came from and its text as run: the file's absolute path (or a built-in
+/// model's name), the text with every `--set` applied, and those assignments. The summary
+/// writer records the first and the text's BLAKE3 hash, and copies the text to `model.toml`.
+#[derive(Debug, Clone)]
+pub(crate) struct ModelSource {
+    pub model: String,
+    /// The model's `name`.
+    pub name: String,
+    pub text: String,
+    pub sets: Vec<String>,
+}
+
+impl ModelSource {
+    /// A model shipped inside gearvib (`gearvib demo`).
+    pub fn builtin(label: &str, model: &gearvib::model::Model, text: &str) -> Self {
+        Self { model: format!("<built-in: {label}>"), name: model.name.clone(), text: text.to_string(), sets: Vec::new() }
+    }
 }

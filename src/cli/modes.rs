@@ -6,11 +6,11 @@ use super::{load_model, CliError};
 use gearvib::modal::{modal_analysis, ModeInfo};
 use gearvib::model::Model;
 use gearvib::subsystem::from_model::build_subsystems;
-use gearvib_output::{write_summary, Table};
+use gearvib_output::Table;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct ModesArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
@@ -23,8 +23,9 @@ pub struct ModesArgs {
     /// --uncoupled `analysis.modes` of the model per subsystem, 30]; `all` is not a value: use
     /// a large number to get every mode. (The drive is always condensed with `analysis.modes`
     /// modes per shaft and body and `housing.modes` of the housing.)
-    #[arg(long)]
-    pub count: Option<usize>,
+    /// (`--count` is the former name, still accepted.)
+    #[arg(long, alias = "count", value_name = "N")]
+    pub modes: Option<usize>,
     /// Analyse this one subsystem alone (a shaft, body or the housing, by name) on its own
     /// linear supports, without the couplings to the other subsystems (meshes, rolling
     /// bearings).
@@ -99,7 +100,7 @@ pub fn print(results: &[SubsystemModes]) {
 pub fn write(
     dir: &Path,
     model: &Model,
-    model_file: Option<String>,
+    summary: Summary<'_>,
     count: usize,
     results: &[SubsystemModes],
     housing: Option<&super::housing::HousingModesResult>,
@@ -140,24 +141,23 @@ pub fn write(
         housing: Option<&'a super::housing::HousingModesResult>,
     }
     let settings = Settings { modes_per_subsystem: count, housing_modes: model.housing.as_ref().map(|h| h.modes) };
-    let summary = Summary::new("modes", model, model_file, settings, Results { subsystems: results, housing });
     if let Some(h) = housing {
         super::housing::write_modes(&dir.join("housing"), h)?;
     }
-    write_summary(dir, &summary)?;
+    summary.settings(&settings).results(&Results { subsystems: results, housing }).write(dir)?;
     Ok(())
 }
 
 pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     args.memory.apply();
-    let model = load_model(&args.model, !args.no_plausibility)?;
-    let count = args.count.unwrap_or(model.analysis.modes);
-    if count == 0 || args.count == Some(0) {
-        return Err(CliError::Usage("--count (or analysis.modes) must be at least 1".into()));
+    let (model, source) = load_model(&args.model, !args.no_plausibility)?;
+    let count = args.modes.unwrap_or(model.analysis.modes);
+    if count == 0 || args.modes == Some(0) {
+        return Err(CliError::Usage("--modes (or analysis.modes) must be at least 1".into()));
     }
     let dir = args.out.as_deref().map(super::output_dir).transpose()?;
     if !args.uncoupled && args.subsystem.is_none() {
-        super::drive_modes::run(args, &model, args.count.unwrap_or(30), dir.as_ref().map(|d| d.path()))?;
+        super::drive_modes::run(args, &model, &source, args.modes.unwrap_or(30), dir.as_ref().map(|d| d.path()))?;
         if let Some(dir) = dir {
             super::publish(dir)?;
         }
@@ -191,7 +191,8 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         _ => None,
     };
     if let Some(dir) = dir {
-        write(dir.path(), &model, Some(args.model.display().to_string()), count, &results, housing.as_ref())?;
+        let summary = Summary::new("modes", Some(&source), args);
+        write(dir.path(), &model, summary, count, &results, housing.as_ref())?;
         super::publish(dir)?;
     }
     Ok(())

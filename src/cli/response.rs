@@ -6,11 +6,11 @@ use super::campbell::Sweep;
 use super::summary::Summary;
 use super::{load_model, CliError};
 use gearvib::linear::response::{frequency_response, row_value, HarmonicResponse};
-use gearvib_output::{write_summary, Color, Figure, Legend, Panel, Series, Table};
+use gearvib_output::{Color, Figure, Legend, Panel, Series, Table};
 use serde::Serialize;
 use std::path::PathBuf;
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct ResponseArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
@@ -21,7 +21,7 @@ pub struct ResponseArgs {
     /// rz; a housing seat by name or a housing node by id), e.g. `driving:7:uy`; repeatable.
     /// Its columns are `<DOF>_amp_m` (or `_amp_rad` for rotations) and `<DOF>_phase_rad`.
     /// Without --dof: ux and uy of every gear's node.
-    #[arg(long = "dof", value_name = "NODE:COMPONENT")]
+    #[arg(long = "dof", value_name = "SUBSYSTEM:NODE:COMPONENT")]
     pub dofs: Vec<String>,
     /// Folder for response.csv, response.png/.svg (Bode plots of the DOF), forces.png/.svg
     /// (mesh and bearing force amplitudes) and summary.json.
@@ -54,7 +54,7 @@ struct Results {
 
 pub fn run(args: &ResponseArgs) -> Result<(), CliError> {
     args.memory.apply();
-    let model = load_model(&args.model, !args.no_plausibility)?;
+    let (model, source) = load_model(&args.model, !args.no_plausibility)?;
     if args.rpm.start <= 0.0 || args.rpm.stop <= 0.0 {
         return Err(CliError::Usage("--rpm: the response needs speeds above 0 rpm".into()));
     }
@@ -212,16 +212,10 @@ pub fn run(args: &ResponseArgs) -> Result<(), CliError> {
         say!("  peak dynamic force of mesh {name}: {f:.4e} N");
     }
     let results = Results { sources, rows: flat.len(), peak_mesh_force_n };
-    write_summary(
-        &out,
-        &Summary::new(
-            "response",
-            &model,
-            Some(args.model.display().to_string()),
-            Settings { rpm: &args.rpm, dofs: &dofs },
-            results,
-        ),
-    )?;
+    Summary::new("response", Some(&source), args)
+        .settings(&Settings { rpm: &args.rpm, dofs: &dofs })
+        .results(&results)
+        .write(&out)?;
     super::publish(dir)?;
     Ok(())
 }

@@ -6,11 +6,11 @@ use gearvib::condensed::CouplingRow;
 use gearvib::model::plausibility::LOOSEST_RTOL;
 use gearvib::model::{short, Model};
 use gearvib::simulate::{simulate_with_progress, ExtremumKind, Probe, ProbeQuantity, Simulation, SimulationOptions};
-use gearvib_output::{write_summary, Color, Figure, Legend, Panel, RefLine, Series, Table};
+use gearvib_output::{Color, Figure, Legend, Panel, RefLine, Series, Table};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct SimulateArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
@@ -22,9 +22,10 @@ pub struct SimulateArgs {
     /// Speed of the driving shaft, rpm [default: the model's operating.speed_rpm].
     #[arg(long)]
     pub rpm: Option<f64>,
-    /// Static twist Δφ of the torsional couplings, rad [default: operating.load_twist].
-    #[arg(long)]
-    pub load: Option<f64>,
+    /// Static twist Δφ of the torsional couplings, rad: the model's operating.load_twist
+    /// [default: its value in the model]. (`--load` is the former name, still accepted.)
+    #[arg(long, alias = "load", value_name = "RAD")]
+    pub load_twist: Option<f64>,
     /// Simulated time of this run, s [default: the model's analysis.t_end]; a continued run
     /// (--continue) goes on for this long from where the earlier one ended.
     #[arg(long)]
@@ -43,7 +44,7 @@ pub struct SimulateArgs {
     /// with the component one of ux, uy, uz (m) or rx, ry, rz (rad), e.g. `driving:7:uy`,
     /// `housing:B1:ux` or `housing:1200:uz`; append `:vel` for its velocity (m/s, rad/s), e.g.
     /// `driving:7:uy:vel`; repeatable.
-    #[arg(long = "dof", value_name = "NODE:COMPONENT[:vel]")]
+    #[arg(long = "dof", value_name = "SUBSYSTEM:NODE:COMPONENT[:vel]")]
     pub dofs: Vec<String>,
     /// Folder for time_courses.csv/.npy (GD, dGD/dt and force of every mesh, force of every
     /// rolling bearing, requested DOFs), extrema.csv/.npy (every local maximum and minimum of
@@ -654,7 +655,7 @@ pub enum Outcome {
 /// Simulate and write every output into `out`; used by `simulate` and `demo`.
 pub fn run_model(
     plan: &Plan,
-    model_file: Option<String>,
+    summary: super::summary::Summary<'_>,
     request: &Request,
     out: &Path,
     cache: Option<gearvib::modal::cache::ModeCache>,
@@ -825,7 +826,7 @@ pub fn run_model(
         method: "DOP853 with event location",
         continued_from: restart.as_ref().map(|r| r.dir.display().to_string()),
     };
-    write_summary(out, &super::summary::Summary::new("simulate", model, model_file, settings, &results))?;
+    summary.settings(&settings).results(&results).write(out)?;
     say!(
         "simulated {:.4} s in {wall:.2} s ({:.3} simulated s per s; {} steps, {} mesh and {} bearing switches); total {:.1} s",
         reached - t_start,
@@ -980,9 +981,9 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
 
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     args.memory.apply();
-    let model = super::load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
+    let (model, source) = super::load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
     let request = Request {
-        overrides: Overrides { rpm: args.rpm, load: args.load, t_end: args.t_end, rtol: args.rtol, atol: args.atol },
+        overrides: Overrides { rpm: args.rpm, load: args.load_twist, t_end: args.t_end, rtol: args.rtol, atol: args.atol },
         points: args.points_per_period,
         dofs: &args.dofs,
         continue_from: args.continue_from.as_deref(),
@@ -992,7 +993,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     };
     let plan = plan(&model, &request)?;
     let dir = super::output_dir(&args.out)?;
-    match run_model(&plan, Some(args.model.display().to_string()), &request, dir.path(), args.cache.cache())? {
+    let summary = super::summary::Summary::new("simulate", Some(&source), args);
+    match run_model(&plan, summary, &request, dir.path(), args.cache.cache())? {
         Outcome::Completed => {
             super::publish(dir)?;
             Ok(())

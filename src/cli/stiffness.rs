@@ -4,11 +4,11 @@
 use super::CliError;
 use gearvib::couplings::build_meshes;
 use gearvib_coupling::mesh::{cai_pair_stiffness, CAI_MEAN_FACTOR};
-use gearvib_output::{write_summary, Color, Figure, Legend, Panel, Series, Table};
+use gearvib_output::{Color, Figure, Legend, Panel, Series, Table};
 use serde::Serialize;
 use std::path::PathBuf;
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct StiffnessArgs {
     /// The model file; every `[[mesh]]` is drawn with its own contact ratio and phase. Without a
     /// model, draws the relative Cai law for the contact ratios of --contact-ratio.
@@ -74,9 +74,11 @@ pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
     let mut table = Table::new();
     let mut summaries = Vec::new();
     let mut title = "Mesh stiffness (Cai's law, seed eq. 9 and 11)".to_string();
+    let mut source = None;
     let cases: Vec<(String, f64, f64, Option<MeshSummary>)> = match &args.model {
         Some(path) => {
-            let model = super::load_model(path, !args.no_plausibility)?;
+            let (model, loaded) = super::load_model(path, !args.no_plausibility)?;
+            source = Some(loaded);
             title = format!("Mesh stiffness — {}", model.name);
             let meshes = build_meshes(&model).map_err(|e| CliError::Usage(e.to_string()))?;
             if meshes.is_empty() {
@@ -147,23 +149,13 @@ pub fn run(args: &StiffnessArgs) -> Result<(), CliError> {
     figure.write_all(out, "stiffness")?;
     table.write_csv(out.join("stiffness.csv"))?;
     #[derive(Serialize)]
-    struct Summary<'a> {
-        command: &'static str,
-        gearvib_version: &'static str,
-        model_file: Option<String>,
-        periods: f64,
+    struct Results<'a> {
         meshes: &'a [MeshSummary],
     }
-    write_summary(
-        out,
-        &Summary {
-            command: "stiffness",
-            gearvib_version: env!("CARGO_PKG_VERSION"),
-            model_file: args.model.as_ref().map(|p| p.display().to_string()),
-            periods: args.periods,
-            meshes: &summaries,
-        },
-    )?;
+    super::summary::Summary::new("stiffness", source.as_ref(), args)
+        .settings(&serde_json::json!({ "periods": args.periods }))
+        .results(&Results { meshes: &summaries })
+        .write(out)?;
     super::publish(dir)?;
     Ok(())
 }

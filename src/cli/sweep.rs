@@ -6,13 +6,14 @@ use gearvib::condensed::gearbox::GearboxOptions;
 use gearvib::model::exact;
 use gearvib::sweep::store::{direction_of, Request, Store, StoredPoint};
 use gearvib::sweep::{self, Direction, Parameter, PointGearbox, PointSettings, Range};
-use gearvib_output::{write_summary, BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
+use gearvib_output::{BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 /// Which directions to sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Directions {
     /// From --from to --to.
     Up,
@@ -22,7 +23,7 @@ pub enum Directions {
     Both,
 }
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct SweepArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
@@ -31,8 +32,8 @@ pub struct SweepArgs {
     /// For research models; see "Plausibility" in docs/model-reference.md.
     #[arg(long)]
     pub no_plausibility: bool,
-    /// The swept parameter: `rpm` (speed of the driving shaft, rpm), `load` (static twist Δφ,
-    /// rad), `damping:<mesh>` (damping ratio b/b_ref, see --damping-reference), `backlash:<mesh>`
+    /// The swept parameter: `rpm` (speed of the driving shaft, rpm), `load_twist` (static twist
+    /// Δφ, rad: the model's operating.load_twist; `load` is still accepted), `damping:<mesh>` (damping ratio b/b_ref, see --damping-reference), `backlash:<mesh>`
     /// (m), `te:<mesh>` (scale of the transmission-error amplitudes, 1 = the model's), or any
     /// numeric model key by its path, e.g. `mesh.G1.single_pair_stiffness` or
     /// `bearing.B1.clearance` (array tables by name; see docs/model-reference.md, "Key paths");
@@ -149,7 +150,7 @@ struct Results {
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let usage = |m: String| CliError::Usage(m);
     args.memory.apply();
-    let model = load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
+    let (model, source) = load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
     let directions = match args.direction {
         Directions::Up => vec![Direction::Up],
@@ -311,17 +312,10 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
         "sweep": &store.request().settings,
         "threads": threads,
     });
-    write_summary(
-        &args.out,
-        &super::summary::Summary::new(
-            "sweep",
-            &model,
-            Some(args.model.display().to_string()),
-            summary_settings,
-            &results,
-        ),
-    )
-    .map_err(|e| usage(e.to_string()))?;
+    super::summary::Summary::new("sweep", Some(&source), args)
+        .settings(&summary_settings)
+        .results(&results)
+        .write(&args.out)?;
     let rate = if computed == 0 {
         "all finished before: nothing computed".to_string()
     } else {

@@ -46,7 +46,8 @@ pub enum ParameterError {
 }
 
 impl Parameter {
-    /// Parses `rpm`, `load`, `damping:<mesh>`, `backlash:<mesh>`, `te:<mesh>`, or a key path
+    /// Parses `rpm`, `load_twist` (the model's operating.load_twist; `load` is its former name,
+    /// still accepted), `damping:<mesh>`, `backlash:<mesh>`, `te:<mesh>`, or a key path
     /// (anything with a dot; the path itself is checked against the model file by the caller).
     pub fn parse(spec: &str, model: &Model) -> Result<Self, ParameterError> {
         let mesh = |name: &str| {
@@ -58,7 +59,7 @@ impl Parameter {
         };
         Ok(match spec.split_once(':') {
             None if spec == "rpm" => Parameter::Rpm,
-            None if spec == "load" => Parameter::Load,
+            None if spec == "load_twist" || spec == "load" => Parameter::Load,
             Some(("damping", m)) => Parameter::Damping { mesh: mesh(m)? },
             Some(("backlash", m)) => Parameter::Backlash { mesh: mesh(m)? },
             Some(("te", m)) => Parameter::TransmissionError { mesh: mesh(m)? },
@@ -71,7 +72,7 @@ impl Parameter {
     pub fn label(&self, model: &Model) -> String {
         match self {
             Parameter::Rpm => "rpm".into(),
-            Parameter::Load => "load".into(),
+            Parameter::Load => "load_twist".into(),
             Parameter::Damping { mesh } => format!("damping:{}", model.meshes[*mesh].name),
             Parameter::Backlash { mesh } => format!("backlash:{}", model.meshes[*mesh].name),
             Parameter::TransmissionError { mesh } => format!("te:{}", model.meshes[*mesh].name),
