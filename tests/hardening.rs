@@ -350,7 +350,7 @@ damping_mode = "always"
     let summary = json(&out.join("summary.json"));
     let meshes = summary["results"]["meshes"].as_array().unwrap();
     let f = meshes.iter().find(|m| m["mesh"] == "F").unwrap();
-    assert!(f["gd_max_second_half"].as_f64().unwrap() < 0.0, "F floats in the backlash: {f}");
+    assert!(f["gd_max_second_half_m"].as_f64().unwrap() < 0.0, "F floats in the backlash: {f}");
     assert_eq!(f["regime"], "no contact (the flanks never touched)", "{f}");
     let g = meshes.iter().find(|m| m["mesh"] == "G").unwrap();
     assert_eq!(g["regime"], "mesh interruption (single-sided impacts)", "{g}");

@@ -217,7 +217,7 @@ fn every_command_writes_one_summary_layout() {
     let sim: Value = serde_json::from_str(&std::fs::read_to_string(root.join("simulate/summary.json")).unwrap()).unwrap();
     assert_eq!(sim["settings"]["sets"][0], "mesh.G.backlash=1e-4");
     let copy = std::fs::read_to_string(root.join("simulate/model.toml")).unwrap();
-    assert_eq!(sim["results"]["meshes"][0]["backlash"], 1e-4);
+    assert_eq!(sim["results"]["meshes"][0]["backlash_m"], 1e-4);
     assert!(copy.contains("1e-4") || copy.contains("0.0001"), "{copy}");
     std::fs::remove_dir_all(&root).unwrap();
 }

@@ -207,7 +207,7 @@ class SimulationResult(Result):
             axes = axes[:, 0]
         else:
             axes = np.atleast_1d(ax)
-        backlash = {m["mesh"]: m["backlash"] for m in self.summary["results"]["meshes"]}
+        backlash = {m["mesh"]: m["backlash_m"] for m in self.summary["results"]["meshes"]}
         for a, mesh in zip(axes, meshes):
             a.plot(1e3 * self.t, 1e6 * self.gd[mesh], label=f"GD {mesh}")
             a.axhline(0.0, color="k", lw=0.8, label="GD = 0 (contact lost)")

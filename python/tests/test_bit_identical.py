@@ -30,7 +30,7 @@ def test_simulate_gd_equals_cli_npy_bit_for_bit(cli, reference_path, tmp_path):
     # Not trivially short arrays (40 points per mesh period), and G2 shows its back-flank
     # impacts (GD below −c/2), so the comparison covers switching dynamics.
     assert len(sim.t) > 100
-    assert sim.gd["G2"].min() < -sim.summary["results"]["meshes"][1]["backlash"] * 0.5
+    assert sim.gd["G2"].min() < -sim.summary["results"]["meshes"][1]["backlash_m"] * 0.5
 
     expected = json.loads((out / "summary.json").read_text())
     got = sim.summary
@@ -49,7 +49,7 @@ def test_set_equals_cli_set(cli, reference_path, tmp_path):
     model = gearvib.load(reference_path).set("mesh.G1.backlash", 1.5e-5)
     sim = model.simulate(t_end=0.004)
     assert sim.time_courses.to_numpy().tobytes() == np.load(out / "time_courses.npy").tobytes()
-    assert sim.summary["results"]["meshes"][0]["backlash"] == 1.5e-5
+    assert sim.summary["results"]["meshes"][0]["backlash_m"] == 1.5e-5
 
 
 def test_sweep_of_five_points_equals_cli_bit_for_bit(cli, reference_path, tmp_path):

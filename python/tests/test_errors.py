@@ -72,4 +72,4 @@ def test_model_runs_what_was_loaded_even_if_the_file_changes(tmp_path, reference
     path.write_text(reference_path.read_text().replace("backlash = 12e-6", "backlash = 30e-6"))
     after = model.simulate(t_end=0.002)
     assert after.time_courses.to_numpy().tobytes() == before.time_courses.to_numpy().tobytes()
-    assert after.summary["results"]["meshes"][0]["backlash"] == 12e-6
+    assert after.summary["results"]["meshes"][0]["backlash_m"] == 12e-6

@@ -302,11 +302,16 @@ struct Settings {
 #[derive(Debug, Serialize)]
 struct MeshResult {
     mesh: String,
+    #[serde(rename = "backlash_m")]
     backlash: f64,
+    #[serde(rename = "gd_min_m")]
     gd_min: f64,
+    #[serde(rename = "gd_max_m")]
     gd_max: f64,
     /// GD range over the second half of the run (after the start from the static state).
+    #[serde(rename = "gd_min_second_half_m")]
     gd_min_second_half: f64,
+    #[serde(rename = "gd_max_second_half_m")]
     gd_max_second_half: f64,
     /// Located switches into normal mesh, interruption and inverse mesh over the whole run
     /// (the regime at the start is not a switch).

@@ -31,8 +31,8 @@
 //!   with a CSV twin of as many columns has the twin's columns) and, for NPY, its `shape`.
 //!
 //! The writer reads the folder itself to list the files, so a command needs to say nothing
-//! about them beyond writing them first; [`Summary::npy_columns`] names the columns of an NPY
-//! file that has no CSV twin.
+//! about them beyond writing them first. An NPY file without a CSV twin (a final state, a
+//! matrix of `condense`) is listed with its shape; its meaning is in the command's docs.
 
 use super::{CliError, ModelSource};
 use serde::Serialize;
@@ -51,7 +51,6 @@ pub struct Summary<'a> {
     options: Value,
     settings: Value,
     results: Value,
-    npy_columns: BTreeMap<String, Vec<String>>,
     error: Option<String>,
 }
 
@@ -65,7 +64,6 @@ impl<'a> Summary<'a> {
             options: Value::Null,
             settings: Value::Object(Map::new()),
             results: Value::Object(Map::new()),
-            npy_columns: BTreeMap::new(),
             error: None,
         };
         s.options = s.value(options);
@@ -81,12 +79,6 @@ impl<'a> Summary<'a> {
     /// The command's results.
     pub fn results(mut self, results: &impl Serialize) -> Self {
         self.results = self.value(results);
-        self
-    }
-
-    /// The columns of `file`, an NPY matrix without a CSV twin.
-    pub fn npy_columns(mut self, file: &str, columns: &[&str]) -> Self {
-        self.npy_columns.insert(file.to_string(), columns.iter().map(|c| c.to_string()).collect());
         self
     }
 
@@ -124,7 +116,7 @@ impl<'a> Summary<'a> {
         out.insert("settings".into(), settings);
         out.insert("results".into(), self.results);
         out.insert("units".into(), serde_json::to_value(units).unwrap_or_default());
-        out.insert("files".into(), files(dir, &self.npy_columns)?);
+        out.insert("files".into(), files(dir)?);
         Ok(Value::Object(out))
     }
 
@@ -168,7 +160,70 @@ pub const KEY_UNITS: &[(&str, &str)] = &[
     ("simulated_seconds_per_wall_second", "1"),
     ("wall_seconds", "s"),
     ("periods", "1 (mesh periods)"),
-    ("contact_ratio_values", "1"),
+    ("damping_t_end", "s"),
+    ("damping_ratios", "1 (b1 / b1_ref)"),
+    ("damping_reference", "N s/m"),
+    ("critical_speeds_rpm_1x", "rpm"),
+    ("eigenvalue", "rad²/s² (ω²)"),
+    ("from", "the swept parameter's unit (settings.sweep.parameter)"),
+    ("to", "the swept parameter's unit (settings.sweep.parameter)"),
+    ("param", "the swept parameter's unit (settings.sweep.parameter)"),
+    ("period_tolerance", "1 (relative to the size of the motion)"),
+    ("points_per_minute", "1/min"),
+    ("lateral_share", "1 (energy share)"),
+    ("axial_share", "1 (energy share)"),
+    ("torsional_share", "1 (energy share)"),
+    ("coupling_strain_share", "1 (energy share)"),
+    ("kinetic_shares", "1 (energy share)"),
+    ("strain_shares", "1 (energy share)"),
+    ("mac_damped", "1"),
+    ("relative_residual", "1"),
+    ("t_over_mesh_period", "1 (mesh periods)"),
+    ("transient_periods", "1 (excitation periods)"),
+    ("whirl_code", "1 (+1 forward, -1 backward, 0 none)"),
+    ("ux", "1 (normalised mode shape: translation)"),
+    ("uy", "1 (normalised mode shape: translation)"),
+    ("uz", "1 (normalised mode shape: translation)"),
+    ("rx", "1 (normalised mode shape: rotation)"),
+    ("ry", "1 (normalised mode shape: rotation)"),
+    ("rz", "1 (normalised mode shape: rotation)"),
+    ("x", "m"),
+    ("y", "m"),
+    ("z", "m"),
+    // Counts and indices in tables (stored as floats there).
+    ("mode", "1 (index)"),
+    ("branch", "1 (index)"),
+    ("mesh", "1 (index)"),
+    ("node", "1 (id)"),
+    ("row", "1 (index)"),
+    ("k", "1 (index)"),
+    ("kind", "1 (+1 maximum, -1 minimum)"),
+    ("ok", "1 (boolean)"),
+    ("settled", "1 (boolean)"),
+    ("steps", "1"),
+    ("rejected_steps", "1"),
+    ("rhs_evaluations", "1"),
+    // Text columns.
+    ("subsystem", "text"),
+    ("type", "text"),
+    ("whirl", "text"),
+    ("dominant", "text"),
+    ("excitation", "text"),
+    ("source", "text"),
+    ("direction", "text"),
+    ("error", "text"),
+    ("lyapunov_1", "1/s"),
+    ("chaos_01", "1 (0 regular, 1 chaotic)"),
+];
+
+/// Units by name beginning, for columns named after a mesh or subsystem (`period_G1`).
+const PREFIX_UNITS: &[(&str, &str)] = &[
+    ("kinetic_", "1 (energy share)"),
+    ("strain_", "1 (energy share)"),
+    ("relative_stiffness_", "1 (k / k_m)"),
+    ("period_", "1 (excitation periods; 0 aperiodic)"),
+    ("regime_", "text"),
+    ("motion", "text"),
 ];
 
 /// Units by name ending, longest first: `gd_min_m` is in m, `gd_rate_G1_m_per_s` in m/s.
@@ -199,7 +254,21 @@ pub fn unit_of(name: &str, integer: bool) -> Option<&'static str> {
     if let Some((_, u)) = SUFFIX_UNITS.iter().find(|(s, _)| lower.ends_with(s) && lower.len() > s.len()) {
         return Some(u);
     }
+    if let Some((_, u)) = PREFIX_UNITS.iter().find(|(p, _)| lower.starts_with(p)) {
+        return Some(u);
+    }
     integer.then_some("1")
+}
+
+/// The unit of column `column` of `file`: [`unit_of`], but in a housing's node table
+/// (`nodes.csv`, gearvib_mtx) the DOF columns hold matrix rows, not shape components.
+fn column_unit(file: &str, column: &str) -> Option<&'static str> {
+    let dof = ["ux", "uy", "uz", "rx", "ry", "rz"].contains(&column);
+    if file == "nodes.csv" && dof {
+        Some("1 (1-based matrix row of the DOF)")
+    } else {
+        unit_of(column, false)
+    }
 }
 
 /// Whether `v` is a number or a (nested) array of numbers, and whether all of them are integers.
@@ -239,7 +308,7 @@ fn collect_units(v: &Value, units: &mut BTreeMap<String, &'static str>) {
 }
 
 /// The `files` entry: every CSV and NPY file directly in `dir`, with its columns and units.
-fn files(dir: &Path, npy_columns: &BTreeMap<String, Vec<String>>) -> Result<Value, CliError> {
+fn files(dir: &Path) -> Result<Value, CliError> {
     let io = |e: std::io::Error| CliError::Usage(format!("{}: {e}", dir.display()));
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .map_err(io)?
@@ -257,10 +326,9 @@ fn files(dir: &Path, npy_columns: &BTreeMap<String, Vec<String>>) -> Result<Valu
             let shape = npy_shape(&path).map_err(io)?;
             let twin = dir.join(format!("{stem}.csv"));
             let twin_header = if twin.is_file() { Some(csv_header(&twin).map_err(io)?) } else { None };
-            let columns = match (npy_columns.get(name), twin_header) {
-                (Some(c), _) => Some(c.clone()),
-                (None, Some(h)) if shape.len() == 2 && shape[1] == h.len() as u64 => Some(h),
-                (None, Some(h)) if shape.len() == 1 && h.len() == 1 => Some(h),
+            let columns = match twin_header {
+                Some(h) if shape.len() == 2 && shape[1] == h.len() as u64 => Some(h),
+                Some(h) if shape.len() == 1 && h.len() == 1 => Some(h),
                 _ => None,
             };
             entry.insert("shape".into(), shape.into());
@@ -269,7 +337,7 @@ fn files(dir: &Path, npy_columns: &BTreeMap<String, Vec<String>>) -> Result<Valu
             Some(csv_header(&path).map_err(io)?)
         };
         if let Some(columns) = columns {
-            let units: Vec<Option<&str>> = columns.iter().map(|c| unit_of(c, false)).collect();
+            let units: Vec<Option<&str>> = columns.iter().map(|c| column_unit(name, c)).collect();
             entry.insert("columns".into(), columns.into());
             entry.insert("units".into(), serde_json::to_value(units).unwrap_or_default());
         }
@@ -282,7 +350,11 @@ fn files(dir: &Path, npy_columns: &BTreeMap<String, Vec<String>>) -> Result<Valu
 fn csv_header(path: &Path) -> std::io::Result<Vec<String>> {
     use std::io::BufRead;
     let mut line = String::new();
-    std::io::BufReader::new(std::fs::File::open(path)?).read_line(&mut line)?;
+    let mut reader = std::io::BufReader::new(std::fs::File::open(path)?);
+    // Comment lines before the header (the node table of `housing export`).
+    while reader.read_line(&mut line)? > 0 && line.starts_with('#') {
+        line.clear();
+    }
     let line = line.trim_end_matches(['\n', '\r']);
     let mut fields = Vec::new();
     let (mut field, mut quoted, mut chars) = (String::new(), false, line.chars().peekable());
