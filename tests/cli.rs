@@ -395,7 +395,7 @@ fn stiffness_draws_each_mesh_and_reports_its_data() {
         assert!(dir.join(f).exists(), "{f}");
     }
     let s = json(&dir.join("summary.json"));
-    let g1 = &s["meshes"][0];
+    let g1 = &s["results"]["meshes"][0];
     assert_eq!(g1["mesh"], "G1");
     // Mean of Cai's law = 0.85 ε_γ k_m; mesh frequency = 23 teeth × 2300 rpm / 60.
     let (eps, km, mean) = (

@@ -213,7 +213,7 @@ class Model:
         leaves there what it computed: ``t_reached`` in its summary says how far it got).
         """
         opts = []
-        for name, value in [("rpm", rpm), ("load", load), ("t-end", t_end), ("rtol", rtol), ("atol", atol)]:
+        for name, value in [("rpm", rpm), ("load-twist", load), ("t-end", t_end), ("rtol", rtol), ("atol", atol)]:
             if value is not None:
                 opts.append(f"--{name}={_number(name, value)}")
         if points_per_period is not None:
@@ -307,7 +307,7 @@ class Model:
         or of every subsystem (``uncoupled``); ``count`` modes [the command's default]."""
         opts = []
         if count is not None:
-            opts.append(f"--count={int(count)}")
+            opts.append(f"--modes={int(count)}")
         if subsystem is not None:
             opts.append(f"--subsystem={subsystem}")
         if uncoupled:

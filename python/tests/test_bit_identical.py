@@ -34,13 +34,15 @@ def test_simulate_gd_equals_cli_npy_bit_for_bit(cli, reference_path, tmp_path):
 
     expected = json.loads((out / "summary.json").read_text())
     got = sim.summary
-    # Everything but the wall-clock timings and the output-independent model path equals.
+    # Everything but the wall-clock timings and the output folder (--out) equals.
     for s in (expected, got):
         for key in ("wall_seconds", "simulated_seconds_per_wall_second"):
             s["results"].pop(key)
+        s["settings"]["options"].pop("out")
     assert got["settings"] == expected["settings"]
     assert got["results"] == expected["results"]
-    assert got["model_file"] == expected["model_file"]
+    assert got["model"] == expected["model"]
+    assert got["model_hash"] == expected["model_hash"]
 
 
 def test_set_equals_cli_set(cli, reference_path, tmp_path):

@@ -13,7 +13,10 @@ TIMING_KEYS = ("wall", "seconds_per", "per_minute", "elapsed")
 
 
 def _without_timings(value):
+    """``value`` without its wall-clock timings and its output folder (``settings.options.out``)."""
     if isinstance(value, dict):
+        if "options" in value and isinstance(value["options"], dict):
+            value = {**value, "options": {k: v for k, v in value["options"].items() if k != "out"}}
         return {k: _without_timings(v) for k, v in value.items() if not any(t in k for t in TIMING_KEYS)}
     if isinstance(value, list):
         return [_without_timings(v) for v in value]

@@ -32,6 +32,7 @@ mod hb;
 mod lines;
 mod matrix;
 mod nodes;
+mod number;
 mod pair;
 mod read;
 mod write;
@@ -40,6 +41,7 @@ pub use error::{ErrorKind, Location, MtxError, Role};
 pub use hb::{read_harwell_boeing, read_harwell_boeing_file};
 pub use matrix::{Entry, SparseMatrix, Symmetry};
 pub use nodes::{Node, NodeTable, DOF_NAMES};
+pub use number::{format_number, push_number};
 pub use pair::validate_pair;
 pub use read::{
     read_matrix_market, read_matrix_market_bytes, read_matrix_market_file, Duplicates, ReadOptions,

@@ -412,15 +412,9 @@ fn read_table<R: BufRead>(reader: R, name: &str, n_dof: Option<usize>) -> Result
 const DOF_FIELDS: [&str; 6] =
     ["ux row index", "uy row index", "uz row index", "rx row index", "ry row index", "rz row index"];
 
-/// A coordinate as the shortest string that reads back to the same `f64`;
-/// plain decimals where they stay short, exponent form otherwise.
+/// A coordinate in the CSV number form of every gearvib table ([`crate::format_number`]).
 fn format_coordinate(x: f64) -> String {
-    let a = x.abs();
-    if x == 0.0 || (1e-5..1e16).contains(&a) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
+    crate::format_number(x)
 }
 
 fn write_table<W: Write>(out: W, name: &str, t: &NodeTable, comments: &[&str]) -> Result<(), MtxError> {

@@ -9,8 +9,10 @@
 //! `pandas.read_csv(f)` and MATLAB `readmatrix(f)` all read the file:
 //! * one header row with the column names (units belong in the name, e.g.
 //!   `speed_rpm`), then one row per record, `\n` line endings;
-//! * numbers use Rust's `Display` for `f64`, which is the shortest text that
-//!   parses back to the identical value and never uses exponent notation;
+//! * numbers are the shortest text that parses back to the identical value, plain
+//!   where that is short and with an exponent outside 1e-5 ≤ |x| < 1e16
+//!   (`5.8607e-33`, not 33 zeros): [`gearvib_mtx::format_number`], the one form of
+//!   every CSV file gearvib writes;
 //! * non-finite values are written `NaN`, `Inf` and `-Inf`, spellings all three
 //!   readers accept;
 //! * text fields (and headers) are quoted per RFC 4180 only when they contain a
@@ -304,17 +306,9 @@ fn write_npy_shaped(path: &Path, shape: &[u64], data: &[f64]) -> Result<(), Outp
     write_atomic(path, &bytes)
 }
 
-/// Appends `x` in the shortest round-trip decimal form (`Display`), with the
-/// non-finite spellings documented in the module docs.
+/// Appends `x` in the CSV number form of the module docs.
 fn push_f64(out: &mut String, x: f64) {
-    use std::fmt::Write;
-    if x.is_nan() {
-        out.push_str("NaN");
-    } else if x.is_infinite() {
-        out.push_str(if x > 0.0 { "Inf" } else { "-Inf" });
-    } else {
-        let _ = write!(out, "{x}");
-    }
+    gearvib_mtx::push_number(out, x);
 }
 
 /// Appends a text field, quoting it per RFC 4180 when needed.
@@ -352,7 +346,9 @@ mod tests {
         for x in [0.1, -0.0, 1.0 / 3.0, 1e-12, 123456789.123, f64::MAX, f64::MIN_POSITIVE, 5e-324] {
             let mut s = String::new();
             push_f64(&mut s, x);
-            assert!(!s.contains('e'), "{s}");
+            // Exponent form exactly outside the plain range (the CSV convention).
+            assert_eq!(s.contains('e'), x != 0.0 && !(1e-5..1e16).contains(&x.abs()), "{s}");
+            assert!(s.len() <= 24, "{s}");
             assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{s}");
         }
     }
