@@ -74,7 +74,8 @@ pub struct ModesArgs {
     /// Number of lowest modes (`--count` is the former name, still accepted).
     #[arg(long, alias = "count", value_name = "N", default_value_t = 100)]
     pub modes: usize,
-    /// Folder for modes.csv and summary.json.
+    /// Folder for modes.csv and summary.json [default: none, the modes are only printed; the
+    /// other commands' folder would be gearvib-out/housing-modes].
     #[arg(long)]
     pub out: Option<PathBuf>,
     #[command(flatten)]
@@ -107,8 +108,8 @@ impl CacheArgs {
 
 #[derive(Debug, clap::Args, serde::Serialize)]
 pub struct ExportArgs {
-    /// Folder for mass.mtx, stiffness.mtx and nodes.csv (created if needed).
-    #[arg(long, default_value = "gearvib-housing")]
+    /// Folder for mass.mtx, stiffness.mtx, nodes.csv and summary.json (created if needed).
+    #[arg(long, default_value = "gearvib-out/housing-export")]
     pub out: PathBuf,
 }
 
@@ -178,7 +179,8 @@ pub fn reduce(
     count: usize,
     cache: Option<&ModeCache>,
 ) -> Result<HousingModesResult, CliError> {
-    let r = housing.reduce(count, cache)?;
+    let stage = format!("reducing housing `{}` ({} DOF, {count} modes)", housing.name, housing.dof_count());
+    let r = super::progress::timed(&stage, || housing.reduce(count, cache))?;
     let f = r.modes.frequencies_hz();
     Ok(HousingModesResult {
         dof: housing.dof_count(),

@@ -33,6 +33,7 @@ mod drive_modes;
 mod error;
 mod housing;
 mod modes;
+mod progress;
 mod response;
 mod simulate;
 mod stiffness;

@@ -40,6 +40,8 @@ pub struct ModesArgs {
     /// subsystem), mode_shapes.csv (every shaft's node deflections per mode),
     /// modal_coordinates.npy (the shapes in the condensed coordinates, m × count),
     /// mode_shapes.png/.svg and summary.json. One subsystem: modes.csv and summary.json.
+    /// [default: none, the modes are only printed; the other commands' folder would be
+    /// gearvib-out/modes]
     #[arg(long)]
     pub out: Option<PathBuf>,
     #[command(flatten)]

@@ -668,9 +668,9 @@ pub fn run_model(
     let Request { points, dofs, max_steps, .. } = *request;
     let Plan { ref model, t_start, t_end, rtol, atol, ref restart } = *plan;
     let start = std::time::Instant::now();
-    let (gearbox, state) =
-        Gearbox::from_model(model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache })
-            .map_err(|e| super::gearbox_error(model, e))?;
+    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache };
+    let (gearbox, state) = super::progress::timed(super::progress::CONDENSING, || Gearbox::from_model(model, &options))
+        .map_err(|e| super::gearbox_error(model, e))?;
     say!("condensed model: m = {}, static state residual {:.2e} N", gearbox.size(), state.residual);
     let m = gearbox.size();
     warn_static_deformation(&gearbox, &state.x, t_start);
@@ -708,22 +708,12 @@ pub fn run_model(
         ..Default::default()
     };
     let sim_start = std::time::Instant::now();
-    // Progress on the terminal (not when stderr is redirected): percent of t_end, at most
-    // every 2 %.
-    use std::io::{IsTerminal, Write};
-    let show = std::io::stderr().is_terminal();
-    let mut shown = -1i64;
-    let mut progress = |t: f64| {
-        let pct = (100.0 * (t - t_start) / duration).floor() as i64;
-        if show && pct >= shown + 2 {
-            shown = pct;
-            let _ = write!(std::io::stderr(), "\r  simulating: {pct:3}% (t = {t:.4} s)");
-        }
-    };
+    // Progress with the time left (src/cli/progress.rs): on a terminal as it runs, else one
+    // line at the end of a long run.
+    let mut stage = super::progress::Stage::start("simulating");
+    let mut progress = |t: f64| stage.update((t - t_start) / duration, &format!("t = {t:.4} s"));
     let sim = simulate_with_progress(&gearbox, &y0, &options, &mut progress);
-    if show {
-        let _ = writeln!(std::io::stderr());
-    }
+    stage.finish();
     let wall = sim_start.elapsed().as_secs_f64();
     let reached = sim.t.last().copied().unwrap_or(t_start).max(sim.final_time);
 

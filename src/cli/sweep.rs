@@ -250,7 +250,8 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     // Condensed (and a key path checked) before the folder's contents are touched.
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
     let gearboxes =
-        PointGearbox::new(&model, &parameter, options, damping_reference).map_err(|e| usage(e.to_string()))?;
+        super::progress::timed(super::progress::CONDENSING, || PointGearbox::new(&model, &parameter, options, damping_reference))
+            .map_err(|e| usage(e.to_string()))?;
     let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
     let chains = range.plan();
     let total: usize = chains.iter().map(|c| c.len()).sum();
@@ -413,10 +414,7 @@ fn readable(value: f64) -> String {
     text.parse::<f64>().map_or(text, |v| v.to_string())
 }
 
-fn clock(seconds: f64) -> String {
-    let s = seconds.max(0.0).round() as u64;
-    format!("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60)
-}
+use super::progress::clock;
 
 /// The paper's bifurcation diagram: every GD maximum (grey) and minimum (black) versus the
 /// parameter, one panel per mesh, with GD = 0 and GD = −c; the down sweep in other colours
