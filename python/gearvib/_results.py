@@ -75,16 +75,18 @@ def _read_csv(path: Path) -> Dict[str, np.ndarray]:
     return columns
 
 
-def read_tables(directory: Path) -> tuple[Dict[str, Table], Dict[str, np.ndarray]]:
-    """Every table of a command's output folder: ``X.npy`` named by the header of ``X.csv``
-    where both have the same columns, else ``X.csv`` alone; NPY files without such a twin
-    (a final state, modal coordinates) come back as plain arrays."""
+def read_tables(directory: Path, summary: Optional[Dict[str, Any]] = None) -> tuple[Dict[str, Table], Dict[str, np.ndarray]]:
+    """Every table of a command's output folder: ``X.npy`` named by its columns in
+    ``summary["files"]`` (else by the header of ``X.csv``) where they match its width, else
+    ``X.csv`` alone; NPY files without columns (a final state, modal coordinates) come back as
+    plain arrays."""
     tables: Dict[str, Table] = {}
     arrays: Dict[str, np.ndarray] = {}
+    files = (summary or {}).get("files", {})
     for npy in sorted(directory.glob("*.npy")):
         data = np.load(npy, allow_pickle=False)
         twin = npy.with_suffix(".csv")
-        header = _csv_header(twin) if twin.exists() else []
+        header = files.get(npy.name, {}).get("columns") or (_csv_header(twin) if twin.exists() else [])
         if data.ndim == 2 and header and len(header) == data.shape[1]:
             tables[npy.stem] = Table(npy.stem, {name: data[:, j].copy() for j, name in enumerate(header)})
         elif data.ndim == 1 and len(header) == 1:
@@ -110,7 +112,7 @@ class Result:
 
     def __init__(self, directory: Path, keep: bool):
         self.summary: Dict[str, Any] = json.loads((directory / "summary.json").read_text())
-        self.tables, self.arrays = read_tables(directory)
+        self.tables, self.arrays = read_tables(directory, self.summary)
         self.files: List[str] = sorted(p.name for p in directory.iterdir())
         self.directory: Optional[Path] = directory if keep else None
 
