@@ -127,7 +127,7 @@ fn modes_writes_frequencies_per_subsystem_to_summary_json() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let s = json(&dir.join("summary.json"));
     assert_eq!(s["command"], "modes");
-    assert_eq!(s["model"], "friswell-5.9.1");
+    assert_eq!(s["model_name"], "friswell-5.9.1");
     assert_eq!(s["gearvib_version"], env!("CARGO_PKG_VERSION"));
     let rotor = &s["results"]["subsystems"][0];
     assert_eq!(rotor["subsystem"], "rotor");

@@ -124,23 +124,73 @@ fn every_command_writes_one_summary_layout() {
     let runs: Vec<Vec<String>> = vec![
         vec!["check".into(), ks.clone(), "--out".into(), out("check")],
         vec!["modes".into(), ks.clone(), "--out".into(), out("modes")],
-        vec!["modes".into(), housing.clone(), "--uncoupled".into(), "--cache".into(), cache.clone(), "--out".into(),
-            out("modes-uncoupled")],
+        vec![
+            "modes".into(),
+            housing.clone(),
+            "--uncoupled".into(),
+            "--cache".into(),
+            cache.clone(),
+            "--out".into(),
+            out("modes-uncoupled"),
+        ],
         vec!["campbell".into(), ks.clone(), "--rpm".into(), "500:1000:3".into(), "--out".into(), out("campbell")],
         vec!["response".into(), ks.clone(), "--rpm".into(), "500:1000:3".into(), "--out".into(), out("response")],
-        vec!["simulate".into(), ks.clone(), "--t-end".into(), "0.002".into(), "--analysis".into(), "--set".into(),
-            "mesh.G.backlash=1e-4".into(), "--out".into(), out("simulate")],
+        vec![
+            "simulate".into(),
+            ks.clone(),
+            "--t-end".into(),
+            "0.002".into(),
+            "--analysis".into(),
+            "--set".into(),
+            "mesh.G.backlash=1e-4".into(),
+            "--out".into(),
+            out("simulate"),
+        ],
         vec!["condense".into(), ks.clone(), "--out".into(), out("condense")],
-        vec!["sweep".into(), ks.clone(), "--param".into(), "rpm".into(), "--from".into(), "700".into(), "--to".into(),
-            "900".into(), "--steps".into(), "3".into(), "--transient".into(), "20".into(), "--record".into(),
-            "20".into(), "--max-period".into(), "4".into(), "--out".into(), out("sweep")],
+        vec![
+            "sweep".into(),
+            ks.clone(),
+            "--param".into(),
+            "rpm".into(),
+            "--from".into(),
+            "700".into(),
+            "--to".into(),
+            "900".into(),
+            "--steps".into(),
+            "3".into(),
+            "--transient".into(),
+            "20".into(),
+            "--record".into(),
+            "20".into(),
+            "--max-period".into(),
+            "4".into(),
+            "--out".into(),
+            out("sweep"),
+        ],
         vec!["stiffness".into(), ks.clone(), "--out".into(), out("stiffness")],
         vec!["stiffness".into(), "--out".into(), out("stiffness-relative")],
-        vec!["housing".into(), "modes".into(), "--modes".into(), "6".into(), "--cache".into(), cache.clone(),
-            "--out".into(), out("housing-modes")],
+        vec![
+            "housing".into(),
+            "modes".into(),
+            "--modes".into(),
+            "6".into(),
+            "--cache".into(),
+            cache.clone(),
+            "--out".into(),
+            out("housing-modes"),
+        ],
         vec!["housing".into(), "export".into(), "--out".into(), out("housing-export")],
-        vec!["demo".into(), "--t-end".into(), "0.002".into(), "--damping-t-end".into(), "0.002".into(), "--cache".into(),
-            cache, "--out".into(), out("demo")],
+        vec![
+            "demo".into(),
+            "--t-end".into(),
+            "0.002".into(),
+            "--damping-t-end".into(),
+            "0.002".into(),
+            "--cache".into(),
+            cache,
+            "--out".into(),
+            out("demo"),
+        ],
     ];
     for args in &runs {
         gearvib(&args.iter().map(String::as_str).collect::<Vec<_>>());
@@ -214,7 +264,8 @@ fn every_command_writes_one_summary_layout() {
     ];
     assert_eq!(commands.iter().map(String::as_str).collect::<Vec<_>>(), expected);
     // --set is applied in the copy and recorded in the settings.
-    let sim: Value = serde_json::from_str(&std::fs::read_to_string(root.join("simulate/summary.json")).unwrap()).unwrap();
+    let sim: Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("simulate/summary.json")).unwrap()).unwrap();
     assert_eq!(sim["settings"]["sets"][0], "mesh.G.backlash=1e-4");
     let copy = std::fs::read_to_string(root.join("simulate/model.toml")).unwrap();
     assert_eq!(sim["results"]["meshes"][0]["backlash_m"], 1e-4);
@@ -248,4 +299,44 @@ fn the_validator_refuses_what_the_schema_forbids() {
     assert!(broken(&|v| v["units"]["x"] = 1.into()).contains("units.x"));
     assert!(broken(&|v| v["files"]["a.csv"]["shape"] = serde_json::json!([1.5])).contains("shape"));
     assert!(broken(&|v| v["settings"].as_object_mut().unwrap().clear()).contains("options"));
+}
+
+/// The former spellings `--load` and `--count` still work, as hidden aliases of `--load-twist`
+/// and `--modes`: the same run either way, and the help lists only the new names.
+#[test]
+fn former_option_spellings_are_hidden_aliases() {
+    let root = std::env::temp_dir().join(format!("gearvib-aliases-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let ks = example("kahraman-singh.toml");
+    let run = |args: &[&str], name: &str| -> (Value, String) {
+        let dir = root.join(name);
+        let mut all: Vec<&str> = args.to_vec();
+        let d = dir.display().to_string();
+        all.extend(["--out", &d]);
+        gearvib(&all);
+        let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let table = ["time_courses.csv", "modes.csv"].iter().find_map(|f| std::fs::read_to_string(dir.join(f)).ok());
+        (s, table.unwrap())
+    };
+    let (old, old_table) = run(&["simulate", &ks, "--t-end", "0.001", "--load", "0.2"], "old-load");
+    let (new, new_table) = run(&["simulate", &ks, "--t-end", "0.001", "--load-twist", "0.2"], "new-load");
+    assert_eq!(old["settings"]["load_twist"], 0.2);
+    assert_eq!(old["settings"]["options"], {
+        let mut o = new["settings"]["options"].clone();
+        o["out"] = old["settings"]["options"]["out"].clone();
+        o
+    });
+    assert_eq!(old_table, new_table);
+    let (old, old_table) = run(&["modes", &ks, "--count", "2"], "old-count");
+    let (new, new_table) = run(&["modes", &ks, "--modes", "2"], "new-count");
+    assert_eq!(old["settings"]["options"]["modes"], 2);
+    assert_eq!(old["results"], new["results"]);
+    assert_eq!(old_table, new_table);
+    for (command, old, new) in [("simulate", "--load", "--load-twist"), ("modes", "--count", "--modes")] {
+        let out = Command::new(env!("CARGO_BIN_EXE_gearvib")).args([command, "--help"]).output().unwrap();
+        let help = String::from_utf8_lossy(&out.stdout);
+        let listed = |flag: &str| help.lines().any(|l| l.trim_start().starts_with(&format!("{flag} ")));
+        assert!(listed(new) && !listed(old), "{command} --help:\n{help}");
+    }
+    std::fs::remove_dir_all(&root).unwrap();
 }

@@ -129,7 +129,7 @@ class Result:
     _main_table = ""
 
     def __repr__(self) -> str:
-        return f"<{type(self).__name__} of `gearvib {self.command}` on {self.summary.get('model')!r}: tables {', '.join(self.tables)}>"
+        return f"<{type(self).__name__} of `gearvib {self.command}` on {self.summary.get('model_name')!r}: tables {', '.join(self.tables)}>"
 
     @staticmethod
     def _pyplot():

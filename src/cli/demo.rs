@@ -80,9 +80,13 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     for (k, (((sub, rpm, load, what), request), plan)) in points.iter().zip(&requests).zip(&plans).enumerate() {
         say!("gearvib demo {}/5: reference gearbox at {rpm} rpm, Δφ = {load} rad — {what}", k + 1);
         let part = out.join(sub);
-        if let super::simulate::Outcome::Failed { report, .. } =
-            super::simulate::run_model(plan, Summary::new("simulate", Some(&gearbox_source), args), request, &part, args.cache.cache())?
-        {
+        if let super::simulate::Outcome::Failed { report, .. } = super::simulate::run_model(
+            plan,
+            Summary::new("simulate", Some(&gearbox_source), args),
+            request,
+            &part,
+            args.cache.cache(),
+        )? {
             return Err(CliError::Usage(format!("demo part {}: the integration stopped early: {report}", k + 1)));
         }
     }
@@ -96,7 +100,14 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     let modes = super::modes::compute(&rotor, count)?;
     super::modes::print(&modes);
     let rotor_dir = out.join("rotor");
-    super::modes::write(&rotor_dir.join("modes"), &rotor, Summary::new("modes", Some(&rotor_source), args), count, &modes, None)?;
+    super::modes::write(
+        &rotor_dir.join("modes"),
+        &rotor,
+        Summary::new("modes", Some(&rotor_source), args),
+        count,
+        &modes,
+        None,
+    )?;
     let summary = Summary::new("campbell", Some(&rotor_source), args);
     analyse(&rotor, summary, None, &Sweep { start: 0.0, stop: 10_000.0, count: 101 }, 8, &rotor_dir)?;
 

@@ -40,7 +40,12 @@ struct BranchSummary {
 }
 
 /// Writes into `out` (the staging folder of the command's output directory).
-pub fn run(args: &CampbellArgs, model: &Model, source: &super::ModelSource, out: &std::path::Path) -> Result<(), CliError> {
+pub fn run(
+    args: &CampbellArgs,
+    model: &Model,
+    source: &super::ModelSource,
+    out: &std::path::Path,
+) -> Result<(), CliError> {
     let speeds = args.rpm.values();
     let (gearbox, drive) = super::drive_modes::build(model, &args.cache)?;
     let lines = excitation_lines(model, &gearbox);

@@ -137,19 +137,19 @@ pub fn run(
         write(dir, model, &drive, &rows)?;
         let settings = Settings { modes: count, speed_rpm: model.operating.speed_rpm };
         let results = Results {
-                condensed_size: drive.size(),
-                rigid_body_modes: drive.rigid_body_count,
-                blocks: drive
-                    .blocks
-                    .iter()
-                    .map(|b| BlockSummary {
-                        name: b.name.clone(),
-                        kind: b.kind,
-                        modes: b.count,
-                        highest_frequency_hz: b.eigenvalues.last().map_or(0.0, |l| l.max(0.0).sqrt())
-                            / (2.0 * std::f64::consts::PI),
-                    })
-                    .collect(),
+            condensed_size: drive.size(),
+            rigid_body_modes: drive.rigid_body_count,
+            blocks: drive
+                .blocks
+                .iter()
+                .map(|b| BlockSummary {
+                    name: b.name.clone(),
+                    kind: b.kind,
+                    modes: b.count,
+                    highest_frequency_hz: b.eigenvalues.last().map_or(0.0, |l| l.max(0.0).sqrt())
+                        / (2.0 * std::f64::consts::PI),
+                })
+                .collect(),
             modes: &rows,
         };
         Summary::new("modes", Some(source), args).settings(&settings).results(&results).write(dir)?;
@@ -157,12 +157,7 @@ pub fn run(
     Ok(())
 }
 
-fn write(
-    dir: &Path,
-    model: &Model,
-    drive: &LinearDrive,
-    rows: &[ModeRow],
-) -> Result<(), CliError> {
+fn write(dir: &Path, model: &Model, drive: &LinearDrive, rows: &[ModeRow]) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::Usage(format!("{}: {e}", dir.display())))?;
     let mut t = Table::new();
     let col = |f: &dyn Fn(&ModeRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();

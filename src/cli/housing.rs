@@ -1,9 +1,9 @@
 //! `gearvib housing …`: check, reduce and export housing FE matrices.
 
+use super::summary::Summary;
 use super::CliError;
 use gearvib::housing::HousingSubsystem;
 use gearvib::modal::cache::ModeCache;
-use super::summary::Summary;
 use gearvib_output::Table;
 use serde::Serialize;
 use std::path::{Path, PathBuf};

@@ -324,11 +324,12 @@ pub(crate) fn load_model_with_sets(
 ) -> Result<(gearvib::model::Model, ModelSource), CliError> {
     use gearvib::model::keypath::{parse_assignment, set_number};
     let options = gearvib::model::ValidateOptions { plausibility };
-    let mut text = std::fs::read_to_string(path).map_err(|e| match gearvib::model::Model::from_path_with(path, options) {
-        // The model crate's own report of an unreadable file (located, as every model error).
-        Err(errors) => CliError::Model(errors),
-        Ok(_) => CliError::Usage(format!("{}: cannot read model file: {e}", path.display())),
-    })?;
+    let mut text =
+        std::fs::read_to_string(path).map_err(|e| match gearvib::model::Model::from_path_with(path, options) {
+            // The model crate's own report of an unreadable file (located, as every model error).
+            Err(errors) => CliError::Model(errors),
+            Ok(_) => CliError::Usage(format!("{}: cannot read model file: {e}", path.display())),
+        })?;
     for s in sets {
         let bad = |e: &dyn std::fmt::Display| CliError::Usage(format!("--set {s}: {e}"));
         let (key, value) = parse_assignment(s).map_err(|e| bad(&e))?;
@@ -362,6 +363,11 @@ pub(crate) struct ModelSource {
 impl ModelSource {
     /// A model shipped inside gearvib (`gearvib demo`).
     pub fn builtin(label: &str, model: &gearvib::model::Model, text: &str) -> Self {
-        Self { model: format!("<built-in: {label}>"), name: model.name.clone(), text: text.to_string(), sets: Vec::new() }
+        Self {
+            model: format!("<built-in: {label}>"),
+            name: model.name.clone(),
+            text: text.to_string(),
+            sets: Vec::new(),
+        }
     }
 }

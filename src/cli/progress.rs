@@ -75,7 +75,8 @@ pub fn timed<T>(name: &str, step: impl FnOnce() -> T) -> T {
                 if start.elapsed() >= next {
                     next += Duration::from_secs(1);
                     drew.store(true, std::sync::atomic::Ordering::Relaxed);
-                    let _ = write!(std::io::stderr(), "\r  {name}: {} elapsed   ", clock(start.elapsed().as_secs_f64()));
+                    let _ =
+                        write!(std::io::stderr(), "\r  {name}: {} elapsed   ", clock(start.elapsed().as_secs_f64()));
                 }
             }
         });

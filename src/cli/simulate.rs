@@ -978,7 +978,13 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     args.memory.apply();
     let (model, source) = super::load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
     let request = Request {
-        overrides: Overrides { rpm: args.rpm, load: args.load_twist, t_end: args.t_end, rtol: args.rtol, atol: args.atol },
+        overrides: Overrides {
+            rpm: args.rpm,
+            load: args.load_twist,
+            t_end: args.t_end,
+            rtol: args.rtol,
+            atol: args.atol,
+        },
         points: args.points_per_period,
         dofs: &args.dofs,
         continue_from: args.continue_from.as_deref(),

@@ -111,7 +111,10 @@ impl<'a> Summary<'a> {
         out.insert("gearvib_version".into(), env!("CARGO_PKG_VERSION").into());
         out.insert("model".into(), self.model.map(|m| m.model.clone()).into());
         out.insert("model_name".into(), self.model.map(|m| m.name.clone()).into());
-        out.insert("model_hash".into(), self.model.map(|m| blake3::hash(m.text.as_bytes()).to_hex().to_string()).into());
+        out.insert(
+            "model_hash".into(),
+            self.model.map(|m| blake3::hash(m.text.as_bytes()).to_hex().to_string()).into(),
+        );
         out.insert("model_copy".into(), self.model.map(|_| MODEL_COPY).into());
         out.insert("settings".into(), settings);
         out.insert("results".into(), self.results);

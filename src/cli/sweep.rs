@@ -249,9 +249,10 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let folder = gearvib_output::InPlaceDir::open(&args.out, &["points"])?;
     // Condensed (and a key path checked) before the folder's contents are touched.
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
-    let gearboxes =
-        super::progress::timed(super::progress::CONDENSING, || PointGearbox::new(&model, &parameter, options, damping_reference))
-            .map_err(|e| usage(e.to_string()))?;
+    let gearboxes = super::progress::timed(super::progress::CONDENSING, || {
+        PointGearbox::new(&model, &parameter, options, damping_reference)
+    })
+    .map_err(|e| usage(e.to_string()))?;
     let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
     let chains = range.plan();
     let total: usize = chains.iter().map(|c| c.len()).sum();
