@@ -301,6 +301,11 @@ fn collect_units(v: &Value, units: &mut BTreeMap<String, &'static str>) {
                         units.insert(k.clone(), u);
                     }
                 } else {
+                    // A named list of numbers (`peak_mesh_force_n`: [mesh, N] pairs) still
+                    // has the unit of its name.
+                    if let Some(u) = unit_of(k, false).filter(|_| x.is_array()) {
+                        units.insert(k.clone(), u);
+                    }
                     collect_units(x, units);
                 }
             }
