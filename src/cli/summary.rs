@@ -90,7 +90,7 @@ impl<'a> Summary<'a> {
     }
 
     /// The summary as JSON, with the `files` of `dir`.
-    fn to_value(self, dir: &Path) -> Result<Value, CliError> {
+    fn into_value(self, dir: &Path) -> Result<Value, CliError> {
         if let Some(e) = self.error {
             return Err(CliError::Usage(format!("summary.json of `{}`: {e}", self.command)));
         }
@@ -129,7 +129,7 @@ impl<'a> Summary<'a> {
         if let Some(m) = self.model {
             gearvib_output::write_atomic(dir.join(MODEL_COPY), m.text.as_bytes())?;
         }
-        let value = self.to_value(dir)?;
+        let value = self.into_value(dir)?;
         Ok(gearvib_output::write_summary(dir, &value)?)
     }
 }

@@ -41,8 +41,8 @@ mod tests {
             -0.0,
             0.0,
             1.0 / 3.0,
-            5e-324,                  // smallest subnormal
-            2.2250738585072009e-308, // largest subnormal
+            5e-324,                                // smallest subnormal
+            f64::from_bits(0x000F_FFFF_FFFF_FFFF), // largest subnormal
             f64::MIN_POSITIVE,
             1e-300,
             -5.8607e-33,
