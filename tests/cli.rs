@@ -127,7 +127,7 @@ fn modes_writes_frequencies_per_subsystem_to_summary_json() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let s = json(&dir.join("summary.json"));
     assert_eq!(s["command"], "modes");
-    assert_eq!(s["model"], "friswell-5.9.1");
+    assert_eq!(s["model_name"], "friswell-5.9.1");
     assert_eq!(s["gearvib_version"], env!("CARGO_PKG_VERSION"));
     let rotor = &s["results"]["subsystems"][0];
     assert_eq!(rotor["subsystem"], "rotor");
@@ -434,7 +434,7 @@ fn stiffness_draws_each_mesh_and_reports_its_data() {
         assert!(dir.join(f).exists(), "{f}");
     }
     let s = json(&dir.join("summary.json"));
-    let g1 = &s["meshes"][0];
+    let g1 = &s["results"]["meshes"][0];
     assert_eq!(g1["mesh"], "G1");
     // Mean of Cai's law = 0.85 ε_γ k_m; mesh frequency = 23 teeth × 2300 rpm / 60.
     let (eps, km, mean) = (

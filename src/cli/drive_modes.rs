@@ -8,14 +8,14 @@ use super::CliError;
 use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
 use gearvib::linear::{match_by_mac, BlockKind, CoupledMode, LinearDrive};
 use gearvib::model::Model;
-use gearvib_output::{write_npy_matrix, write_summary, Color, Figure, Legend, Panel, Series, Table};
+use gearvib_output::{write_npy_matrix, Color, Figure, Legend, Panel, Series, Table};
 use serde::Serialize;
 use std::path::Path;
 
 /// Condense the drive at its operating point and form its linear operator.
 pub fn build(model: &Model, cache: &super::housing::CacheArgs) -> Result<(Gearbox, LinearDrive), CliError> {
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: cache.cache() };
-    let (gearbox, _) = Gearbox::from_model(model, &options)?;
+    let (gearbox, _) = super::progress::timed(super::progress::CONDENSING, || Gearbox::from_model(model, &options))?;
     let drive = LinearDrive::new(model, &gearbox)?;
     Ok((gearbox, drive))
 }
@@ -54,7 +54,13 @@ struct Settings {
 }
 
 /// Writes into `out` (the staging folder of `--out`) when given.
-pub fn run(args: &ModesArgs, model: &Model, count: usize, out: Option<&std::path::Path>) -> Result<(), CliError> {
+pub fn run(
+    args: &ModesArgs,
+    model: &Model,
+    source: &super::ModelSource,
+    count: usize,
+    out: Option<&std::path::Path>,
+) -> Result<(), CliError> {
     let (gearbox, drive) = build(model, &args.cache)?;
     let undamped = drive.undamped_modes();
     let count = count.min(undamped.len());
@@ -128,41 +134,30 @@ pub fn run(args: &ModesArgs, model: &Model, count: usize, out: Option<&std::path
     }
 
     if let Some(dir) = out {
-        write(dir, model, Some(args.model.display().to_string()), &drive, &rows)?;
-        let summary = Summary::new(
-            "modes",
-            model,
-            Some(args.model.display().to_string()),
-            Settings { modes: count, speed_rpm: model.operating.speed_rpm },
-            Results {
-                condensed_size: drive.size(),
-                rigid_body_modes: drive.rigid_body_count,
-                blocks: drive
-                    .blocks
-                    .iter()
-                    .map(|b| BlockSummary {
-                        name: b.name.clone(),
-                        kind: b.kind,
-                        modes: b.count,
-                        highest_frequency_hz: b.eigenvalues.last().map_or(0.0, |l| l.max(0.0).sqrt())
-                            / (2.0 * std::f64::consts::PI),
-                    })
-                    .collect(),
-                modes: &rows,
-            },
-        );
-        write_summary(dir, &summary)?;
+        write(dir, model, &drive, &rows)?;
+        let settings = Settings { modes: count, speed_rpm: model.operating.speed_rpm };
+        let results = Results {
+            condensed_size: drive.size(),
+            rigid_body_modes: drive.rigid_body_count,
+            blocks: drive
+                .blocks
+                .iter()
+                .map(|b| BlockSummary {
+                    name: b.name.clone(),
+                    kind: b.kind,
+                    modes: b.count,
+                    highest_frequency_hz: b.eigenvalues.last().map_or(0.0, |l| l.max(0.0).sqrt())
+                        / (2.0 * std::f64::consts::PI),
+                })
+                .collect(),
+            modes: &rows,
+        };
+        Summary::new("modes", Some(source), args).settings(&settings).results(&results).write(dir)?;
     }
     Ok(())
 }
 
-fn write(
-    dir: &Path,
-    model: &Model,
-    _file: Option<String>,
-    drive: &LinearDrive,
-    rows: &[ModeRow],
-) -> Result<(), CliError> {
+fn write(dir: &Path, model: &Model, drive: &LinearDrive, rows: &[ModeRow]) -> Result<(), CliError> {
     std::fs::create_dir_all(dir).map_err(|e| CliError::Usage(format!("{}: {e}", dir.display())))?;
     let mut t = Table::new();
     let col = |f: &dyn Fn(&ModeRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();

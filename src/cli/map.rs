@@ -12,13 +12,13 @@ use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct MapArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
     /// The x axis, PARAMETER:FROM:TO:POINTS (FROM below TO, POINTS ≥ 1 equally spaced values
     /// including both ends), e.g. `rpm:1000:3000:21`. PARAMETER as `sweep --param` takes it:
-    /// `rpm`, `load` (Δφ, rad), `damping:<mesh>` (b/b_ref), `backlash:<mesh>` (m), `te:<mesh>`
+    /// `rpm`, `load_twist` (Δφ, rad), `damping:<mesh>` (b/b_ref), `backlash:<mesh>` (m), `te:<mesh>`
     /// (transmission-error scale) or a numeric model key path such as `mesh.G1.damping`. Each
     /// row is a warm-started chain over x from FROM to TO, as `sweep --direction up` walks it.
     #[arg(long, allow_hyphen_values = true, value_name = "P:FROM:TO:N")]
@@ -52,7 +52,7 @@ struct Settings<'a> {
 
 pub fn run(args: &MapArgs) -> Result<(), CliError> {
     let usage = |m: String| CliError::Usage(m);
-    let model = args.point.load_model(&args.model)?;
+    let (model, source) = args.point.load_model(&args.model)?;
     let x = Axis::parse("--x", &args.x, &model).map_err(|e| usage(e.to_string()))?;
     let y = Axis::parse("--y", &args.y, &model).map_err(|e| usage(e.to_string()))?;
     if x.parameter == y.parameter {
@@ -152,7 +152,7 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
         "map": &request.settings,
         "threads": threads,
     });
-    results.write_summary(&args.out, "map", &model, Some(args.model.display().to_string()), summary_settings)?;
+    results.write_summary(&args.out, "map", &source, args, summary_settings)?;
     let rate = results.rate();
     let missing = total - points.len();
     say!(

@@ -6,11 +6,11 @@ use gearvib::condensed::CouplingRow;
 use gearvib::model::plausibility::LOOSEST_RTOL;
 use gearvib::model::{short, Model};
 use gearvib::simulate::{simulate_with_progress, ExtremumKind, Probe, ProbeQuantity, Simulation, SimulationOptions};
-use gearvib_output::{write_summary, Color, Figure, Legend, Panel, RefLine, Series, Table};
+use gearvib_output::{Color, Figure, Legend, Panel, RefLine, Series, Table};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct SimulateArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
@@ -22,9 +22,10 @@ pub struct SimulateArgs {
     /// Speed of the driving shaft, rpm [default: the model's operating.speed_rpm].
     #[arg(long)]
     pub rpm: Option<f64>,
-    /// Static twist Δφ of the torsional couplings, rad [default: operating.load_twist].
-    #[arg(long)]
-    pub load: Option<f64>,
+    /// Static twist Δφ of the torsional couplings, rad: the model's operating.load_twist
+    /// [default: its value in the model]. (`--load` is the former name, still accepted.)
+    #[arg(long, alias = "load", value_name = "RAD")]
+    pub load_twist: Option<f64>,
     /// Simulated time of this run, s [default: the model's analysis.t_end]; a continued run
     /// (--continue) goes on for this long from where the earlier one ended.
     #[arg(long)]
@@ -43,7 +44,7 @@ pub struct SimulateArgs {
     /// with the component one of ux, uy, uz (m) or rx, ry, rz (rad), e.g. `driving:7:uy`,
     /// `housing:B1:ux` or `housing:1200:uz`; append `:vel` for its velocity (m/s, rad/s), e.g.
     /// `driving:7:uy:vel`; repeatable.
-    #[arg(long = "dof", value_name = "NODE:COMPONENT[:vel]")]
+    #[arg(long = "dof", value_name = "SUBSYSTEM:NODE:COMPONENT[:vel]")]
     pub dofs: Vec<String>,
     /// Folder for time_courses.csv/.npy (GD, dGD/dt and force of every mesh, force of every
     /// rolling bearing, requested DOFs), extrema.csv/.npy (every local maximum and minimum of
@@ -301,11 +302,16 @@ struct Settings {
 #[derive(Debug, Serialize)]
 struct MeshResult {
     mesh: String,
+    #[serde(rename = "backlash_m")]
     backlash: f64,
+    #[serde(rename = "gd_min_m")]
     gd_min: f64,
+    #[serde(rename = "gd_max_m")]
     gd_max: f64,
     /// GD range over the second half of the run (after the start from the static state).
+    #[serde(rename = "gd_min_second_half_m")]
     gd_min_second_half: f64,
+    #[serde(rename = "gd_max_second_half_m")]
     gd_max_second_half: f64,
     /// Located switches into normal mesh, interruption and inverse mesh over the whole run
     /// (the regime at the start is not a switch).
@@ -654,7 +660,7 @@ pub enum Outcome {
 /// Simulate and write every output into `out`; used by `simulate` and `demo`.
 pub fn run_model(
     plan: &Plan,
-    model_file: Option<String>,
+    summary: super::summary::Summary<'_>,
     request: &Request,
     out: &Path,
     cache: Option<gearvib::modal::cache::ModeCache>,
@@ -662,9 +668,9 @@ pub fn run_model(
     let Request { points, dofs, max_steps, .. } = *request;
     let Plan { ref model, t_start, t_end, rtol, atol, ref restart } = *plan;
     let start = std::time::Instant::now();
-    let (gearbox, state) =
-        Gearbox::from_model(model, &GearboxOptions { shaft_modes: None, housing_modes: None, cache })
-            .map_err(|e| super::gearbox_error(model, e))?;
+    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache };
+    let (gearbox, state) = super::progress::timed(super::progress::CONDENSING, || Gearbox::from_model(model, &options))
+        .map_err(|e| super::gearbox_error(model, e))?;
     say!("condensed model: m = {}, static state residual {:.2e} N", gearbox.size(), state.residual);
     let m = gearbox.size();
     warn_static_deformation(&gearbox, &state.x, t_start);
@@ -702,22 +708,12 @@ pub fn run_model(
         ..Default::default()
     };
     let sim_start = std::time::Instant::now();
-    // Progress on the terminal (not when stderr is redirected): percent of t_end, at most
-    // every 2 %.
-    use std::io::{IsTerminal, Write};
-    let show = std::io::stderr().is_terminal();
-    let mut shown = -1i64;
-    let mut progress = |t: f64| {
-        let pct = (100.0 * (t - t_start) / duration).floor() as i64;
-        if show && pct >= shown + 2 {
-            shown = pct;
-            let _ = write!(std::io::stderr(), "\r  simulating: {pct:3}% (t = {t:.4} s)");
-        }
-    };
+    // Progress with the time left (src/cli/progress.rs): on a terminal as it runs, else one
+    // line at the end of a long run.
+    let mut stage = super::progress::Stage::start("simulating");
+    let mut progress = |t: f64| stage.update((t - t_start) / duration, &format!("t = {t:.4} s"));
     let sim = simulate_with_progress(&gearbox, &y0, &options, &mut progress);
-    if show {
-        let _ = writeln!(std::io::stderr());
-    }
+    stage.finish();
     let wall = sim_start.elapsed().as_secs_f64();
     let reached = sim.t.last().copied().unwrap_or(t_start).max(sim.final_time);
 
@@ -825,7 +821,7 @@ pub fn run_model(
         method: "DOP853 with event location",
         continued_from: restart.as_ref().map(|r| r.dir.display().to_string()),
     };
-    write_summary(out, &super::summary::Summary::new("simulate", model, model_file, settings, &results))?;
+    summary.settings(&settings).results(&results).write(out)?;
     say!(
         "simulated {:.4} s in {wall:.2} s ({:.3} simulated s per s; {} steps, {} mesh and {} bearing switches); total {:.1} s",
         reached - t_start,
@@ -980,9 +976,15 @@ fn write_outputs(out: &Path, gearbox: &Gearbox, sim: &Simulation, dof_names: &[S
 
 pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     args.memory.apply();
-    let model = super::load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
+    let (model, source) = super::load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
     let request = Request {
-        overrides: Overrides { rpm: args.rpm, load: args.load, t_end: args.t_end, rtol: args.rtol, atol: args.atol },
+        overrides: Overrides {
+            rpm: args.rpm,
+            load: args.load_twist,
+            t_end: args.t_end,
+            rtol: args.rtol,
+            atol: args.atol,
+        },
         points: args.points_per_period,
         dofs: &args.dofs,
         continue_from: args.continue_from.as_deref(),
@@ -992,7 +994,8 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     };
     let plan = plan(&model, &request)?;
     let dir = super::output_dir(&args.out)?;
-    match run_model(&plan, Some(args.model.display().to_string()), &request, dir.path(), args.cache.cache())? {
+    let summary = super::summary::Summary::new("simulate", Some(&source), args);
+    match run_model(&plan, summary, &request, dir.path(), args.cache.cache())? {
         Outcome::Completed => {
             super::publish(dir)?;
             Ok(())

@@ -1,18 +1,19 @@
 //! `gearvib sweep MODEL --param P --from A --to B --steps N`: bifurcation diagrams of the
 //! gearing deformation over a parameter (the paper's Figs. 4–8).
 
-use super::{load_model_with_sets, CliError};
+use super::{load_model_with_sets, CliError, ModelSource};
 use gearvib::condensed::gearbox::GearboxOptions;
 use gearvib::model::{exact, Model};
 use gearvib::sweep::store::{direction_of, Request, Store, StoredPoint};
 use gearvib::sweep::{self, Direction, Parameter, PointGearbox, PointSettings, Range};
-use gearvib_output::{write_summary, BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
+use gearvib_output::{BandStrip, Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 /// Which directions to sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Directions {
     /// From --from to --to.
     Up,
@@ -22,12 +23,12 @@ pub enum Directions {
     Both,
 }
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct SweepArgs {
     /// The model file (TOML, see docs/model-reference.md).
     pub model: PathBuf,
-    /// The swept parameter: `rpm` (speed of the driving shaft, rpm), `load` (static twist Δφ,
-    /// rad), `damping:<mesh>` (damping ratio b/b_ref, see --damping-reference), `backlash:<mesh>`
+    /// The swept parameter: `rpm` (speed of the driving shaft, rpm), `load_twist` (static twist
+    /// Δφ, rad: the model's operating.load_twist; `load` is still accepted), `damping:<mesh>` (damping ratio b/b_ref, see --damping-reference), `backlash:<mesh>`
     /// (m), `te:<mesh>` (scale of the transmission-error amplitudes, 1 = the model's), or any
     /// numeric model key by its path, e.g. `mesh.G1.single_pair_stiffness` or
     /// `bearing.B1.clearance` (array tables by name; see docs/model-reference.md, "Key paths");
@@ -68,7 +69,7 @@ pub struct SweepArgs {
 /// What every point of a chain is run with, shared by `sweep` and `map` (one chain per
 /// sweep direction, one per map row): the model's options, the point's transient, record
 /// window, settling and period tests, the chaos indicators, tolerances and resources.
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct PointArgs {
     /// Accept physically implausible models (contact ratio below 1, elements shorter than d/50,
     /// bearing seats off their shaft's axis, no operating speed): each refusal becomes a warning.
@@ -138,7 +139,7 @@ pub struct PointArgs {
 
 impl PointArgs {
     /// The model file with the `--set` keys, checked for plausibility unless refused.
-    pub(super) fn load_model(&self, path: &std::path::Path) -> Result<Model, CliError> {
+    pub(super) fn load_model(&self, path: &std::path::Path) -> Result<(Model, ModelSource), CliError> {
         self.memory.apply();
         load_model_with_sets(path, &self.sets, !self.no_plausibility)
     }
@@ -291,29 +292,31 @@ impl Results {
         }
     }
 
-    /// Writes `summary.json` with `settings` and these results.
+    /// Writes `model.toml` and `summary.json` of `command` (its arguments `args`) with
+    /// `settings` and these results.
     pub(super) fn write_summary(
         &self,
         out: &std::path::Path,
         command: &'static str,
-        model: &Model,
-        model_file: Option<String>,
+        source: &ModelSource,
+        args: &impl Serialize,
         settings: serde_json::Value,
     ) -> Result<(), CliError> {
-        let summary = super::summary::Summary::new(command, model, model_file, settings, self);
-        write_summary(out, &summary).map(|_| ()).map_err(|e| CliError::Usage(e.to_string()))
+        super::summary::Summary::new(command, Some(source), args).settings(&settings).results(self).write(out)?;
+        Ok(())
     }
 }
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
-    let model = args.point.load_model(&args.model)?;
-    run_model(args, &model, Some(args.model.display().to_string())).map(|_| ())
+    let (model, source) = args.point.load_model(&args.model)?;
+    run_model(args, &model, &source).map(|_| ())
 }
 
 /// The sweep of `args` over `model` (`args.model`, `args.sets` and `args.no_plausibility` are
-/// not read: the model is given, already set); `model_file` names it in `summary.json`. Returns
+/// not read: the model is given, already set); `source` is what `summary.json` and `model.toml`
+/// record of it. Returns
 /// the finished points, so that `demo` reads its findings from the same table it writes.
-pub fn run_model(args: &SweepArgs, model: &Model, model_file: Option<String>) -> Result<Vec<StoredPoint>, CliError> {
+pub fn run_model(args: &SweepArgs, model: &Model, source: &ModelSource) -> Result<Vec<StoredPoint>, CliError> {
     let usage = |m: String| CliError::Usage(m);
     let model = model.clone();
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
@@ -344,8 +347,10 @@ pub fn run_model(args: &SweepArgs, model: &Model, model_file: Option<String>) ->
     // place (every finished point at once), not staged: --resume and `kill -9` depend on that.
     let folder = gearvib_output::InPlaceDir::open(&args.out, &["points"])?;
     // Condensed (and a key path checked) before the folder's contents are touched.
-    let gearboxes = PointGearbox::new(&model, &parameter, args.point.gearbox_options(), damping_reference)
-        .map_err(|e| usage(e.to_string()))?;
+    let gearboxes = super::progress::timed(super::progress::CONDENSING, || {
+        PointGearbox::new(&model, &parameter, args.point.gearbox_options(), damping_reference)
+    })
+    .map_err(|e| usage(e.to_string()))?;
     let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
     let chains = range.plan();
     let total: usize = chains.iter().map(|c| c.len()).sum();
@@ -392,7 +397,7 @@ pub fn run_model(args: &SweepArgs, model: &Model, model_file: Option<String>) ->
         "sweep": &store.request().settings,
         "threads": threads,
     });
-    results.write_summary(&args.out, "sweep", &model, model_file, summary_settings)?;
+    results.write_summary(&args.out, "sweep", source, args, summary_settings)?;
     let rate = results.rate();
     say!(
         "{} points ({} failed, {} not settled; {rate}); wrote {}",
@@ -498,10 +503,7 @@ pub(crate) fn readable(value: f64) -> String {
     text.parse::<f64>().map_or(text, |v| v.to_string())
 }
 
-fn clock(seconds: f64) -> String {
-    let s = seconds.max(0.0).round() as u64;
-    format!("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60)
-}
+use super::progress::clock;
 
 /// The mesh regimes as stored, their names in figures and their colours (bifurcation bands,
 /// regime maps).

@@ -9,7 +9,8 @@ pub mod plan;
 mod report;
 
 use super::campbell::{analyse, Sweep};
-use super::CliError;
+use super::summary::Summary;
+use super::{CliError, ModelSource};
 use gearvib::model::{Model, StiffnessModel};
 use gearvib::sweep::store::StoredPoint;
 use gearvib::sweep::Parameter;
@@ -22,11 +23,13 @@ use std::path::{Path, PathBuf};
 pub const GEARBOX_MODEL: &str = include_str!("../../../examples/reference-gearbox.toml");
 /// A textbook rotor for the Campbell diagram (examples/friswell-5.9.1.toml).
 pub const ROTOR_MODEL: &str = include_str!("../../../examples/friswell-5.9.1.toml");
+/// How summaries name the built-in gearbox.
+const GEARBOX_LABEL: &str = "examples/reference-gearbox.toml";
 
-#[derive(Debug, clap::Args)]
+#[derive(Debug, clap::Args, serde::Serialize)]
 pub struct DemoArgs {
     /// Folder for the demo's results and report (created if needed).
-    #[arg(long, default_value = "gearvib-demo")]
+    #[arg(long, default_value = "gearvib-out/demo")]
     pub out: PathBuf,
     /// Coarse grids and short runs (under a minute on two cores) instead of the full study
     /// (about 6 minutes on two free cores): the same figures, the report says it is a quick run.
@@ -51,9 +54,21 @@ pub struct Context<'a> {
     pub plan: &'a Plan,
     pub gearbox: &'a Model,
     pub rotor: &'a Model,
+    /// Where the models came from, for every `summary.json` and `model.toml` of the folder.
+    pub gearbox_source: &'a ModelSource,
+    pub rotor_source: &'a ModelSource,
+    /// The demo's own options, recorded in every summary.
+    pub args: &'a DemoArgs,
     /// The staging folder of the demo (published as a whole at the end).
     pub out: &'a Path,
     pub cache: &'a super::housing::CacheArgs,
+}
+
+impl Context<'_> {
+    /// A summary of `command` on the built-in gearbox, with the demo's options.
+    fn summary(&self, command: &'static str) -> Summary<'_> {
+        Summary::new(command, Some(self.gearbox_source), self.args)
+    }
 }
 
 /// One part of the case study: runs, writes its files into the demo folder and returns its
@@ -96,6 +111,8 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         Model::from_toml_str(ROTOR_MODEL, "<built-in demo: examples/friswell-5.9.1.toml>").map_err(CliError::Model)?;
     gearvib::resources::check_model(&gearbox)?;
     gearvib::resources::check_model(&rotor)?;
+    let gearbox_source = ModelSource::builtin(GEARBOX_LABEL, &gearbox, GEARBOX_MODEL);
+    let rotor_source = ModelSource::builtin("examples/friswell-5.9.1.toml", &rotor, ROTOR_MODEL);
     // The operating points are planned (and so checked) before any work.
     for p in plan.points {
         super::simulate::plan(&gearbox, &point_request(&plan, p))?;
@@ -103,7 +120,16 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     // The whole demo is one folder: written beside the target and moved into place at the end.
     let dir = super::output_dir(&args.out)?;
     let out = dir.path();
-    let cx = Context { plan: &plan, gearbox: &gearbox, rotor: &rotor, out, cache: &args.cache };
+    let cx = Context {
+        plan: &plan,
+        gearbox: &gearbox,
+        rotor: &rotor,
+        gearbox_source: &gearbox_source,
+        rotor_source: &rotor_source,
+        args,
+        out,
+        cache: &args.cache,
+    };
     let list = stages(&plan);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     say!(
@@ -238,7 +264,7 @@ impl Stage for TimeCourses {
             let plan = super::simulate::plan(cx.gearbox, &request)?;
             let part = cx.out.join(p.folder);
             if let super::simulate::Outcome::Failed { report, .. } =
-                super::simulate::run_model(&plan, None, &request, &part, cx.cache.cache())?
+                super::simulate::run_model(&plan, cx.summary("simulate"), &request, &part, cx.cache.cache())?
             {
                 return Err(CliError::Usage(format!(
                     "demo, {} rpm at Δφ = {}: the integration stopped early: {report}",
@@ -308,19 +334,37 @@ fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
 struct SweepStage<'a>(&'a SweepPlan);
 
 impl SweepStage<'_> {
-    /// The model at the sweep's fixed operating point and stiffness law.
-    fn model(&self, base: &Model) -> Model {
+    /// The model at the sweep's fixed operating point and stiffness law, read from the
+    /// built-in text with those values written into it, so that the folder's `model.toml` is
+    /// the model the sweep ran.
+    fn model(&self) -> Result<(Model, ModelSource), CliError> {
+        use gearvib::model::keypath::{parse_assignment, set_number};
         let s = self.0;
-        let mut m = base.clone();
-        m.operating.speed_rpm = s.rpm;
-        m.operating.load_twist = s.load;
-        if s.stiffness == Stiffness::Cai {
-            if let Some(first) = m.meshes.first_mut() {
-                first.stiffness_model = StiffnessModel::Cai;
-                first.stiffness_phase = 0.0;
-            }
+        let mut text = GEARBOX_MODEL.to_string();
+        let sets = vec![format!("operating.speed_rpm={}", s.rpm), format!("operating.load_twist={}", s.load)];
+        let bad = |e: &dyn std::fmt::Display| CliError::Usage(format!("demo, {}: {e}", s.title));
+        for set in &sets {
+            let (key, value) = parse_assignment(set).map_err(|e| bad(&e))?;
+            text = set_number(&text, &key, value).map_err(|e| bad(&e))?;
         }
-        m
+        if s.stiffness == Stiffness::Cai {
+            // The first mesh (G1) is the first `stiffness_model` line of the built-in text.
+            const CONSTANT: &str = "stiffness_model = \"constant\"";
+            if !text.contains(CONSTANT) {
+                return Err(bad(
+                    &"the built-in gearbox has no `stiffness_model = \"constant\"` line to switch to Cai's law",
+                ));
+            }
+            text = text.replacen(CONSTANT, "stiffness_model = \"cai\"", 1);
+        }
+        let model =
+            Model::from_toml_str(&text, "<built-in demo: examples/reference-gearbox.toml>").map_err(CliError::Model)?;
+        if s.stiffness == Stiffness::Cai && model.meshes.first().map(|m| m.stiffness_model) != Some(StiffnessModel::Cai)
+        {
+            return Err(bad(&"the built-in gearbox's first mesh did not switch to Cai's law"));
+        }
+        let source = ModelSource { sets, text, ..ModelSource::builtin(GEARBOX_LABEL, &model, "") };
+        Ok((model, source))
     }
 
     fn args(&self, cx: &Context) -> super::sweep::SweepArgs {
@@ -365,9 +409,9 @@ impl Stage for SweepStage<'_> {
 
     fn run(&self, cx: &Context) -> Result<Section, CliError> {
         let s = self.0;
-        let model = self.model(cx.gearbox);
+        let (model, source) = self.model()?;
         let args = self.args(cx);
-        let points = super::sweep::run_model(&args, &model, None)?;
+        let points = super::sweep::run_model(&args, &model, &source)?;
         let parameter = Parameter::parse(s.param, &model).map_err(|e| CliError::Usage(e.to_string()))?;
         // The sweep's own figures are titled by the parameter alone; here they say which of the
         // paper's figures they are (the two damping diagrams differ only in the stiffness law).
@@ -500,7 +544,7 @@ impl Stage for DampingTimeCourses {
 
     fn run(&self, cx: &Context) -> Result<Section, CliError> {
         let d = &cx.plan.damping;
-        let findings = damping_study(cx.gearbox, d, &cx.out.join("damping"), cx.cache.cache())?;
+        let findings = damping_study(cx.gearbox, cx.summary("demo"), d, &cx.out.join("damping"), cx.cache.cache())?;
         let mut section = Section::new(self.title(cx.plan))
             .text(format!(
                 "{} rpm, Δφ = {} rad, b₁ref = {} N s/m, {} s from the static state (the paper's own integration went \
@@ -533,9 +577,11 @@ impl Stage for RotorCampbell {
         let modes = super::modes::compute(rotor, count)?;
         super::modes::print(&modes);
         let rotor_dir = cx.out.join("rotor");
-        super::modes::write(&rotor_dir.join("modes"), rotor, None, count, &modes, None)?;
+        let summary = Summary::new("modes", Some(cx.rotor_source), cx.args);
+        super::modes::write(&rotor_dir.join("modes"), rotor, summary, count, &modes, None)?;
         let (start, stop, n) = cx.plan.rotor_rpm;
-        let diagram = analyse(rotor, None, None, &Sweep { start, stop, count: n }, 8, &rotor_dir)?;
+        let summary = Summary::new("campbell", Some(cx.rotor_source), cx.args);
+        let diagram = analyse(rotor, summary, None, &Sweep { start, stop, count: n }, 8, &rotor_dir)?;
         let mut section = Section::new(self.title(cx.plan))
             .text(format!(
                 "{}: damped natural frequencies versus speed from {start} to {stop} rpm ({n} speeds), forward and \
@@ -558,6 +604,7 @@ impl Stage for RotorCampbell {
 /// coefficients of G1 (b₁ = ratio × b₁ref); returns one finding per damping value.
 fn damping_study(
     model: &Model,
+    summary: Summary<'_>,
     study: &plan::DampingStudy,
     out: &std::path::Path,
     cache: Option<gearvib::modal::cache::ModeCache>,
@@ -632,6 +679,15 @@ fn damping_study(
     }
     table.write_csv(out.join("damping_time_courses.csv"))?;
     table.write_npy(out.join("damping_time_courses.npy"))?;
+    let settings = serde_json::json!({
+        "study": "the paper's Figs. 9-10: G1 damping b1 = ratio x b1_ref",
+        "speed_rpm": study.rpm,
+        "load_twist": study.load,
+        "t_end": t_end,
+        "b1_ref_ns_per_m": plan::B1_REF,
+        "damping_ratios": study.ratios,
+    });
+    summary.settings(&settings).write(out)?;
     for ((mesh, stem, fig), list) in
         [(0, "fig9-gd-g1", "Fig. 9"), (1, "fig10-gd-g2", "Fig. 10")].into_iter().zip(panels)
     {
