@@ -25,6 +25,7 @@ pub fn in_process() -> bool {
 }
 
 mod campbell;
+mod cascade;
 mod check;
 mod condense;
 mod demo;
@@ -136,6 +137,18 @@ pub enum Command {
     /// table), extrema.npy, poincare.npy, bifurcation.png/.svg (like the paper's Figs. 4–8) and
     /// summary.json.
     Sweep(sweep::SweepArgs),
+    /// Period-doubling cascades: where the followed attractor's period doubles.
+    ///
+    /// Follows the attractor from --from towards --to (downwards if --to is below) as a
+    /// warm-started chain of sweep points, reads its period from the first mesh's stroboscopic
+    /// samples, and bisects each doubling m → 2m (every evaluation warm-started from the
+    /// bracket's period-m end, so it stays on the followed attractor) until the bracket is
+    /// below --tol; the chain steps towards the next doubling by the predicted gap g/4.67.
+    /// Prints and writes the doubling points p_k and the ratios
+    /// δ_k = (p_k − p_{k−1})/(p_{k+1} − p_k) next to Feigenbaum's 4.669201609 and the paper's
+    /// 4.66292: cascade.csv (every evaluated point), summary.json, cascade.png/.svg. A range
+    /// without a doubling is an error naming the periods seen. See docs/sweeps.md.
+    Cascade(cascade::CascadeArgs),
     /// Draw the mesh stiffness of each mesh (the seed paper's Fig. 2).
     ///
     /// Cai's law for one tooth pair (eq. 9, thin lines) and the sum over the pairs in mesh
@@ -207,6 +220,7 @@ fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Simulate(a) => simulate::run(&a),
         Command::Response(a) => response::run(&a),
         Command::Sweep(a) => sweep::run(&a),
+        Command::Cascade(a) => cascade::run(&a),
         Command::Demo(a) => demo::run(&a),
     }
 }

@@ -165,66 +165,28 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     if !matches!(parameter, Parameter::Rpm) {
         super::require_speed(&model, "--set operating.speed_rpm=...")?;
     }
-    if args.transient == 0 || args.record == 0 {
-        return Err(usage(format!(
-            "--transient ({}) and --record ({}) must each be at least one excitation period",
-            args.transient, args.record
-        )));
-    }
-    if args.max_period == 0 || 2 * args.max_period > args.record as usize {
-        return Err(usage(format!(
-            "--max-period {} must lie between 1 and --record / 2 = {} (each Poincaré point must be seen twice)",
-            args.max_period,
-            args.record / 2
-        )));
-    }
     if args.lyapunov && args.lyapunov_periods == 0 {
         return Err(usage("--lyapunov-periods must be at least 1".into()));
     }
-    if !(args.period_tolerance > 0.0 && args.period_tolerance < 1.0) {
-        return Err(usage(format!("--period-tolerance must lie in (0, 1), got {}", exact(args.period_tolerance))));
-    }
-    let damping_reference = match (args.damping_reference, &parameter) {
-        (Some(b), _) if !(b.is_finite() && b > 0.0) => {
-            return Err(usage(format!("--damping-reference must be positive, got {}", exact(b))));
-        }
-        (Some(b), _) => b,
-        (None, Parameter::Damping { mesh }) => {
-            model.meshes[*mesh].damping_reference.unwrap_or(sweep::PAPER_DAMPING_REFERENCE)
-        }
-        (None, _) => sweep::PAPER_DAMPING_REFERENCE,
+    let damping_reference = damping_reference(args.damping_reference, &parameter, &model)?;
+    let (rtol, atol) = tolerances(args.rtol, args.atol, &model)?;
+    let lengths = PointLengths {
+        transient: args.transient,
+        record: args.record,
+        max_transient: args.max_transient,
+        max_period: args.max_period,
+        period_tolerance: args.period_tolerance,
+        max_steps: args.max_steps,
     };
-    let rtol = args.rtol.unwrap_or(model.analysis.rtol);
-    let atol = args.atol.unwrap_or(model.analysis.atol);
-    if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
-        return Err(usage(format!(
-            "--rtol must lie in (0, 1) and --atol be positive, got {} and {}",
-            exact(rtol),
-            exact(atol)
-        )));
-    }
-    let max_transient = args.max_transient.unwrap_or(2 * args.transient);
-    if max_transient < args.transient {
-        return Err(usage(format!("--max-transient {max_transient} is below --transient {}", args.transient)));
-    }
+    let mut point = lengths.settings(rtol, atol)?;
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     if threads == 0 {
         return Err(usage("--threads must be at least 1".into()));
     }
-    let point = PointSettings {
-        transient_periods: args.transient,
-        record_periods: args.record,
-        max_transient_periods: max_transient,
-        rtol,
-        atol,
-        max_steps: args.max_steps,
-        period_tolerance: args.period_tolerance,
-        max_period: args.max_period,
-        lyapunov: args.lyapunov.then_some(sweep::LyapunovSettings {
-            periods: args.lyapunov_periods,
-            align_periods: args.lyapunov_periods.div_ceil(4),
-        }),
-    };
+    point.lyapunov = args.lyapunov.then_some(sweep::LyapunovSettings {
+        periods: args.lyapunov_periods,
+        align_periods: args.lyapunov_periods.div_ceil(4),
+    });
     let label = parameter.label(&model);
     let settings = Settings { parameter: &label, range: &range, point: &point, damping_reference, sets: &args.sets };
     let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;
@@ -336,6 +298,92 @@ pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     );
     drop(folder);
     Ok(())
+}
+
+/// The per-point lengths and period test of `sweep` and `cascade`, as given on the command line.
+pub(super) struct PointLengths {
+    pub transient: u64,
+    pub record: u64,
+    /// `None`: twice the transient.
+    pub max_transient: Option<u64>,
+    pub max_period: usize,
+    pub period_tolerance: f64,
+    pub max_steps: Option<u64>,
+}
+
+impl PointLengths {
+    /// Checks the lengths and makes the point settings (no Lyapunov exponent).
+    pub(super) fn settings(&self, rtol: f64, atol: f64) -> Result<PointSettings, CliError> {
+        let usage = |m: String| Err(CliError::Usage(m));
+        if self.transient == 0 || self.record == 0 {
+            return usage(format!(
+                "--transient ({}) and --record ({}) must each be at least one excitation period",
+                self.transient, self.record
+            ));
+        }
+        if self.max_period == 0 || 2 * self.max_period > self.record as usize {
+            return usage(format!(
+                "--max-period {} must lie between 1 and --record / 2 = {} (each Poincaré point must be seen twice)",
+                self.max_period,
+                self.record / 2
+            ));
+        }
+        if !(self.period_tolerance > 0.0 && self.period_tolerance < 1.0) {
+            return usage(format!("--period-tolerance must lie in (0, 1), got {}", exact(self.period_tolerance)));
+        }
+        let max_transient = self.max_transient.unwrap_or(2 * self.transient);
+        if max_transient < self.transient {
+            return usage(format!("--max-transient {max_transient} is below --transient {}", self.transient));
+        }
+        Ok(PointSettings {
+            transient_periods: self.transient,
+            record_periods: self.record,
+            max_transient_periods: max_transient,
+            rtol,
+            atol,
+            max_steps: self.max_steps,
+            period_tolerance: self.period_tolerance,
+            max_period: self.max_period,
+            lyapunov: None,
+        })
+    }
+}
+
+/// b_ref of a damping-ratio parameter: `--damping-reference`, else the mesh's
+/// `damping_reference` in the model, else the paper's b₁^ref.
+pub(super) fn damping_reference(
+    given: Option<f64>,
+    parameter: &Parameter,
+    model: &gearvib::model::Model,
+) -> Result<f64, CliError> {
+    Ok(match (given, parameter) {
+        (Some(b), _) if !(b.is_finite() && b > 0.0) => {
+            return Err(CliError::Usage(format!("--damping-reference must be positive, got {}", exact(b))));
+        }
+        (Some(b), _) => b,
+        (None, Parameter::Damping { mesh }) => {
+            model.meshes[*mesh].damping_reference.unwrap_or(sweep::PAPER_DAMPING_REFERENCE)
+        }
+        (None, _) => sweep::PAPER_DAMPING_REFERENCE,
+    })
+}
+
+/// `--rtol` and `--atol` (default: the model's `analysis` values), checked.
+pub(super) fn tolerances(
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    model: &gearvib::model::Model,
+) -> Result<(f64, f64), CliError> {
+    let rtol = rtol.unwrap_or(model.analysis.rtol);
+    let atol = atol.unwrap_or(model.analysis.atol);
+    if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
+        return Err(CliError::Usage(format!(
+            "--rtol must lie in (0, 1) and --atol be positive, got {} and {}",
+            exact(rtol),
+            exact(atol)
+        )));
+    }
+    Ok((rtol, atol))
 }
 
 /// Progress: a bar with rate and time left on a terminal, one line per point otherwise.

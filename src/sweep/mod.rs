@@ -18,6 +18,7 @@
 //! chain can be resumed from any finished point's end state with the same results.
 //! [`store`] keeps a sweep in a folder, point by point, and resumes it.
 
+pub mod cascade;
 pub mod parameter;
 pub mod period;
 pub mod point;
@@ -251,19 +252,7 @@ pub fn run(
             if cancel.load(Ordering::Relaxed) || crate::interrupt::requested() {
                 return;
             }
-            let result = match gearboxes.at(p.value) {
-                Ok(g) => {
-                    let start = match state.take() {
-                        Some(s) if s.state.len() == 2 * g.size() => Ok(s),
-                        _ => g.static_state().map(|s| ChainState { periods: 0, state: at_rest(&s.x) }),
-                    };
-                    match start {
-                        Ok(start) => run_point(&g, &start, settings),
-                        Err(e) => PointResult::failed(e.to_string()),
-                    }
-                }
-                Err(e) => PointResult::failed(e),
-            };
+            let result = cascade::point_at(gearboxes, p.value, state.take(), settings);
             // An interrupt may have cut this point's run short: it is not a finished point.
             if crate::interrupt::requested() {
                 return;

@@ -1,0 +1,366 @@
+//! `gearvib cascade MODEL --param P --from A --to B`: the period-doubling points of the
+//! attractor followed from A towards B, refined by bisection, with Feigenbaum's ratios.
+
+use super::sweep::{damping_reference, tolerances, PointLengths};
+use super::{load_model_with_sets, CliError};
+use gearvib::analysis::cascade::FEIGENBAUM_DELTA;
+use gearvib::condensed::gearbox::GearboxOptions;
+use gearvib::model::exact;
+use gearvib::sweep::cascade::{follow, Boundary, CascadeRun, CascadeSettings, Evaluation, EvaluationKind};
+use gearvib::sweep::{self, Parameter, PointGearbox};
+use gearvib_output::{
+    write_summary, Color, Figure, Legend, LineKind, MarkerShape, Panel, RefLine, Series, Table, VLine,
+};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// The ratio the seed paper prints for its cascade (§3.2).
+pub const PAPER_DELTA: f64 = 4.66292;
+
+/// Default bracket width relative to the range |B − A| (see `--tol`).
+pub const DEFAULT_RELATIVE_TOL: f64 = 1e-5;
+
+#[derive(Debug, clap::Args)]
+pub struct CascadeArgs {
+    /// The model file (TOML, see docs/model-reference.md).
+    pub model: PathBuf,
+    /// Accept physically implausible models (see `sweep --no-plausibility`).
+    #[arg(long)]
+    pub no_plausibility: bool,
+    /// The parameter, as `sweep --param`: `rpm`, `load`, `damping:<mesh>`, `backlash:<mesh>`,
+    /// `te:<mesh>` or a numeric model key path.
+    #[arg(long)]
+    pub param: String,
+    /// Where the attractor is followed from (started from the static state there), in the
+    /// parameter's unit.
+    #[arg(long, allow_hyphen_values = true)]
+    pub from: f64,
+    /// Where the follow ends; below --from follows downwards (e.g. decreasing damping).
+    #[arg(long, allow_hyphen_values = true)]
+    pub to: f64,
+    /// Width below which each doubling bracket is bisected, in the parameter's unit [default:
+    /// 1e-5 × |to − from|]. Gaps between doublings shrink by δ ≈ 4.67 each, so the fourth gap
+    /// is about 1/100 of the first (at most the range): 1e-5 of the range keeps the bisection's
+    /// error below 1e-3 of it, far below what δ_k needs, at about log₂(step/tol) ≈ 11
+    /// evaluations per point. Finer is pointless below the blur of the period test itself next
+    /// to a doubling (docs/sweeps.md, "Period-doubling cascades").
+    #[arg(long)]
+    pub tol: Option<f64>,
+    /// Chain step before the second doubling (afterwards the step follows the predicted gap
+    /// g/δ to the next doubling), in the parameter's unit [default: |to − from| / 50].
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Chain steps per predicted gap to the next doubling.
+    #[arg(long, default_value_t = 4.0)]
+    pub points_per_gap: f64,
+    /// Stop after this many doubling points.
+    #[arg(long, default_value_t = 6)]
+    pub doublings: usize,
+    /// Stop after this many point evaluations in all.
+    #[arg(long, default_value_t = 2000)]
+    pub max_evaluations: usize,
+    /// Excitation periods (of the first mesh) before each point's record window; near a
+    /// doubling the attractor converges slowly (its multiplier is near −1), hence longer than
+    /// the sweep's default.
+    #[arg(long, default_value_t = 300)]
+    pub transient: u64,
+    /// Excitation periods recorded at each point (the period test needs each Poincaré point
+    /// twice: period up to --record / 2).
+    #[arg(long, default_value_t = 128)]
+    pub record: u64,
+    /// Longest transient of the settling test, periods.
+    #[arg(long, default_value_t = 2000)]
+    pub max_transient: u64,
+    /// Largest period detected (distinct Poincaré points of the first mesh).
+    #[arg(long, default_value_t = 64)]
+    pub max_period: usize,
+    /// Poincaré points closer than this, relative to the size of the motion, are one point
+    /// (as `sweep --period-tolerance`).
+    #[arg(long, default_value_t = sweep::point::DEFAULT_PERIOD_TOLERANCE)]
+    pub period_tolerance: f64,
+    /// b_ref of `damping:<mesh>`, N s/m (as `sweep --damping-reference`).
+    #[arg(long)]
+    pub damping_reference: Option<f64>,
+    /// Relative tolerance of the integrator [default: analysis.rtol].
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the integrator [default: analysis.atol].
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Step attempts per integration segment before a point fails [default: 10⁷].
+    #[arg(long)]
+    pub max_steps: Option<u64>,
+    /// Set a numeric model key, `PATH=VALUE` (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Folder for cascade.csv (every evaluated point), summary.json (doubling_points, delta,
+    /// the tolerances) and cascade.png/.svg (stroboscopic GD samples versus the parameter, the
+    /// doubling points marked).
+    #[arg(long, default_value = "gearvib-out/cascade")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub cache: super::housing::CacheArgs,
+    #[command(flatten)]
+    pub memory: super::MemoryArgs,
+}
+
+#[derive(Serialize)]
+struct Results<'a> {
+    /// p_k in the direction followed.
+    doubling_points: Vec<f64>,
+    /// Final bracket of each p_k (last value of the lower period, first of the doubled one).
+    brackets: Vec<(f64, f64)>,
+    /// Period (in mesh periods of the first mesh) on the near side of each p_k.
+    periods_before: Vec<usize>,
+    /// δ_k = (p_k − p_{k−1}) / (p_{k+1} − p_k), k = 2, …
+    delta: Vec<f64>,
+    feigenbaum_delta: f64,
+    paper_delta: f64,
+    /// Period changes that are not doublings (to chaos, a window, a halving).
+    transitions: &'a [Boundary],
+    /// Distinct periods of the chain in the order seen (0 = aperiodic).
+    periods_seen: Vec<usize>,
+    stop: &'a str,
+    evaluations: usize,
+    wall_seconds: f64,
+}
+
+pub fn run(args: &CascadeArgs) -> Result<(), CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    args.memory.apply();
+    let model = load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
+    let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
+    if !(args.from.is_finite() && args.to.is_finite()) || args.from == args.to {
+        return Err(usage(format!(
+            "--from {} and --to {} must be finite and differ (the range is empty otherwise)",
+            exact(args.from),
+            exact(args.to)
+        )));
+    }
+    for v in [args.from, args.to] {
+        parameter.check(v, &model).map_err(|e| usage(e.to_string()))?;
+    }
+    if !matches!(parameter, Parameter::Rpm) {
+        super::require_speed(&model, "--set operating.speed_rpm=...")?;
+    }
+    let span = (args.to - args.from).abs();
+    let tol = args.tol.unwrap_or(DEFAULT_RELATIVE_TOL * span);
+    let step = args.step.unwrap_or(span / 50.0);
+    if !(tol.is_finite() && tol > 0.0 && tol < span) {
+        return Err(usage(format!("--tol must be positive and below |--to − --from| = {span}, got {}", exact(tol))));
+    }
+    if !(step.is_finite() && step >= tol) {
+        return Err(usage(format!("--step must be at least --tol ({}), got {}", exact(tol), exact(step))));
+    }
+    if !(args.points_per_gap >= 1.0) || args.doublings == 0 || args.max_evaluations == 0 {
+        return Err(usage("--points-per-gap must be at least 1, --doublings and --max-evaluations positive".into()));
+    }
+    let damping_reference = damping_reference(args.damping_reference, &parameter, &model)?;
+    let (rtol, atol) = tolerances(args.rtol, args.atol, &model)?;
+    let point = PointLengths {
+        transient: args.transient,
+        record: args.record,
+        max_transient: Some(args.max_transient),
+        max_period: args.max_period,
+        period_tolerance: args.period_tolerance,
+        max_steps: args.max_steps,
+    }
+    .settings(rtol, atol)?;
+    let settings = CascadeSettings {
+        point,
+        tol,
+        first_step: step,
+        points_per_gap: args.points_per_gap,
+        max_doublings: args.doublings,
+        max_evaluations: args.max_evaluations,
+    };
+    let dir = super::output_dir(&args.out)?;
+    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
+    let gearboxes =
+        PointGearbox::new(&model, &parameter, options, damping_reference).map_err(|e| usage(e.to_string()))?;
+    let label = parameter.label(&model);
+    say!(
+        "cascade of {label} from {} to {}: chain step {}, brackets below {}",
+        exact(args.from),
+        exact(args.to),
+        exact(step),
+        exact(tol)
+    );
+    let clock = std::time::Instant::now();
+    faer::set_global_parallelism(faer::Par::Seq);
+    let mut progress = |e: &Evaluation| {
+        let mesh = e.result.meshes.first();
+        eprintln!(
+            "  {:9} {label} = {}: period {}{}",
+            e.kind.name(),
+            e.value,
+            e.period().map_or("aperiodic".to_string(), |p| p.to_string()),
+            match (&e.result.error, mesh) {
+                (Some(err), _) => format!(" (failed: {})", err.chars().take(120).collect::<String>()),
+                (None, Some(m)) => format!(", GD [{:.4}, {:.4}] µm", m.gd_min * 1e6, m.gd_max * 1e6),
+                _ => String::new(),
+            }
+        );
+    };
+    let run = follow(&gearboxes, args.from, args.to, &settings, &mut progress).map_err(|e| usage(e.to_string()))?;
+    let wall = clock.elapsed().as_secs_f64();
+    cascade_table(&run).write_csv(dir.path().join("cascade.csv"))?;
+    cascade_figure(&run, &model, &parameter).write_all(dir.path(), "cascade")?;
+    let seen: Vec<usize> = run.periods_seen().iter().map(|p| p.unwrap_or(0)).collect();
+    if run.doublings.is_empty() {
+        let written = dir.commit_failed()?;
+        let shown: Vec<String> =
+            run.periods_seen().iter().map(|p| p.map_or("aperiodic".to_string(), |p| p.to_string())).collect();
+        return Err(usage(format!(
+            "no period doubling of the first mesh's attractor between {label} = {} and {}: the periods seen were {} \
+             ({}; the table of the {} evaluated points is in {})",
+            exact(args.from),
+            exact(args.to),
+            shown.join(" → "),
+            run.stop,
+            run.evaluations.len(),
+            written.display()
+        )));
+    }
+    let results = Results {
+        doubling_points: run.doublings.iter().map(|d| d.point).collect(),
+        brackets: run.doublings.iter().map(|d| d.bracket).collect(),
+        periods_before: run.doublings.iter().map(|d| d.before).collect(),
+        delta: run.delta.clone(),
+        feigenbaum_delta: FEIGENBAUM_DELTA,
+        paper_delta: PAPER_DELTA,
+        transitions: &run.transitions,
+        periods_seen: seen,
+        stop: &run.stop,
+        evaluations: run.evaluations.len(),
+        wall_seconds: wall,
+    };
+    let summary_settings = serde_json::json!({
+        "parameter": label,
+        "from": args.from,
+        "to": args.to,
+        "tol": tol,
+        "tol_default": args.tol.is_none(),
+        "method": "bisection on the first mesh's stroboscopic period",
+        "cascade": &settings,
+        "damping_reference": damping_reference,
+        "sets": &args.sets,
+    });
+    write_summary(
+        dir.path(),
+        &super::summary::Summary::new(
+            "cascade",
+            &model,
+            Some(args.model.display().to_string()),
+            summary_settings,
+            &results,
+        ),
+    )?;
+    for (k, d) in run.doublings.iter().enumerate() {
+        say!(
+            "p{} = {} (period {} → {}, bracket [{}, {}])",
+            k + 1,
+            d.point,
+            d.before,
+            2 * d.before,
+            d.bracket.0,
+            d.bracket.1
+        );
+    }
+    for (k, d) in run.delta.iter().enumerate() {
+        say!("δ{} = {d:.5} (Feigenbaum {FEIGENBAUM_DELTA:.9}, the paper {PAPER_DELTA})", k + 2);
+    }
+    say!("{} ({} points in {wall:.1} s)", run.stop, run.evaluations.len());
+    super::publish(dir)?;
+    Ok(())
+}
+
+/// One row per evaluated point (in evaluation order), then one per doubling point.
+fn cascade_table(run: &CascadeRun) -> Table {
+    let mut rows: Vec<(f64, String, f64, f64, f64, f64, f64, String, String)> = Vec::new();
+    let nan = f64::NAN;
+    for e in &run.evaluations {
+        let mesh = e.result.meshes.first();
+        rows.push((
+            e.value,
+            e.kind.name().to_string(),
+            e.period().unwrap_or(0) as f64,
+            mesh.map_or(nan, |m| m.gd_min),
+            mesh.map_or(nan, |m| m.gd_max),
+            e.result.transient_periods as f64,
+            if e.result.settled { 1.0 } else { 0.0 },
+            mesh.map_or(String::new(), |m| gearvib::sweep::store::regime_name(m.regime).to_string()),
+            e.result.error.clone().unwrap_or_default().replace([',', '\n'], ";"),
+        ));
+    }
+    let mut lo = vec![nan; run.evaluations.len()];
+    let mut hi = lo.clone();
+    for d in &run.doublings {
+        rows.push((
+            d.point,
+            "doubling".into(),
+            (2 * d.before) as f64,
+            nan,
+            nan,
+            nan,
+            nan,
+            String::new(),
+            String::new(),
+        ));
+        lo.push(d.bracket.0);
+        hi.push(d.bracket.1);
+    }
+    let col = |f: &dyn Fn(&(f64, String, f64, f64, f64, f64, f64, String, String)) -> f64| -> Vec<f64> {
+        rows.iter().map(f).collect()
+    };
+    Table::new()
+        .with_column("param", col(&|r| r.0))
+        .with_text_column("kind", rows.iter().map(|r| r.1.clone()).collect())
+        .with_column("period", col(&|r| r.2))
+        .with_column("gd_min_m", col(&|r| r.3))
+        .with_column("gd_max_m", col(&|r| r.4))
+        .with_text_column("regime", rows.iter().map(|r| r.7.clone()).collect())
+        .with_column("transient_periods", col(&|r| r.5))
+        .with_column("settled", col(&|r| r.6))
+        .with_column("bracket_lo", lo)
+        .with_column("bracket_hi", hi)
+        .with_text_column("error", rows.iter().map(|r| r.8.clone()).collect())
+}
+
+/// The stroboscopic GD samples of the first mesh at every evaluated point versus the
+/// parameter (the cascade's bifurcation diagram), the doubling points as vertical lines.
+fn cascade_figure(run: &CascadeRun, model: &gearvib::model::Model, parameter: &Parameter) -> Figure {
+    let scale = parameter.axis_scale();
+    let mesh = &model.meshes[0];
+    let mut panel = Panel::new(format!("stroboscopic GD {} [µm]", mesh.name)).with_legend(Legend::Outside);
+    for (kind, colour, label) in [
+        (EvaluationKind::Chain, Color::Black, "chain points"),
+        (EvaluationKind::Bisection, Color::Rgb(0x21, 0x66, 0xac), "bisection points"),
+    ] {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for e in run.evaluations.iter().filter(|e| e.kind == kind) {
+            for s in e.result.meshes.first().map_or(&[][..], |m| &m.poincare[..]) {
+                x.push(e.value * scale);
+                y.push(s.gd * 1e6);
+            }
+        }
+        panel = panel.with_series(Series::markers(label, x, y, MarkerShape::Circle, 1.5, colour));
+    }
+    for (k, d) in run.doublings.iter().enumerate() {
+        panel = panel.with_v_line(
+            VLine::new(d.point * scale, format!("p{} ({}→{})", k + 1, d.before, 2 * d.before), Color::Red)
+                .with_line(LineKind::Dashed),
+        );
+    }
+    panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue));
+    let deltas: Vec<String> = run.delta.iter().enumerate().map(|(k, d)| format!("δ{} = {d:.3}", k + 2)).collect();
+    Figure::panels(
+        format!(
+            "Period-doubling cascade over {}{}",
+            parameter.label(model),
+            if deltas.is_empty() { String::new() } else { format!(" ({}; Feigenbaum 4.669)", deltas.join(", ")) }
+        ),
+        parameter.axis_label(model),
+        vec![panel],
+    )
+}

@@ -1,0 +1,297 @@
+//! Period-doubling cascades of a followed attractor, from sweep points (`gearvib cascade`).
+//!
+//! The attractor is followed from `from` towards `to` as one warm-started chain of sweep
+//! points ([`super::run_point`]: transient, settling test, record window), and its period is
+//! read off the first mesh's stroboscopic samples ([`super::period::stroboscopic_period`]).
+//! Wherever the period changes from `m` between two chain points, the boundary is bisected:
+//! each evaluation starts from the end state of the bracket's period-`m` end, so that it stays
+//! on the attractor being followed (from a cold start a point may land on a coexisting one),
+//! and the bracket shrinks to the tolerance. A boundary whose far side has period `2m` is a
+//! period doubling; the bisection then goes on from the `2m` end towards the chain point if the
+//! period there is higher still (several doublings inside one chain step). Any other change
+//! (to an aperiodic motion, to `3m`, to `m/2`) is a transition, reported but not counted.
+//!
+//! Why bisection on the observed period and not only Floquet multipliers: it needs nothing but
+//! what the sweeps already do, so it works on every model, including drives whose excitations
+//! are not periodic with the first mesh's period (two meshes with different tooth numbers,
+//! bearing cages), where the stroboscopic map of the first mesh is no exact Poincaré map and
+//! shooting has no true fixed point. Its limit is the period test near the bifurcation: the
+//! period-`2m` splitting grows as `√(p − p*)` and the period-`m` orbit attracts as `|μ|ⁿ` with
+//! `μ → −1`, so within a distance of order `(period tolerance)²` (relative) of `p*` the observed
+//! period is not yet the final one; the bracket is refined to the stated tolerance, which is
+//! an upper bound of the bisection's part of the error, not of that blur.
+//!
+//! The chain steps adaptively: after doubling `k` at distance `g` from doubling `k − 1`, the
+//! next gap is about `g/δ` (Feigenbaum's δ ≈ 4.669), so the step becomes
+//! `g/(δ·points_per_gap)`; the follow stops when that predicted gap is within a few tolerances
+//! (the cascade is beyond the resolution), when the next period would exceed `max_period`,
+//! after `max_doublings`, or at `to`.
+
+use super::{ChainState, PointGearbox, PointResult, PointSettings};
+use crate::analysis::cascade::{delta_ratios, FEIGENBAUM_DELTA};
+
+/// Settings of [`follow`].
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CascadeSettings {
+    /// How each point is integrated and its period judged.
+    pub point: PointSettings,
+    /// Each doubling bracket is bisected until narrower than this (parameter's unit).
+    pub tol: f64,
+    /// Chain step before the second doubling (and the largest), parameter's unit.
+    pub first_step: f64,
+    /// Chain steps per predicted gap to the next doubling.
+    pub points_per_gap: f64,
+    /// Stop after this many doubling points.
+    pub max_doublings: usize,
+    /// Stop after this many point evaluations in all (a guard against a range that never ends).
+    pub max_evaluations: usize,
+}
+
+/// What an evaluation was for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EvaluationKind {
+    /// A step of the followed chain.
+    Chain,
+    /// A point inside a bracket.
+    Bisection,
+}
+
+impl EvaluationKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EvaluationKind::Chain => "chain",
+            EvaluationKind::Bisection => "bisection",
+        }
+    }
+}
+
+/// One evaluated point.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    pub value: f64,
+    pub kind: EvaluationKind,
+    pub result: PointResult,
+}
+
+impl Evaluation {
+    /// The first mesh's period (`None`: aperiodic, above the limit, or the point failed).
+    pub fn period(&self) -> Option<usize> {
+        if self.result.error.is_some() {
+            return None;
+        }
+        self.result.meshes.first().and_then(|m| m.period)
+    }
+}
+
+/// A change of the period between `bracket.0` (period `before`) and `bracket.1` (period
+/// `after`), the bracket in the direction followed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Boundary {
+    /// Midpoint of the final bracket.
+    pub point: f64,
+    /// Last value with period `before`, first value with `after` (in the direction followed).
+    pub bracket: (f64, f64),
+    pub before: usize,
+    /// `None`: aperiodic (or a period above the limit), or the point failed.
+    pub after: Option<usize>,
+}
+
+impl Boundary {
+    pub fn width(&self) -> f64 {
+        (self.bracket.1 - self.bracket.0).abs()
+    }
+    pub fn is_doubling(&self) -> bool {
+        self.after == Some(2 * self.before)
+    }
+}
+
+/// The result of [`follow`].
+#[derive(Debug, Clone)]
+pub struct CascadeRun {
+    /// Every evaluated point, in the order evaluated.
+    pub evaluations: Vec<Evaluation>,
+    /// The doubling points `p₁, p₂, …` in the direction followed.
+    pub doublings: Vec<Boundary>,
+    /// Period changes that are not doublings.
+    pub transitions: Vec<Boundary>,
+    /// `δ_k` for `k = 2, …, K − 1` (first entry δ₂).
+    pub delta: Vec<f64>,
+    /// Why the follow ended.
+    pub stop: String,
+}
+
+impl CascadeRun {
+    /// The distinct periods of the chain points, in the order seen (`None` = aperiodic).
+    pub fn periods_seen(&self) -> Vec<Option<usize>> {
+        let mut seen: Vec<Option<usize>> = Vec::new();
+        for e in self.evaluations.iter().filter(|e| e.kind == EvaluationKind::Chain) {
+            let p = e.period();
+            if seen.last() != Some(&p) {
+                seen.push(p);
+            }
+        }
+        seen
+    }
+}
+
+/// Why a cascade could not be followed at all.
+#[derive(Debug, thiserror::Error)]
+pub enum CascadeError {
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// The point at `value` of `gearboxes`, started from `start` (its static state at rest when
+/// `None` or of another size): what every sweep chain does per point.
+pub fn point_at(
+    gearboxes: &PointGearbox,
+    value: f64,
+    start: Option<ChainState>,
+    settings: &PointSettings,
+) -> PointResult {
+    match gearboxes.at(value) {
+        Ok(g) => {
+            let start = match start {
+                Some(s) if s.state.len() == 2 * g.size() => Ok(s),
+                _ => g.static_state().map(|s| ChainState { periods: 0, state: super::at_rest(&s.x) }),
+            };
+            match start {
+                Ok(start) => super::run_point(&g, &start, settings),
+                Err(e) => PointResult::failed(e.to_string()),
+            }
+        }
+        Err(e) => PointResult::failed(e),
+    }
+}
+
+/// Follows the attractor of `gearboxes` from `from` (started from the static state) towards
+/// `to` and refines every period change by bisection; `progress` sees every evaluation.
+pub fn follow(
+    gearboxes: &PointGearbox,
+    from: f64,
+    to: f64,
+    settings: &CascadeSettings,
+    progress: &mut dyn FnMut(&Evaluation),
+) -> Result<CascadeRun, CascadeError> {
+    let bad = |m: String| Err(CascadeError::Settings(m));
+    if !(from.is_finite() && to.is_finite() && from != to) {
+        return bad(format!("the range {from} … {to} is empty or not finite"));
+    }
+    if !(settings.tol > 0.0 && settings.first_step > 0.0 && settings.points_per_gap >= 1.0) {
+        return bad("the tolerance and the first step must be positive and points per gap at least 1".into());
+    }
+    let dir = (to - from).signum();
+    let mut run = CascadeRun {
+        evaluations: Vec::new(),
+        doublings: Vec::new(),
+        transitions: Vec::new(),
+        delta: Vec::new(),
+        stop: String::new(),
+    };
+    let mut evaluate = |run: &mut CascadeRun, value: f64, start: Option<ChainState>, kind| -> Evaluation {
+        let e = Evaluation { value, kind, result: point_at(gearboxes, value, start, &settings.point) };
+        progress(&e);
+        run.evaluations.push(e.clone());
+        e
+    };
+    let mut current = evaluate(&mut run, from, None, EvaluationKind::Chain);
+    let mut step = settings.first_step.min((to - from).abs());
+    run.stop = loop {
+        if let Some(e) = &current.result.error {
+            break format!("the point at {} failed: {e}", current.value);
+        }
+        if run.doublings.len() >= settings.max_doublings {
+            break format!("found the {} doubling points asked for", settings.max_doublings);
+        }
+        if (to - current.value) * dir <= 0.0 {
+            break format!("reached the end of the range at {to}");
+        }
+        if run.evaluations.len() >= settings.max_evaluations {
+            break format!("evaluated {} points, the limit", settings.max_evaluations);
+        }
+        let value = if (to - (current.value + dir * step)) * dir <= 0.0 { to } else { current.value + dir * step };
+        let next = evaluate(&mut run, value, current.result.end.clone(), EvaluationKind::Chain);
+        if let (Some(m), Some(start)) = (current.period(), current.result.end.clone()) {
+            if next.period() != Some(m) {
+                // Refine the boundary (or boundaries) between the two chain points.
+                let mut low = (current.value, m, start);
+                let mut ended = None;
+                loop {
+                    let (boundary, far_state) = bisect(&mut run, &mut evaluate, low, (&next, value), settings.tol);
+                    if !boundary.is_doubling() {
+                        run.transitions.push(boundary);
+                        break;
+                    }
+                    let m = boundary.before;
+                    let gap = run.doublings.last().map(|q: &Boundary| (boundary.point - q.point).abs());
+                    let far = boundary.bracket.1;
+                    run.doublings.push(boundary);
+                    if let Some(g) = gap {
+                        let predicted = g / FEIGENBAUM_DELTA;
+                        step = step.min(predicted / settings.points_per_gap);
+                        if predicted < 4.0 * settings.tol {
+                            ended = Some(format!(
+                                "the next doubling is predicted {predicted:.3e} past the last one, within 4 × the tolerance"
+                            ));
+                        }
+                    }
+                    if ended.is_none() && 4 * m > settings.point.max_period {
+                        ended = Some(format!(
+                            "the next period, {}, would exceed the largest period detected ({})",
+                            4 * m,
+                            settings.point.max_period
+                        ));
+                    }
+                    if run.doublings.len() >= settings.max_doublings || ended.is_some() {
+                        break;
+                    }
+                    // More doublings inside this chain step: go on from the 2m end.
+                    match far_state {
+                        Some(state) if next.period() != Some(2 * m) && far != value => low = (far, 2 * m, state),
+                        _ => break,
+                    }
+                }
+                if let Some(reason) = ended {
+                    break reason;
+                }
+            }
+        }
+        current = next;
+    };
+    run.delta = delta_ratios(&run.doublings.iter().map(|d| d.point).collect::<Vec<_>>());
+    Ok(run)
+}
+
+/// Bisects between `low` (value, period `m`, the end state there) and the chain point
+/// `high` (at `high_value`, period ≠ m) until the bracket is below `tol`; every evaluation
+/// starts from the `m` end's state. Returns the boundary and the end state at its far end.
+fn bisect(
+    run: &mut CascadeRun,
+    evaluate: &mut dyn FnMut(&mut CascadeRun, f64, Option<ChainState>, EvaluationKind) -> Evaluation,
+    low: (f64, usize, ChainState),
+    high: (&Evaluation, f64),
+    tol: f64,
+) -> (Boundary, Option<ChainState>) {
+    let (mut lo, m, mut lo_state) = low;
+    let (mut hi, mut hi_period, mut hi_state) = (high.1, high.0.period(), high.0.result.end.clone());
+    while (hi - lo).abs() > tol {
+        let c = 0.5 * (lo + hi);
+        if c == lo || c == hi {
+            break;
+        }
+        let e = evaluate(run, c, Some(lo_state.clone()), EvaluationKind::Bisection);
+        match (e.period(), e.result.end) {
+            (Some(p), Some(end)) if p == m => {
+                lo = c;
+                lo_state = end;
+            }
+            (p, end) => {
+                hi = c;
+                hi_period = p;
+                hi_state = end;
+            }
+        }
+    }
+    (Boundary { point: 0.5 * (lo + hi), bracket: (lo, hi), before: m, after: hi_period }, hi_state)
+}
