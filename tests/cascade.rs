@@ -1,0 +1,135 @@
+//! `gearvib cascade` as a user runs it (issue 14, item 2): the period-doubling cascade of the
+//! Kahraman–Singh pair of examples/ks-cascade.toml, followed upwards in speed from 2800 rpm,
+//! and bad requests.
+//!
+//! The doubling points are checked against independent runs: for each p_k a plain
+//! `gearvib sweep` chain from 2800 rpm (other steps, so other warm starts) to just below and
+//! just above p_k must show the claimed periods m and 2m at its last point. "Just" is a fifth
+//! of the distance to the neighbouring doubling points, far outside the bracket (below the
+//! tolerance, 7e-4 rpm) and inside the interval where the period is m (resp. 2m).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn gearvib(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gearvib")).args(args).output().expect("run gearvib")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn model() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/ks-cascade.toml").display().to_string()
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// The cascade's point lengths, given to the independent sweeps too.
+const LENGTHS: [&str; 8] = ["--transient", "300", "--record", "128", "--max-transient", "2000", "--max-period", "64"];
+
+/// The period of the last point of a sweep chain from 2800 rpm to `to`.
+fn period_at(to: f64, name: &str) -> usize {
+    let out = scratch(name);
+    let to = to.to_string();
+    let m = model();
+    let mut args = vec!["sweep", &m, "--param", "rpm", "--from", "2800", "--to", &to, "--steps", "40"];
+    args.extend(LENGTHS);
+    args.extend(["--threads", "1", "--out", out.to_str().unwrap()]);
+    let o = gearvib(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    let table = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "period_G").unwrap();
+    let last: Vec<&str> = lines.last().unwrap().split(',').collect();
+    last[col].parse().unwrap()
+}
+
+#[test]
+fn the_kahraman_singh_pair_doubles_its_period_four_times_where_independent_sweeps_say() {
+    let out = scratch("cascade-ks");
+    let m = model();
+    let mut args = vec!["cascade", &m, "--param", "rpm", "--from", "2800", "--to", "2870", "--doublings", "4"];
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = gearvib(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let results = &summary["results"];
+    let tol = summary["settings"]["tol"].as_f64().unwrap();
+    // The default: 1e-5 of the range.
+    assert!((tol - 7e-4).abs() < 1e-12, "tol {tol}");
+    let points: Vec<f64> = serde_json::from_value(results["doubling_points"].clone()).unwrap();
+    let brackets: Vec<(f64, f64)> = serde_json::from_value(results["brackets"].clone()).unwrap();
+    let before: Vec<usize> = serde_json::from_value(results["periods_before"].clone()).unwrap();
+    let delta: Vec<f64> = serde_json::from_value(results["delta"].clone()).unwrap();
+    assert_eq!(points.len(), 4, "{results}");
+    assert_eq!(before, [2, 4, 8, 16], "the cascade 2 → 4 → 8 → 16 → 32");
+    assert!(points.windows(2).all(|w| w[1] > w[0]), "ascending in the direction followed: {points:?}");
+    for (p, (lo, hi)) in points.iter().zip(&brackets) {
+        assert!(hi - lo <= tol && hi > lo, "bracket [{lo}, {hi}] wider than {tol}");
+        assert!(lo <= p && p <= hi);
+    }
+    // δ_k from the points, as printed.
+    assert_eq!(delta.len(), 2);
+    for (k, d) in delta.iter().enumerate() {
+        let expected = (points[k + 1] - points[k]) / (points[k + 2] - points[k + 1]);
+        assert!((d - expected).abs() <= 1e-12 * expected.abs(), "δ{} = {d}, expected {expected}", k + 2);
+    }
+    assert_eq!(results["feigenbaum_delta"].as_f64(), Some(4.66920160910299));
+    // Every evaluated point is in the table, the doubling rows last.
+    let table = std::fs::read_to_string(out.join("cascade.csv")).unwrap();
+    let evaluations = results["evaluations"].as_u64().unwrap() as usize;
+    assert_eq!(table.lines().count(), 1 + evaluations + points.len());
+    assert_eq!(table.lines().filter(|l| l.contains(",doubling,")).count(), 4);
+    assert!(table.lines().any(|l| l.contains(",bisection,")));
+    assert!(out.join("cascade.png").is_file() && out.join("cascade.svg").is_file());
+
+    // Independent chains just below and above each point.
+    for (k, &p) in points.iter().enumerate() {
+        let left = if k == 0 { points[1] - points[0] } else { p - points[k - 1] };
+        let right = if k + 1 < points.len() { points[k + 1] - p } else { left / 4.0 };
+        let d = 0.2 * left.min(right);
+        assert!(d > 10.0 * tol, "p{} lies {d} from its neighbours: too close to check", k + 1);
+        let m = before[k];
+        assert_eq!(period_at(p - d, &format!("below-{k}")), m, "below p{} = {p}", k + 1);
+        assert_eq!(period_at(p + d, &format!("above-{k}")), 2 * m, "above p{} = {p}", k + 1);
+    }
+}
+
+#[test]
+fn bad_requests_are_refused_with_the_reason() {
+    let out = scratch("cascade-bad");
+    let o_dir = out.join("run");
+    let o_str = o_dir.to_str().unwrap();
+    let m = model();
+    let refused = |args: &[&str], expected: &str| {
+        let o = gearvib(args);
+        assert!(!o.status.success(), "{args:?} was accepted");
+        let t = text(&o);
+        assert!(t.contains(expected), "{args:?}: expected `{expected}` in\n{t}");
+    };
+    refused(
+        &["cascade", &m, "--param", "speed", "--from", "2800", "--to", "2870", "--out", o_str],
+        "unknown parameter `speed`",
+    );
+    refused(&["cascade", &m, "--param", "rpm", "--from", "2800", "--to", "2800", "--out", o_str], "range is empty");
+    refused(&["cascade", &m, "--param", "rpm", "--from", "-1", "--to", "2800", "--out", o_str], "positive speed");
+    // Upwards from a cold start at 2600 rpm the pair sits on its period-1 orbit with inverse
+    // mesh up to 2900 rpm (another attractor than the cascade's): no doubling there.
+    let o =
+        gearvib(&["cascade", &m, "--param", "rpm", "--from", "2600", "--to", "2650", "--step", "10", "--out", o_str]);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("no period doubling") && t.contains("between rpm = 2600 and 2650"), "{t}");
+    assert!(t.contains("periods seen were 1"), "{t}");
+    // The table of what was computed stays; no summary claims doubling points.
+    assert!(o_dir.join("cascade.csv").is_file());
+    assert!(!o_dir.join("summary.json").exists());
+}
