@@ -94,8 +94,9 @@ pub struct CascadeArgs {
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
     /// Folder for cascade.csv (every evaluated point), summary.json (doubling_points, delta,
-    /// the tolerances) and cascade.png/.svg (stroboscopic GD samples versus the parameter, the
-    /// doubling points marked).
+    /// the tolerances), cascade.png/.svg (stroboscopic GD samples versus the parameter, the
+    /// doubling points marked) and, with two doublings or more, cascade-zoom.png/.svg (the
+    /// cascade's interval, the samples of the upper branch of the first doubling).
     #[arg(long, default_value = "gearvib-out/cascade")]
     pub out: PathBuf,
     #[command(flatten)]
@@ -205,7 +206,14 @@ pub fn run(args: &CascadeArgs) -> Result<(), CliError> {
     let run = follow(&gearboxes, args.from, args.to, &settings, &mut progress).map_err(|e| usage(e.to_string()))?;
     let wall = clock.elapsed().as_secs_f64();
     cascade_table(&run).write_csv(dir.path().join("cascade.csv"))?;
-    cascade_figure(&run, &model, &parameter).write_all(dir.path(), "cascade")?;
+    cascade_figure(&run, &model, &parameter, None).write_all(dir.path(), "cascade")?;
+    if let [.., a, b] = &run.doublings[..] {
+        // The cascade itself, from half the first gap before p₁ to one last gap past the end.
+        let first = run.doublings[0].point;
+        let before = (run.doublings.get(1).map_or(b.point, |d| d.point) - first).abs() / 2.0;
+        let window = (first - before * dir_sign(args), b.point + (b.point - a.point));
+        cascade_figure(&run, &model, &parameter, Some(window)).write_all(dir.path(), "cascade-zoom")?;
+    }
     let seen: Vec<usize> = run.periods_seen().iter().map(|p| p.unwrap_or(0)).collect();
     if run.doublings.is_empty() {
         let written = dir.commit_failed()?;
@@ -329,38 +337,68 @@ fn cascade_table(run: &CascadeRun) -> Table {
 
 /// The stroboscopic GD samples of the first mesh at every evaluated point versus the
 /// parameter (the cascade's bifurcation diagram), the doubling points as vertical lines.
-fn cascade_figure(run: &CascadeRun, model: &gearvib::model::Model, parameter: &Parameter) -> Figure {
+fn cascade_figure(
+    run: &CascadeRun,
+    model: &gearvib::model::Model,
+    parameter: &Parameter,
+    window: Option<(f64, f64)>,
+) -> Figure {
+    let (lo, hi) = window.map_or((f64::NEG_INFINITY, f64::INFINITY), |(a, b)| (a.min(b), a.max(b)));
     let scale = parameter.axis_scale();
     let mesh = &model.meshes[0];
-    let mut panel = Panel::new(format!("stroboscopic GD {} [µm]", mesh.name)).with_legend(Legend::Outside);
+    let what = if window.is_some() { "(upper branch)" } else { "samples" };
+    let mut panel = Panel::new(format!("GD {} {what} [µm]", mesh.name)).with_legend(Legend::Outside);
     for (kind, colour, label) in [
         (EvaluationKind::Chain, Color::Black, "chain points"),
         (EvaluationKind::Bisection, Color::Rgb(0x21, 0x66, 0xac), "bisection points"),
     ] {
         let (mut x, mut y) = (Vec::new(), Vec::new());
-        for e in run.evaluations.iter().filter(|e| e.kind == kind) {
-            for s in e.result.meshes.first().map_or(&[][..], |m| &m.poincare[..]) {
+        for e in run.evaluations.iter().filter(|e| e.kind == kind && e.value >= lo && e.value <= hi) {
+            let samples: Vec<f64> =
+                e.result.meshes.first().map_or(Vec::new(), |m| m.poincare.iter().map(|s| s.gd).collect());
+            // The zoom shows the samples above the middle of each point's range: one branch of
+            // the first doubling, whose later splittings are far smaller than the first.
+            let cut = if window.is_some() { middle(&samples) } else { f64::NEG_INFINITY };
+            for v in samples.into_iter().filter(|v| *v >= cut) {
                 x.push(e.value * scale);
-                y.push(s.gd * 1e6);
+                y.push(v * 1e6);
             }
         }
         panel = panel.with_series(Series::markers(label, x, y, MarkerShape::Circle, 1.5, colour));
     }
-    for (k, d) in run.doublings.iter().enumerate() {
+    for (k, d) in run.doublings.iter().enumerate().filter(|(_, d)| d.point >= lo && d.point <= hi) {
         panel = panel.with_v_line(
             VLine::new(d.point * scale, format!("p{} ({}→{})", k + 1, d.before, 2 * d.before), Color::Red)
                 .with_line(LineKind::Dashed),
         );
     }
-    panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue));
+    if window.is_none() {
+        panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue));
+    }
     let deltas: Vec<String> = run.delta.iter().enumerate().map(|(k, d)| format!("δ{} = {d:.3}", k + 2)).collect();
-    Figure::panels(
+    let figure = Figure::panels(
         format!(
-            "Period-doubling cascade over {}{}",
+            "Cascade over {}{}{}",
             parameter.label(model),
-            if deltas.is_empty() { String::new() } else { format!(" ({}; Feigenbaum 4.669)", deltas.join(", ")) }
+            if window.is_some() { " (zoom)" } else { "" },
+            if deltas.is_empty() { String::new() } else { format!(": {}", deltas.join(", ")) }
         ),
         parameter.axis_label(model),
         vec![panel],
-    )
+    );
+    match window {
+        Some(_) => figure.with_x_range(lo * scale, hi * scale),
+        None => figure,
+    }
+}
+
+fn middle(values: &[f64]) -> f64 {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    0.5 * (lo + hi)
+}
+
+/// +1 when the follow goes upwards, −1 downwards.
+fn dir_sign(args: &CascadeArgs) -> f64 {
+    (args.to - args.from).signum()
 }
