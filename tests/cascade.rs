@@ -133,3 +133,72 @@ fn bad_requests_are_refused_with_the_reason() {
     assert!(o_dir.join("cascade.csv").is_file());
     assert!(!o_dir.join("summary.json").exists());
 }
+
+/// `--refine floquet` on the first doubling (2 → 4): the period-2 orbit by shooting from the
+/// bracket's attractor state, and the parameter where its multiplier crosses −1. The crossing
+/// must be smooth (both ends of its bracket next to −1, on either side) and lie just before
+/// the observed boundary: a warm start from the period-2 state lingers near the slowly
+/// repelling orbit past p*, so bisection on the observed period finds the boundary late, by
+/// a few hundredths of an rpm here (docs/sweeps.md).
+#[test]
+fn the_floquet_refinement_finds_the_multiplier_crossing_next_to_the_observed_boundary() {
+    let out = scratch("cascade-floquet");
+    let m = model();
+    let o = gearvib(&[
+        "cascade",
+        &m,
+        "--param",
+        "rpm",
+        "--from",
+        "2800",
+        "--to",
+        "2870",
+        "--doublings",
+        "1",
+        "--refine",
+        "floquet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let r = &summary["results"];
+    let tol = summary["settings"]["tol"].as_f64().unwrap();
+    let crossing = &r["floquet"][0];
+    let p = crossing["point"].as_f64().unwrap_or_else(|| panic!("no crossing: {crossing}"));
+    let bisected = r["bisection_points"][0].as_f64().unwrap();
+    assert_eq!(r["doubling_points"][0].as_f64(), Some(p));
+    let (lo, hi) = (crossing["bracket"][0].as_f64().unwrap(), crossing["bracket"][1].as_f64().unwrap());
+    assert!(hi - lo <= tol && lo <= p && p <= hi, "{crossing}");
+    let (ma, mb) = (crossing["multipliers"][0][0].as_f64().unwrap(), crossing["multipliers"][1][0].as_f64().unwrap());
+    assert!((ma + 1.0) * (mb + 1.0) <= 0.0 && (ma + 1.0).abs() < 0.01 && (mb + 1.0).abs() < 0.01, "{crossing}");
+    assert!(p < bisected && bisected - p < 0.1, "Floquet {p}, bisection {bisected}");
+}
+
+/// The reference gearbox's two meshes (23 and 30 teeth on one shaft) and rolling bearings make
+/// its first mesh's stroboscopic map no exact Poincaré map: Floquet refinement is refused, with
+/// the reasons, before any work.
+#[test]
+fn floquet_refinement_is_refused_where_the_drive_is_not_periodic_with_the_first_mesh() {
+    let out = scratch("cascade-floquet-refused");
+    let m = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml").display().to_string();
+    let o = gearvib(&[
+        "cascade",
+        &m,
+        "--param",
+        "rpm",
+        "--from",
+        "2200",
+        "--to",
+        "2400",
+        "--refine",
+        "floquet",
+        "--out",
+        out.join("run").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("exactly periodic") && t.contains("mesh G2") && t.contains("rolling bearings"), "{t}");
+    assert!(!out.join("run").join("cascade.csv").exists(), "refused before any work");
+}

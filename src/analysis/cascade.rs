@@ -408,3 +408,111 @@ fn switch_branch<S: ForcedSystem + ?Sized>(
         })
     }
 }
+
+/// How close to −1 both ends of a refined bracket's multiplier must be for a smooth crossing
+/// ([`refine_crossing`]): the bracket is narrower than the tolerance, across which a smoothly
+/// moving multiplier changes by far less than this.
+pub const CROSSING_WINDOW: f64 = 0.05;
+
+/// A doubling point refined on the Floquet multiplier ([`refine_crossing`]).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Crossing {
+    /// Where `det(I + M)` of the period-`m` orbit changes sign (interpolated in the final bracket).
+    pub point: f64,
+    /// The final bracket.
+    pub bracket: (f64, f64),
+    /// The most negative multiplier of the orbit at the bracket's two ends.
+    pub multipliers: ((f64, f64), (f64, f64)),
+    /// Orbits computed (each a Newton shooting).
+    pub orbits: usize,
+}
+
+/// Refines a period doubling of a period-`m` orbit bracketed by an observed-period bisection
+/// to `(a, b)` (`a` on the side where the period is still `m`): the orbit is found by shooting
+/// at `a` from `guess` (a state on the attractor there, after its transient), continued to
+/// `b`, and the parameter where `det(I + M)` changes sign refined by the Illinois method to
+/// `opts.tol_param`. The observed boundary is blurred by the slow transients next to the
+/// doubling, so the multiplier may cross −1 outside `(a, b)`: the bracket is then widened
+/// outwards, doubling its width on the side where the sign says the crossing lies, up to
+/// `max_widen` times.
+pub fn refine_crossing<Fam: Family + ?Sized>(
+    family: &mut Fam,
+    m: usize,
+    (a, b): (f64, f64),
+    t0: f64,
+    guess: &[f64],
+    opts: &CascadeOptions,
+    max_widen: usize,
+) -> Result<Crossing, AnalysisError> {
+    let sh = &opts.shooting;
+    let mut orbits = 0;
+    let mut at = |family: &mut Fam, p: f64, guess: &[f64]| -> Result<PeriodicOrbit, AnalysisError> {
+        orbits += 1;
+        shoot(&mut *family.at(p)?, t0, guess, m, sh)
+            .map_err(|e| AnalysisError::ContinuationFailed { param: p, reason: e.to_string() })
+    };
+    let oa = at(family, a, guess)?;
+    let ob = at(family, b, &oa.state)?;
+    let (mut lo, mut hi) = ((a, oa), (b, ob));
+    let width = (b - a).abs().max(opts.tol_param);
+    let dir = (b - a).signum();
+    let mut widen = 0;
+    // Stable (|μ| < 1, χ = det(I + M) with the sign it has before the crossing) at `lo`,
+    // past −1 at `hi`: walk outwards until that holds.
+    loop {
+        let (fa, fb) = (lo.1.det_i_plus_m(), hi.1.det_i_plus_m());
+        if fa.signum() != fb.signum() {
+            break;
+        }
+        if widen == max_widen {
+            return Err(AnalysisError::ContinuationFailed {
+                param: hi.0,
+                reason: format!(
+                    "no Floquet multiplier of the period-{m} orbit crosses −1 within {max_widen} widenings of the \
+                     bracket [{a}, {b}] (most negative multipliers {:?} and {:?})",
+                    lo.1.most_negative_multiplier(),
+                    hi.1.most_negative_multiplier()
+                ),
+            });
+        }
+        let step = width * 2f64.powi(widen as i32 + 1);
+        if lo.1.most_negative_multiplier().0 < -1.0 {
+            // Both past −1: the crossing lies before `lo`.
+            let p = lo.0 - dir * step;
+            let o = at(family, p, &lo.1.state)?;
+            hi = std::mem::replace(&mut lo, (p, o));
+        } else {
+            let p = hi.0 + dir * step;
+            let o = at(family, p, &hi.1.state)?;
+            lo = std::mem::replace(&mut hi, (p, o));
+        }
+        widen += 1;
+    }
+    let (fa, fb) = (lo.1.det_i_plus_m(), hi.1.det_i_plus_m());
+    let mut scratch =
+        Cascade { doubling_points: vec![], brackets: vec![], periods: vec![], delta: vec![], rows: vec![] };
+    let guess = lo.1.state.clone();
+    let (point, bracket, _) = refine(family, (lo.0, lo.1, fa), (hi.0, hi.1, fb), opts, &mut scratch)?;
+    // A smooth doubling has a multiplier passing −1 continuously: both ends of the final
+    // bracket next to −1. A jump across it (a grazing contact, where the saltation matrix
+    // changes discontinuously, or Newton landing on another orbit) is a sign change of
+    // det(I + M) too, but no Floquet crossing.
+    let ends: Vec<(f64, f64)> = [bracket.0, bracket.1]
+        .iter()
+        .map(|&p| at(family, p, &guess).map(|o| o.most_negative_multiplier()))
+        .collect::<Result<_, _>>()?;
+    let multipliers = (ends[0], ends[1]);
+    let near = |m: (f64, f64)| m.1.abs() < 1e-9 && (m.0 + 1.0).abs() <= CROSSING_WINDOW;
+    if !(near(ends[0]) && near(ends[1])) {
+        return Err(AnalysisError::ContinuationFailed {
+            param: point,
+            reason: format!(
+                "det(I + M) of the period-{m} orbit changes sign in [{}, {}], but its most negative multiplier \
+                 jumps from {:.6}{:+.6}i to {:.6}{:+.6}i there: no smooth crossing of −1 (a grazing contact, or \
+                 shooting found another orbit)",
+                bracket.0, bracket.1, ends[0].0, ends[0].1, ends[1].0, ends[1].1
+            ),
+        });
+    }
+    Ok(Crossing { point, bracket, multipliers, orbits: orbits + scratch.rows.len() })
+}

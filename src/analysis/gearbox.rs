@@ -82,3 +82,60 @@ impl Family for GearboxFamily {
         Ok(Box::new(GearboxSystem::new(g, 0.0, &zero)))
     }
 }
+
+/// Whether the drive at this operating point is exactly periodic with its first mesh's period
+/// `T` (`Ok`), so that the first mesh's stroboscopic map is a Poincaré map and shooting has true
+/// fixed points; otherwise why not. Every other mesh's frequency and every excitation's must be
+/// an integer multiple of `1/T` (to 1e-9), and there must be no unbalance (it turns at a shaft
+/// speed, a sub-harmonic of a mesh frequency) and no rolling bearing (its cage and ball-pass
+/// frequencies are not harmonics of a mesh frequency either).
+pub fn exactly_periodic(gearbox: &Gearbox, model: &crate::model::Model) -> Result<(), String> {
+    let Some(first) = gearbox.meshes.first() else { return Err("the drive has no mesh".into()) };
+    let t = first.mesh.period();
+    let harmonic = |f: f64| {
+        let k = f * t;
+        k.round() >= 1.0 && (k - k.round()).abs() <= 1e-9 * k.max(1.0)
+    };
+    let mut why = Vec::new();
+    for (mc, m) in gearbox.meshes.iter().zip(&model.meshes).skip(1) {
+        if !harmonic(1.0 / mc.mesh.period()) {
+            why.push(format!(
+                "mesh {} has {:.6} times the frequency of mesh {}, not an integer",
+                m.name,
+                t / mc.mesh.period(),
+                model.meshes[0].name
+            ));
+        }
+    }
+    let driving = gearbox.omega0.abs();
+    for (k, e) in model.excitations.iter().enumerate() {
+        let f = e.frequency.angular_frequency(driving) / (2.0 * std::f64::consts::PI);
+        if !harmonic(f) {
+            let name = e.name.clone().unwrap_or_else(|| format!("#{}", k + 1));
+            why.push(format!(
+                "excitation {name} at {f:.6} Hz is not a harmonic of the mesh frequency {:.6} Hz",
+                1.0 / t
+            ));
+        }
+    }
+    if !model.unbalances.is_empty() {
+        why.push("unbalances turn at a shaft speed, a sub-harmonic of the mesh frequency".into());
+    }
+    let rolling: Vec<&str> = model
+        .bearings
+        .iter()
+        .filter(|b| matches!(b.model, crate::model::BearingModel::Rolling(_)))
+        .map(|b| b.name.as_str())
+        .collect();
+    if !rolling.is_empty() {
+        why.push(format!(
+            "rolling bearings {} have cage and ball-pass frequencies that are no harmonics of the mesh frequency",
+            rolling.join(", ")
+        ));
+    }
+    if why.is_empty() {
+        Ok(())
+    } else {
+        Err(why.join("; "))
+    }
+}

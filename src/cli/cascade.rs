@@ -3,7 +3,7 @@
 
 use super::sweep::{damping_reference, tolerances, PointLengths};
 use super::{load_model_with_sets, CliError};
-use gearvib::analysis::cascade::FEIGENBAUM_DELTA;
+use gearvib::analysis::cascade::{Crossing, FEIGENBAUM_DELTA};
 use gearvib::condensed::gearbox::GearboxOptions;
 use gearvib::model::exact;
 use gearvib::sweep::cascade::{follow, Boundary, CascadeRun, CascadeSettings, Evaluation, EvaluationKind};
@@ -19,6 +19,18 @@ pub const PAPER_DELTA: f64 = 4.66292;
 
 /// Default bracket width relative to the range |B − A| (see `--tol`).
 pub const DEFAULT_RELATIVE_TOL: f64 = 1e-5;
+
+/// How each doubling bracket is refined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Refine {
+    /// Bisection on the observed period only (works on every model).
+    Bisection,
+    /// Then shooting on the first mesh's stroboscopic map and the parameter where a Floquet
+    /// multiplier of the period-m orbit crosses −1 (only where every excitation is periodic
+    /// with the first mesh's period).
+    Floquet,
+}
 
 #[derive(Debug, clap::Args)]
 pub struct CascadeArgs {
@@ -90,6 +102,16 @@ pub struct CascadeArgs {
     /// Step attempts per integration segment before a point fails [default: 10⁷].
     #[arg(long)]
     pub max_steps: Option<u64>,
+    /// `bisection`: the doubling points are the bisection brackets' midpoints. `floquet`: each
+    /// bracket is then refined where a Floquet multiplier of the period-m orbit crosses −1
+    /// (det(I + M) changes sign; Newton shooting on the first mesh's stroboscopic map with the
+    /// monodromy matrix and saltation at every contact switch, started from the bracket's
+    /// attractor state, Illinois on the sign to --tol; the bracket widened where the crossing
+    /// lies outside it). Refused unless the drive is exactly periodic with the first mesh's
+    /// period (one mesh or meshes at integer frequency ratios, excitations at harmonics of it,
+    /// no unbalance, no rolling bearing) and the parameter is not a model key path.
+    #[arg(long, value_enum, default_value = "bisection")]
+    pub refine: Refine,
     /// Set a numeric model key, `PATH=VALUE` (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
@@ -107,8 +129,14 @@ pub struct CascadeArgs {
 
 #[derive(Serialize)]
 struct Results<'a> {
-    /// p_k in the direction followed.
+    /// p_k in the direction followed (the Floquet crossings with `--refine floquet` where
+    /// they were found, else the bisection midpoints).
     doubling_points: Vec<f64>,
+    /// The bisection brackets' midpoints.
+    bisection_points: Vec<f64>,
+    refine: Refine,
+    /// Per doubling with `--refine floquet`: the crossing, or why it was not found.
+    floquet: Vec<serde_json::Value>,
     /// Final bracket of each p_k (last value of the lower period, first of the doubled one).
     brackets: Vec<(f64, f64)>,
     /// Period (in mesh periods of the first mesh) on the near side of each p_k.
@@ -179,6 +207,26 @@ pub fn run(args: &CascadeArgs) -> Result<(), CliError> {
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
     let gearboxes =
         PointGearbox::new(&model, &parameter, options, damping_reference).map_err(|e| usage(e.to_string()))?;
+    if args.refine == Refine::Floquet {
+        if parameter.recondenses() {
+            return Err(usage(format!(
+                "--refine floquet: the parameter {} is a model key, which needs a new condensation per value; \
+                 the shooting follows operating-point parameters only (rpm, load, damping:, backlash:, te:)",
+                args.param
+            )));
+        }
+        for v in [args.from, args.to] {
+            let g = gearboxes.at(v).map_err(usage)?;
+            gearvib::analysis::gearbox::exactly_periodic(&g, &model).map_err(|why| {
+                usage(format!(
+                    "--refine floquet needs a drive that is exactly periodic with the first mesh's period, and at \
+                     {} = {} it is not: {why}. Use --refine bisection (the default)",
+                    args.param,
+                    exact(v)
+                ))
+            })?;
+        }
+    }
     let label = parameter.label(&model);
     say!(
         "cascade of {label} from {} to {}: chain step {}, brackets below {}",
@@ -230,11 +278,32 @@ pub fn run(args: &CascadeArgs) -> Result<(), CliError> {
             written.display()
         )));
     }
+    let floquet = match args.refine {
+        Refine::Bisection => Vec::new(),
+        Refine::Floquet => floquet_refine(&run, &gearboxes, &parameter, damping_reference, &settings),
+    };
     let results = Results {
-        doubling_points: run.doublings.iter().map(|d| d.point).collect(),
+        doubling_points: run
+            .doublings
+            .iter()
+            .zip(floquet.iter().map(Some).chain(std::iter::repeat(None)))
+            .map(|(d, f)| match f {
+                Some(Ok(c)) => c.point,
+                _ => d.point,
+            })
+            .collect(),
+        bisection_points: run.doublings.iter().map(|d| d.point).collect(),
+        refine: args.refine,
+        floquet: floquet
+            .iter()
+            .map(|f| match f {
+                Ok(c) => serde_json::to_value(c).unwrap_or_default(),
+                Err(e) => serde_json::json!({ "error": e }),
+            })
+            .collect(),
         brackets: run.doublings.iter().map(|d| d.bracket).collect(),
         periods_before: run.doublings.iter().map(|d| d.before).collect(),
-        delta: run.delta.clone(),
+        delta: delta_of(&run, &floquet),
         feigenbaum_delta: FEIGENBAUM_DELTA,
         paper_delta: PAPER_DELTA,
         transitions: &run.transitions,
@@ -249,7 +318,10 @@ pub fn run(args: &CascadeArgs) -> Result<(), CliError> {
         "to": args.to,
         "tol": tol,
         "tol_default": args.tol.is_none(),
-        "method": "bisection on the first mesh's stroboscopic period",
+        "method": match args.refine {
+            Refine::Bisection => "bisection on the first mesh's stroboscopic period",
+            Refine::Floquet => "bisection on the first mesh's stroboscopic period, then the Floquet multiplier crossing −1",
+        },
         "cascade": &settings,
         "damping_reference": damping_reference,
         "sets": &args.sets,
@@ -281,6 +353,69 @@ pub fn run(args: &CascadeArgs) -> Result<(), CliError> {
     say!("{} ({} points in {wall:.1} s)", run.stop, run.evaluations.len());
     super::publish(dir)?;
     Ok(())
+}
+
+/// δ_k of the reported points (the Floquet ones where every point has one).
+fn delta_of(run: &CascadeRun, floquet: &[Result<Crossing, String>]) -> Vec<f64> {
+    if !floquet.is_empty() && floquet.iter().all(|f| f.is_ok()) {
+        let points: Vec<f64> = floquet.iter().filter_map(|f| f.as_ref().ok()).map(|c| c.point).collect();
+        gearvib::analysis::cascade::delta_ratios(&points)
+    } else {
+        run.delta.clone()
+    }
+}
+
+/// Refines each doubling bracket on the Floquet multiplier of the period-m orbit
+/// ([`gearvib::analysis::cascade::refine_crossing`]), shooting from the bracket's attractor
+/// state at phase 0 (the drive is periodic with the first mesh's period, checked before).
+fn floquet_refine(
+    run: &CascadeRun,
+    gearboxes: &PointGearbox,
+    parameter: &Parameter,
+    damping_reference: f64,
+    settings: &CascadeSettings,
+) -> Vec<Result<Crossing, String>> {
+    use gearvib::analysis::{cascade::refine_crossing, gearbox::GearboxFamily, CascadeOptions, ShootingOptions};
+    let PointGearbox::Operating { base, .. } = gearboxes else {
+        return vec![Err("a model key parameter (refused before)".into()); run.doublings.len()];
+    };
+    let mut family = match GearboxFamily::new((**base).clone(), parameter.clone(), damping_reference) {
+        Ok(f) => f,
+        Err(e) => return vec![Err(e.to_string()); run.doublings.len()],
+    };
+    let p = &settings.point;
+    let n = run.doublings.first().map_or(0, |d| d.near.state.len());
+    let integration = gearvib_ode::Options {
+        rtol: gearvib_ode::Tolerance::Vector(vec![p.rtol; n]),
+        atol: gearvib_ode::Tolerance::Vector(vec![p.atol; n]),
+        max_steps: p.max_steps.unwrap_or(gearvib_ode::Options::default().max_steps),
+        ..gearvib_ode::Options::default()
+    };
+    // Newton to 100 × rtol relative: the period map itself is only that accurate.
+    let shooting = ShootingOptions { tol: (100.0 * p.rtol).max(1e-11), ..ShootingOptions::new(integration) };
+    let opts = CascadeOptions { tol_param: settings.tol, ..CascadeOptions::new(shooting) };
+    run.doublings
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let c = refine_crossing(&mut family, d.before, d.bracket, 0.0, &d.near.state, &opts, 12)
+                .map_err(|e| e.to_string());
+            match &c {
+                Ok(c) => say!(
+                    "p{} by Floquet: {} (bracket [{}, {}], multipliers {:.6} and {:.6}, {} orbits)",
+                    k + 1,
+                    c.point,
+                    c.bracket.0,
+                    c.bracket.1,
+                    c.multipliers.0 .0,
+                    c.multipliers.1 .0,
+                    c.orbits
+                ),
+                Err(e) => say!("p{} by Floquet: failed: {e}", k + 1),
+            }
+            c
+        })
+        .collect()
 }
 
 /// One row per evaluated point (in evaluation order), then one per doubling point.

@@ -95,6 +95,10 @@ pub struct Boundary {
     pub before: usize,
     /// `None`: aperiodic (or a period above the limit), or the point failed.
     pub after: Option<usize>,
+    /// The end state of the point at `bracket.0` (on the period-`before` attractor): where a
+    /// Floquet refinement starts its shooting.
+    #[serde(skip)]
+    pub near: ChainState,
 }
 
 impl Boundary {
@@ -293,5 +297,5 @@ fn bisect(
             }
         }
     }
-    (Boundary { point: 0.5 * (lo + hi), bracket: (lo, hi), before: m, after: hi_period }, hi_state)
+    (Boundary { point: 0.5 * (lo + hi), bracket: (lo, hi), before: m, after: hi_period, near: lo_state }, hi_state)
 }
