@@ -181,7 +181,7 @@ pub fn run(args: &CascadeArgs) -> Result<(), CliError> {
     if !(step.is_finite() && step >= tol) {
         return Err(usage(format!("--step must be at least --tol ({}), got {}", exact(tol), exact(step))));
     }
-    if !(args.points_per_gap >= 1.0) || args.doublings == 0 || args.max_evaluations == 0 {
+    if args.points_per_gap.is_nan() || args.points_per_gap < 1.0 || args.doublings == 0 || args.max_evaluations == 0 {
         return Err(usage("--points-per-gap must be at least 1, --doublings and --max-evaluations positive".into()));
     }
     let damping_reference = damping_reference(args.damping_reference, &parameter, &model)?;
@@ -418,56 +418,67 @@ fn floquet_refine(
         .collect()
 }
 
+/// A row of cascade.csv.
+struct Row {
+    param: f64,
+    kind: &'static str,
+    period: f64,
+    gd_min: f64,
+    gd_max: f64,
+    regime: String,
+    transient: f64,
+    settled: f64,
+    bracket: (f64, f64),
+    error: String,
+}
+
 /// One row per evaluated point (in evaluation order), then one per doubling point.
 fn cascade_table(run: &CascadeRun) -> Table {
-    let mut rows: Vec<(f64, String, f64, f64, f64, f64, f64, String, String)> = Vec::new();
     let nan = f64::NAN;
-    for e in &run.evaluations {
-        let mesh = e.result.meshes.first();
-        rows.push((
-            e.value,
-            e.kind.name().to_string(),
-            e.period().unwrap_or(0) as f64,
-            mesh.map_or(nan, |m| m.gd_min),
-            mesh.map_or(nan, |m| m.gd_max),
-            e.result.transient_periods as f64,
-            if e.result.settled { 1.0 } else { 0.0 },
-            mesh.map_or(String::new(), |m| gearvib::sweep::store::regime_name(m.regime).to_string()),
-            e.result.error.clone().unwrap_or_default().replace([',', '\n'], ";"),
-        ));
-    }
-    let mut lo = vec![nan; run.evaluations.len()];
-    let mut hi = lo.clone();
-    for d in &run.doublings {
-        rows.push((
-            d.point,
-            "doubling".into(),
-            (2 * d.before) as f64,
-            nan,
-            nan,
-            nan,
-            nan,
-            String::new(),
-            String::new(),
-        ));
-        lo.push(d.bracket.0);
-        hi.push(d.bracket.1);
-    }
-    let col = |f: &dyn Fn(&(f64, String, f64, f64, f64, f64, f64, String, String)) -> f64| -> Vec<f64> {
-        rows.iter().map(f).collect()
-    };
+    let mut rows: Vec<Row> = run
+        .evaluations
+        .iter()
+        .map(|e| {
+            let mesh = e.result.meshes.first();
+            Row {
+                param: e.value,
+                kind: e.kind.name(),
+                period: e.period().unwrap_or(0) as f64,
+                gd_min: mesh.map_or(nan, |m| m.gd_min),
+                gd_max: mesh.map_or(nan, |m| m.gd_max),
+                regime: mesh.map_or(String::new(), |m| gearvib::sweep::store::regime_name(m.regime).to_string()),
+                transient: e.result.transient_periods as f64,
+                settled: if e.result.settled { 1.0 } else { 0.0 },
+                bracket: (nan, nan),
+                error: e.result.error.clone().unwrap_or_default().replace([',', '\n'], ";"),
+            }
+        })
+        .collect();
+    rows.extend(run.doublings.iter().map(|d| Row {
+        param: d.point,
+        kind: "doubling",
+        period: (2 * d.before) as f64,
+        gd_min: nan,
+        gd_max: nan,
+        regime: String::new(),
+        transient: nan,
+        settled: nan,
+        bracket: d.bracket,
+        error: String::new(),
+    }));
+    let col = |f: fn(&Row) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
     Table::new()
-        .with_column("param", col(&|r| r.0))
-        .with_text_column("kind", rows.iter().map(|r| r.1.clone()).collect())
-        .with_column("period", col(&|r| r.2))
-        .with_column("gd_min_m", col(&|r| r.3))
-        .with_column("gd_max_m", col(&|r| r.4))
-        .with_text_column("regime", rows.iter().map(|r| r.7.clone()).collect())
-        .with_column("transient_periods", col(&|r| r.5))
-        .with_column("settled", col(&|r| r.6))
-        .with_column("bracket_lo", lo)
-        .with_column("bracket_hi", hi)
-        .with_text_column("error", rows.iter().map(|r| r.8.clone()).collect())
+        .with_column("param", col(|r| r.param))
+        .with_text_column("kind", rows.iter().map(|r| r.kind.to_string()).collect())
+        .with_column("period", col(|r| r.period))
+        .with_column("gd_min_m", col(|r| r.gd_min))
+        .with_column("gd_max_m", col(|r| r.gd_max))
+        .with_text_column("regime", rows.iter().map(|r| r.regime.clone()).collect())
+        .with_column("transient_periods", col(|r| r.transient))
+        .with_column("settled", col(|r| r.settled))
+        .with_column("bracket_lo", col(|r| r.bracket.0))
+        .with_column("bracket_hi", col(|r| r.bracket.1))
+        .with_text_column("error", rows.iter().map(|r| r.error.clone()).collect())
 }
 
 /// The stroboscopic GD samples of the first mesh at every evaluated point versus the

@@ -267,12 +267,15 @@ pub fn follow(
     Ok(run)
 }
 
+/// Evaluates the point at a value from a start state, recording it in the run.
+type Evaluate<'a> = dyn FnMut(&mut CascadeRun, f64, Option<ChainState>, EvaluationKind) -> Evaluation + 'a;
+
 /// Bisects between `low` (value, period `m`, the end state there) and the chain point
 /// `high` (at `high_value`, period ≠ m) until the bracket is below `tol`; every evaluation
 /// starts from the `m` end's state. Returns the boundary and the end state at its far end.
 fn bisect(
     run: &mut CascadeRun,
-    evaluate: &mut dyn FnMut(&mut CascadeRun, f64, Option<ChainState>, EvaluationKind) -> Evaluation,
+    evaluate: &mut Evaluate<'_>,
     low: (f64, usize, ChainState),
     high: (&Evaluation, f64),
     tol: f64,
