@@ -146,8 +146,10 @@ pub enum Command {
     /// below --tol; the chain steps towards the next doubling by the predicted gap g/4.67.
     /// Prints and writes the doubling points p_k and the ratios
     /// δ_k = (p_k − p_{k−1})/(p_{k+1} − p_k) next to Feigenbaum's 4.669201609 and the paper's
-    /// 4.66292: cascade.csv (every evaluated point), summary.json, cascade.png/.svg. A range
-    /// without a doubling is an error naming the periods seen. See docs/sweeps.md.
+    /// 4.66292: cascade.csv (every evaluated point), summary.json, cascade.png/.svg. With
+    /// --refine floquet each bracket is then refined where a Floquet multiplier of the shooting
+    /// orbit crosses −1 (drives exactly periodic with the first mesh only). A range without a
+    /// doubling is an error naming the periods seen. See docs/sweeps.md.
     Cascade(cascade::CascadeArgs),
     /// Draw the mesh stiffness of each mesh (the seed paper's Fig. 2).
     ///
