@@ -67,7 +67,7 @@ pub fn run(args: &MapArgs) -> Result<(), CliError> {
     let point = args.point.point_settings(&model)?;
     let threads = args.point.threads()?;
     let damping_reference =
-        [args.point.damping_reference(&x.parameter, &model), args.point.damping_reference(&y.parameter, &model)];
+        [args.point.damping_reference(&x.parameter, &model)?, args.point.damping_reference(&y.parameter, &model)?];
     let (x_record, y_record) = (x.record(&model), y.record(&model));
     let settings = Settings { x: &x_record, y: &y_record, point: &point, damping_reference, sets: &args.point.sets };
     let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;

@@ -199,6 +199,22 @@ pub const KEY_UNITS: &[(&str, &str)] = &[
     ("mesh", "1 (index)"),
     ("node", "1 (id)"),
     ("row", "1 (index)"),
+    ("col", "1 (index)"),
+    ("period", "1 (excitation periods; 0 aperiodic)"),
+    ("regime", "text"),
+    ("chaos_01", "1 (0 regular, 1 chaotic)"),
+    // A cascade's points and brackets are values of its parameter.
+    ("tol", "the parameter's unit (settings.parameter)"),
+    ("first_step", "the parameter's unit (settings.parameter)"),
+    ("bracket_lo", "the parameter's unit (settings.parameter)"),
+    ("bracket_hi", "the parameter's unit (settings.parameter)"),
+    ("brackets", "the parameter's unit (settings.parameter)"),
+    ("doubling_points", "the parameter's unit (settings.parameter)"),
+    ("bisection_points", "the parameter's unit (settings.parameter)"),
+    ("delta", "1"),
+    ("feigenbaum_delta", "1"),
+    ("paper_delta", "1"),
+    ("points_per_gap", "1"),
     ("k", "1 (index)"),
     ("kind", "1 (+1 maximum, -1 minimum)"),
     ("ok", "1 (boolean)"),
@@ -227,6 +243,8 @@ const PREFIX_UNITS: &[(&str, &str)] = &[
     ("period_", "1 (excitation periods; 0 aperiodic)"),
     ("regime_", "text"),
     ("motion", "text"),
+    ("loaded_min_", "1 (rolling elements in contact)"),
+    ("lyapunov_", "1/s"),
 ];
 
 /// Units by name ending, longest first: `gd_min_m` is in m, `gd_rate_G1_m_per_s` in m/s.
@@ -269,6 +287,10 @@ fn column_unit(file: &str, column: &str) -> Option<&'static str> {
     let dof = ["ux", "uy", "uz", "rx", "ry", "rz"].contains(&column);
     if file == "nodes.csv" && dof {
         Some("1 (1-based matrix row of the DOF)")
+    } else if file == "map.csv" && column == "x" {
+        Some("the x parameter's unit (settings.map.x)")
+    } else if file == "map.csv" && column == "y" {
+        Some("the y parameter's unit (settings.map.y)")
     } else {
         unit_of(column, false)
     }

@@ -146,57 +146,28 @@ impl PointArgs {
 
     /// The point settings, every option checked before any work.
     pub(super) fn point_settings(&self, model: &Model) -> Result<PointSettings, CliError> {
-        let usage = |m: String| Err(CliError::Usage(m));
-        if self.transient == 0 || self.record == 0 {
-            return usage(format!(
-                "--transient ({}) and --record ({}) must each be at least one excitation period",
-                self.transient, self.record
-            ));
-        }
-        if self.max_period == 0 || 2 * self.max_period > self.record as usize {
-            return usage(format!(
-                "--max-period {} must lie between 1 and --record / 2 = {} (each Poincaré point must be seen twice)",
-                self.max_period,
-                self.record / 2
-            ));
-        }
         if self.lyapunov && self.lyapunov_periods == 0 {
-            return usage("--lyapunov-periods must be at least 1".into());
-        }
-        if !(self.period_tolerance > 0.0 && self.period_tolerance < 1.0) {
-            return usage(format!("--period-tolerance must lie in (0, 1), got {}", exact(self.period_tolerance)));
+            return Err(CliError::Usage("--lyapunov-periods must be at least 1".into()));
         }
         if let Some(b) = self.damping_reference.filter(|b| !(b.is_finite() && *b > 0.0)) {
-            return usage(format!("--damping-reference must be positive, got {}", exact(b)));
+            return Err(CliError::Usage(format!("--damping-reference must be positive, got {}", exact(b))));
         }
-        let rtol = self.rtol.unwrap_or(model.analysis.rtol);
-        let atol = self.atol.unwrap_or(model.analysis.atol);
-        if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
-            return usage(format!(
-                "--rtol must lie in (0, 1) and --atol be positive, got {} and {}",
-                exact(rtol),
-                exact(atol)
-            ));
-        }
-        let max_transient = self.max_transient.unwrap_or(2 * self.transient);
-        if max_transient < self.transient {
-            return usage(format!("--max-transient {max_transient} is below --transient {}", self.transient));
-        }
-        self.threads()?;
-        Ok(PointSettings {
-            transient_periods: self.transient,
-            record_periods: self.record,
-            max_transient_periods: max_transient,
-            rtol,
-            atol,
-            max_steps: self.max_steps,
-            period_tolerance: self.period_tolerance,
+        let (rtol, atol) = tolerances(self.rtol, self.atol, model)?;
+        let lengths = PointLengths {
+            transient: self.transient,
+            record: self.record,
+            max_transient: self.max_transient,
             max_period: self.max_period,
-            lyapunov: self.lyapunov.then_some(sweep::LyapunovSettings {
-                periods: self.lyapunov_periods,
-                align_periods: self.lyapunov_periods.div_ceil(4),
-            }),
-        })
+            period_tolerance: self.period_tolerance,
+            max_steps: self.max_steps,
+        };
+        let mut point = lengths.settings(rtol, atol)?;
+        self.threads()?;
+        point.lyapunov = self.lyapunov.then_some(sweep::LyapunovSettings {
+            periods: self.lyapunov_periods,
+            align_periods: self.lyapunov_periods.div_ceil(4),
+        });
+        Ok(point)
     }
 
     /// Worker threads (all cores unless given; at least one).
@@ -210,14 +181,8 @@ impl PointArgs {
 
     /// b_ref of a `damping:<mesh>` parameter: --damping-reference, else the mesh's own, else
     /// the paper's (the value is unused for other parameters).
-    pub(super) fn damping_reference(&self, parameter: &Parameter, model: &Model) -> f64 {
-        match (self.damping_reference, parameter) {
-            (Some(b), _) => b,
-            (None, Parameter::Damping { mesh }) => {
-                model.meshes[*mesh].damping_reference.unwrap_or(sweep::PAPER_DAMPING_REFERENCE)
-            }
-            (None, _) => sweep::PAPER_DAMPING_REFERENCE,
-        }
+    pub(super) fn damping_reference(&self, parameter: &Parameter, model: &Model) -> Result<f64, CliError> {
+        damping_reference(self.damping_reference, parameter, model)
     }
 
     /// The folder's request for these points: the model as run, the settings that decide
@@ -336,7 +301,7 @@ pub fn run_model(args: &SweepArgs, model: &Model, source: &ModelSource) -> Resul
     }
     let point = args.point.point_settings(&model)?;
     let threads = args.point.threads()?;
-    let damping_reference = args.point.damping_reference(&parameter, &model);
+    let damping_reference = args.point.damping_reference(&parameter, &model)?;
     let label = parameter.label(&model);
     let settings =
         Settings { parameter: &label, range: &range, point: &point, damping_reference, sets: &args.point.sets };
@@ -422,6 +387,92 @@ pub(super) fn regime_counts(points: &[StoredPoint], model: &Model) -> Vec<(Strin
             (m.name.clone(), [count("constant"), count("interruption"), count("inverse")])
         })
         .collect()
+}
+
+/// The per-point lengths and period test of `sweep` and `cascade`, as given on the command line.
+pub(super) struct PointLengths {
+    pub transient: u64,
+    pub record: u64,
+    /// `None`: twice the transient.
+    pub max_transient: Option<u64>,
+    pub max_period: usize,
+    pub period_tolerance: f64,
+    pub max_steps: Option<u64>,
+}
+
+impl PointLengths {
+    /// Checks the lengths and makes the point settings (no Lyapunov exponent).
+    pub(super) fn settings(&self, rtol: f64, atol: f64) -> Result<PointSettings, CliError> {
+        let usage = |m: String| Err(CliError::Usage(m));
+        if self.transient == 0 || self.record == 0 {
+            return usage(format!(
+                "--transient ({}) and --record ({}) must each be at least one excitation period",
+                self.transient, self.record
+            ));
+        }
+        if self.max_period == 0 || 2 * self.max_period > self.record as usize {
+            return usage(format!(
+                "--max-period {} must lie between 1 and --record / 2 = {} (each Poincaré point must be seen twice)",
+                self.max_period,
+                self.record / 2
+            ));
+        }
+        if !(self.period_tolerance > 0.0 && self.period_tolerance < 1.0) {
+            return usage(format!("--period-tolerance must lie in (0, 1), got {}", exact(self.period_tolerance)));
+        }
+        let max_transient = self.max_transient.unwrap_or(2 * self.transient);
+        if max_transient < self.transient {
+            return usage(format!("--max-transient {max_transient} is below --transient {}", self.transient));
+        }
+        Ok(PointSettings {
+            transient_periods: self.transient,
+            record_periods: self.record,
+            max_transient_periods: max_transient,
+            rtol,
+            atol,
+            max_steps: self.max_steps,
+            period_tolerance: self.period_tolerance,
+            max_period: self.max_period,
+            lyapunov: None,
+        })
+    }
+}
+
+/// b_ref of a damping-ratio parameter: `--damping-reference`, else the mesh's
+/// `damping_reference` in the model, else the paper's b₁^ref.
+pub(super) fn damping_reference(
+    given: Option<f64>,
+    parameter: &Parameter,
+    model: &gearvib::model::Model,
+) -> Result<f64, CliError> {
+    Ok(match (given, parameter) {
+        (Some(b), _) if !(b.is_finite() && b > 0.0) => {
+            return Err(CliError::Usage(format!("--damping-reference must be positive, got {}", exact(b))));
+        }
+        (Some(b), _) => b,
+        (None, Parameter::Damping { mesh }) => {
+            model.meshes[*mesh].damping_reference.unwrap_or(sweep::PAPER_DAMPING_REFERENCE)
+        }
+        (None, _) => sweep::PAPER_DAMPING_REFERENCE,
+    })
+}
+
+/// `--rtol` and `--atol` (default: the model's `analysis` values), checked.
+pub(super) fn tolerances(
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    model: &gearvib::model::Model,
+) -> Result<(f64, f64), CliError> {
+    let rtol = rtol.unwrap_or(model.analysis.rtol);
+    let atol = atol.unwrap_or(model.analysis.atol);
+    if !(rtol > 0.0 && rtol < 1.0 && atol.is_finite() && atol > 0.0) {
+        return Err(CliError::Usage(format!(
+            "--rtol must lie in (0, 1) and --atol be positive, got {} and {}",
+            exact(rtol),
+            exact(atol)
+        )));
+    }
+    Ok((rtol, atol))
 }
 
 /// Progress: a bar with rate and time left on a terminal, one line per point otherwise.

@@ -18,6 +18,7 @@
 //! chain can be resumed from any finished point's end state with the same results.
 //! [`store`] keeps a sweep in a folder, point by point, and resumes it.
 
+pub mod cascade;
 pub mod map;
 pub mod parameter;
 pub mod period;
@@ -249,6 +250,25 @@ pub fn run(
     run_chains(&|_, value| gearboxes.at(value), chains, settings, threads, resume, &|_, p, r| sink(p, r), cancel);
 }
 
+/// The point on `drive` (the point's gearbox, or why it could not be built), started from
+/// `start` (its static state at rest when `None` or of another size): what every chain —
+/// of a sweep, a map row, a cascade — does per point.
+pub fn point_on(drive: Result<Gearbox, String>, start: Option<ChainState>, settings: &PointSettings) -> PointResult {
+    match drive {
+        Ok(g) => {
+            let start = match start {
+                Some(s) if s.state.len() == 2 * g.size() => Ok(s),
+                _ => g.static_state().map(|s| ChainState { periods: 0, state: at_rest(&s.x) }),
+            };
+            match start {
+                Ok(start) => run_point(&g, &start, settings),
+                Err(e) => PointResult::failed(e.to_string()),
+            }
+        }
+        Err(e) => PointResult::failed(e),
+    }
+}
+
 /// [`run`] with a gearbox per chain: `gearbox(chain, value)` builds the point's drive (a
 /// regime map's rows each fix another parameter), and `sink` is told the chain of every point.
 pub fn run_chains(
@@ -266,19 +286,7 @@ pub fn run_chains(
             if cancel.load(Ordering::Relaxed) || crate::interrupt::requested() {
                 return;
             }
-            let result = match gearbox(c, p.value) {
-                Ok(g) => {
-                    let start = match state.take() {
-                        Some(s) if s.state.len() == 2 * g.size() => Ok(s),
-                        _ => g.static_state().map(|s| ChainState { periods: 0, state: at_rest(&s.x) }),
-                    };
-                    match start {
-                        Ok(start) => run_point(&g, &start, settings),
-                        Err(e) => PointResult::failed(e.to_string()),
-                    }
-                }
-                Err(e) => PointResult::failed(e),
-            };
+            let result = point_on(gearbox(c, p.value), state.take(), settings);
             // An interrupt may have cut this point's run short: it is not a finished point.
             if crate::interrupt::requested() {
                 return;
