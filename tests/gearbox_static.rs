@@ -136,18 +136,23 @@ fn changing_the_speed_equals_condensing_at_that_speed() {
 /// right-hand side must be those of the gearbox condensed at that load. Both static states are
 /// Newton solutions to ~1e-6 of the load on the kinked Hertz laws, so states may differ by ~1e-9
 /// of their size and the right-hand sides by ~1e-8 of their largest term (measured: identical,
-/// both take the same Newton path).
+/// both take the same Newton path). The other load is 0.06 rad, twice the model's (92 N m on the
+/// motor coupling of the calibrated gearbox, about the 84 N m that 0.012 rad gave with the
+/// stiffer couplings before): at 0.012 rad the soft couplings now carry only 18 N m and the
+/// static Newton stalls at 1.2e-6 of that load (docs/reference-gearbox.md, "What still
+/// differs"), which is not what this test is about.
 #[test]
 fn changing_the_load_equals_condensing_at_that_load() {
+    let load = 0.06;
     let (mut moved, _) = common::reference_gearbox();
     let mut model = common::reference_model();
-    model.operating.load_twist = 0.012;
+    model.operating.load_twist = load;
     let cache =
         gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
     let options =
         gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
     let (direct, direct_state) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
-    let state = moved.set_load(0.012).unwrap();
+    let state = moved.set_load(load).unwrap();
     let size = direct_state.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let dx = state.x.iter().zip(&direct_state.x).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
     eprintln!("set_load: static states differ by {dx:e} of {size:e}");
