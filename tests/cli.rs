@@ -249,11 +249,16 @@ fn demo_runs_without_files() {
     let s = json(&dir.join("summary.json"));
     assert_eq!(s["command"], "simulate");
     assert_eq!(s["results"]["completed"], true);
-    // The three operating points show the three regimes of G1 (over the second half of the
-    // run, after the start from the static state).
+    // The regimes of G1 at the demo's three operating points (over the second half of the
+    // run, after the start from the static state). Since the calibration of the reference
+    // gearbox (docs/reference-gearbox.md) the paper's load, 2300 rpm and 0.03 rad, interrupts
+    // the mesh as in the paper's Fig. 4, and the demo's two light loads (0.002 rad at 2300 rpm,
+    // 0.001 rad at 3500 rpm) both strike the back flanks; the demo's folder names still carry
+    // the old model's regimes (the demo's points are being restructured; the doc lists the
+    // recommended ones).
     for (sub, regime) in [
-        ("", "constant mesh"),
-        ("interruption", "mesh interruption (single-sided impacts)"),
+        ("", "mesh interruption (single-sided impacts)"),
+        ("interruption", "inverse mesh (double-sided impacts)"),
         ("inverse-mesh", "inverse mesh (double-sided impacts)"),
     ] {
         let s = json(&dir.join(sub).join("summary.json"));
