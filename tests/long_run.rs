@@ -1,6 +1,5 @@
 //! Long runs (issue "Dynamics", Must show): the reference gearbox at the paper's operating point
-//! (2300 rpm, Δφ = 0.03 rad) runs 10⁴ mesh periods of G1 (11.3 s simulated; measured with the
-//! housing damped at ζ = 2 %: 1.10 M steps, 10 mesh and 34 550 bearing switches) and stays
+//! (2300 rpm, Δφ = 0.03 rad) runs 10⁴ mesh periods of G1 (11.3 s simulated) and stays
 //! bounded — where the paper's own integration went unstable after 0.076 s. About 90–220 s on
 //! 2 cores; sampled once per mesh period.
 
@@ -38,16 +37,13 @@ fn reference_gearbox_runs_ten_thousand_mesh_periods_and_stays_bounded() {
         // leaves this band within a few periods (and then grows without limit).
         assert!(lo > -3.0 * c && hi < 2.0 * c, "mesh {k}: GD in [{lo:e}, {hi:e}] m");
     }
-    // And it keeps doing what it did: G1 stays in contact, and G2's free gear stays inside its
-    // gap. With the back flanks on their own line of action (SPEC §5) G1's separating force
-    // pushes the shafts apart and widens G2's gap on both sides (to ~24 µm at this load,
-    // measured), so the free gear, which struck both flanks of the nominal 12 µm gap throughout
-    // with the old front-normal law, strikes them only in the first ~20 ms, then swings
-    // without contact and comes to rest relative to its mate (measured: GD within 0.13 µm over
-    // the last tenth, at −14.2 µm): no located G2 switch in the last tenth, GD below 0 there.
-    assert!(sim.gearing_deformation[0].iter().all(|&g| g > 0.0), "G1 in constant mesh");
-    let late_switches = sim.mesh_events.iter().filter(|e| e.1 == 1 && e.0 > 0.9 * options.t_end).count();
-    assert_eq!(late_switches, 0, "G2 no longer strikes its flanks at the end");
-    let late = sim.t.iter().zip(&sim.gearing_deformation[1]).filter(|(t, _)| **t > 0.9 * options.t_end);
-    assert!(late.clone().count() > 900 && late.clone().all(|(_, g)| *g < 0.0), "G2 inside its gap at the end");
+    // And it keeps doing what it does at this point since the calibration of the reference
+    // gearbox (docs/reference-gearbox.md; the paper's Fig. 4 has interruption at this load):
+    // G1 loses contact again and again to the end, and G2's free gear keeps striking its
+    // flanks (the old model's G1 stayed in contact and its free gear came to rest in its gap
+    // after ~20 ms).
+    // (Located contact switches, not the once-per-period samples, which may miss a short loss.)
+    let late_switches = |k: usize| sim.mesh_events.iter().filter(|e| e.1 == k && e.0 > 0.9 * options.t_end).count();
+    assert!(late_switches(0) > 0, "G1 loses and regains contact in the last tenth");
+    assert!(late_switches(1) > 0, "G2's free gear still strikes its flanks at the end");
 }
