@@ -247,12 +247,14 @@ fn a_locating_ball_bearing_without_contact_angle_is_refused() {
     assert!(message.contains("zero axial stiffness") && message.contains("arccos"), "{message}");
 }
 
-/// A short run of the helical drive at the reference operating point (2300 rpm, Δφ = 0.03 rad):
-/// G1 stays in normal mesh (no inverse mesh, no loss of contact) and the locating bearings keep
-/// the shafts within microns axially.
+/// A short run of the helical drive at 2300 rpm under 210 N m (Δφ = 0.105 rad on the calibrated
+/// reference gearbox's 2·10³ N m/rad motor coupling; the torque Δφ = 0.03 rad gave before its
+/// couplings were softened, docs/reference-gearbox.md): G1 stays in normal mesh (no inverse
+/// mesh, no loss of contact) and the locating bearings keep the shafts within microns axially.
 #[test]
 fn the_helical_drive_stays_in_mesh() {
-    let model = model(true);
+    let mut model = model(true);
+    model.operating.load_twist = 0.105;
     let (gearbox, state) = Gearbox::from_model(&model, &options()).unwrap();
     let m = gearbox.size();
     let mut y0 = vec![0.0; 2 * m];
