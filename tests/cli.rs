@@ -95,8 +95,8 @@ fn check_lists_every_coupling_and_every_disc_with_its_inertia() {
     for bearing in ["B1", "B2", "B3", "B4"] {
         assert_eq!(printed(&stdout, bearing, "clearance"), 5e-6, "{bearing}");
     }
-    close(printed(&stdout, "motor", "k_t"), 7000.0, "motor");
-    close(printed(&stdout, "brake", "k_t"), 15826.087, "brake");
+    close(printed(&stdout, "motor", "k_t"), 2000.0, "motor");
+    close(printed(&stdout, "brake", "k_t"), 4521.7391, "brake");
     assert!(stdout.contains("G1               G1-pinion -> G1-wheel"), "{stdout}");
 }
 
