@@ -1,7 +1,8 @@
 //! Long runs (issue "Dynamics", Must show): the reference gearbox at the paper's operating point
 //! (2300 rpm, Δφ = 0.03 rad) runs 10⁴ mesh periods of G1 (11.3 s simulated) and stays
-//! bounded — where the paper's own integration went unstable after 0.076 s. About 90–220 s on
-//! 2 cores; sampled once per mesh period.
+//! bounded — where the paper's own integration went unstable after 0.076 s. Measured 547 s on
+//! the shared 2-core machine since the calibration (impacts in G1 and G2 throughout); sampled
+//! once per mesh period.
 
 mod common;
 
