@@ -136,11 +136,12 @@ fn changing_the_speed_equals_condensing_at_that_speed() {
 /// right-hand side must be those of the gearbox condensed at that load. Both static states are
 /// Newton solutions to ~1e-6 of the load on the kinked Hertz laws, so states may differ by ~1e-9
 /// of their size and the right-hand sides by ~1e-8 of their largest term (measured: identical,
-/// both take the same Newton path). The other load is 0.06 rad, twice the model's (92 N m on the
-/// motor coupling of the calibrated gearbox, about the 84 N m that 0.012 rad gave with the
-/// stiffer couplings before): at 0.012 rad the soft couplings now carry only 18 N m and the
-/// static Newton stalls at 1.2e-6 of that load (docs/reference-gearbox.md, "What still
-/// differs"), which is not what this test is about.
+/// both take the same Newton path). The other load is 0.06 rad, twice the model's (120 N m on
+/// the calibrated gearbox's motor coupling, the order of the 84 N m that 0.012 rad gave with the
+/// stiffer couplings before): on the soft couplings 0.012 rad is a light load (24 N m), where
+/// the static Newton's margin to its acceptance is small (with 1.54·10³ N m/rad it stalled at
+/// 1.2e-6 of the load; docs/reference-gearbox.md, "What still differs"), which is not what this
+/// test is about.
 #[test]
 fn changing_the_load_equals_condensing_at_that_load() {
     let load = 0.06;
