@@ -95,8 +95,8 @@ fn check_lists_every_coupling_and_every_disc_with_its_inertia() {
     for bearing in ["B1", "B2", "B3", "B4"] {
         assert_eq!(printed(&stdout, bearing, "clearance"), 5e-6, "{bearing}");
     }
-    close(printed(&stdout, "motor", "k_t"), 7000.0, "motor");
-    close(printed(&stdout, "brake", "k_t"), 15826.087, "brake");
+    close(printed(&stdout, "motor", "k_t"), 2000.0, "motor");
+    close(printed(&stdout, "brake", "k_t"), 4521.7391, "brake");
     assert!(stdout.contains("G1               G1-pinion -> G1-wheel"), "{stdout}");
 }
 
@@ -250,11 +250,16 @@ fn demo_runs_without_files() {
     let s = json(&dir.join("summary.json"));
     assert_eq!(s["command"], "simulate");
     assert_eq!(s["results"]["completed"], true);
-    // The three operating points show the three regimes of G1 (over the second half of the
-    // run, after the start from the static state).
+    // The regimes of G1 at the demo's four operating points (over the second half of the
+    // run, after the start from the static state), one per regime of the paper's Fig. 6 on the
+    // calibrated reference gearbox (docs/reference-gearbox.md): the paper's load (2300 rpm,
+    // 0.03 rad) interrupts the mesh as in the paper's Fig. 4, 0.05 rad still interrupts it,
+    // 0.1 rad keeps it in constant mesh, and a very light load at 3500 rpm strikes the back
+    // flanks.
     for (sub, regime) in [
-        ("", "constant mesh"),
+        ("", "mesh interruption (single-sided impacts)"),
         ("interruption", "mesh interruption (single-sided impacts)"),
+        ("constant-mesh", "constant mesh"),
         ("inverse-mesh", "inverse mesh (double-sided impacts)"),
     ] {
         let s = json(&dir.join(sub).join("summary.json"));
@@ -275,6 +280,8 @@ fn demo_runs_without_files() {
     // The report: every figure of report.md embedded in report.html, nothing fetched from
     // outside, and it says that it is a quick run.
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    // Every number of the report is read from a table or summary of the folder.
+    assert!(!md.contains("NaN"), "a finding read a missing value: {md}");
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     assert!(md.contains("**Quick run**") && html.contains("<b>Quick run</b>"));
     let figures = md.matches("![").count();

@@ -161,11 +161,17 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
     write_text(&out.join("report.md"), &report.markdown())?;
     write_text(&out.join("report.html"), &report.html(out))?;
     let written = super::publish(dir)?;
+    let points: Vec<String> = plan
+        .points
+        .iter()
+        .map(|p| format!("{} ({} rpm, Δφ = {} rad)", if p.folder.is_empty() { "." } else { p.folder }, p.rpm, p.load))
+        .collect();
     say!(
         "demo results are in {}/: report.html (open it in a browser; figures embedded) and report.md; \
-         constant mesh: gearing_deformation.png, spectrum.png, summary.json; the same in interruption/ and \
-         inverse-mesh/; bifurcation diagrams in {}; damping/fig9-gd-g1.png and fig10-gd-g2.png; rotor/campbell.png",
+         time courses (gearing_deformation.png, spectrum.png, summary.json) in {}; bifurcation diagrams in {}; \
+         damping/fig9-gd-g1.png and fig10-gd-g2.png; rotor/campbell.png",
         written.display(),
+        points.join(", "),
         plan.sweeps.iter().map(|s| format!("{}/", s.folder)).collect::<Vec<_>>().join(", ")
     );
     Ok(())
@@ -308,9 +314,9 @@ fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
             p.rpm,
             p.load,
             m["regime"].as_str().unwrap_or("?"),
-            number(&m["gd_min_second_half"]) * 1e6,
-            number(&m["gd_max_second_half"]) * 1e6,
-            number(&m["backlash"]) * 1e6
+            number(&m["gd_min_second_half_m"]) * 1e6,
+            number(&m["gd_max_second_half_m"]) * 1e6,
+            number(&m["backlash_m"]) * 1e6
         );
         if let Some(a) = analysis.iter().find(|a| a["mesh"] == name) {
             sentence.push_str(&format!(
@@ -377,7 +383,9 @@ impl SweepStage<'_> {
             to: s.to,
             steps: cx.plan.steps(s),
             direction: if s.both { super::sweep::Directions::Both } else { super::sweep::Directions::Up },
-            chains: 1,
+            // An up-only sweep runs as two contiguous chains (the second from its own static state at
+            // mid-range) so that it uses both cores of a small machine.
+            chains: if s.both { 1 } else { 2 },
             point: super::sweep::PointArgs {
                 no_plausibility: false,
                 transient: g.transient,

@@ -1,7 +1,7 @@
 //! Every operating point, parameter range and grid of `gearvib demo`, in one place.
 //!
-//! The reference gearbox is being recalibrated (issue 14, item 6), and the ranges where its
-//! findings show will move with it: re-tuning the demo is an edit of the tables below and
+//! The points and ranges are those docs/reference-gearbox.md recommends for the calibrated
+//! reference gearbox (issue 14, item 6); re-tuning the demo is an edit of the tables below and
 //! nothing else. The report's texts (which point, which range, how fine) are written from
 //! these values, so they cannot disagree with what ran.
 
@@ -90,22 +90,25 @@ pub struct Plan {
     pub rotor_rpm: (f64, f64, usize),
 }
 
-/// The three operating points, one per mesh regime of G1 (tests/cli.rs checks the regimes;
-/// docs/reference-gearbox.md names them). G2's free gear rattles at all of them.
+/// The operating points, one per regime of G1 that the paper's Fig. 6 shows versus load (docs/reference-gearbox.md, "Recommended demo points", read from the
+/// calibrated gearbox's full-length sweeps; tests/cli.rs checks the regimes of the quick run).
 const POINTS: &[Point] = &[
-    Point { folder: "", rpm: 2300.0, load: 0.03, what: "the paper's load: G1 in constant mesh" },
-    Point {
-        folder: "interruption",
-        rpm: 2300.0,
-        load: 0.002,
-        what: "light load: G1 loses contact (mesh interruption)",
-    },
+    Point { folder: "", rpm: 2300.0, load: 0.03, what: "the paper's load: G1 loses contact (mesh interruption)" },
+    // At 2300 rpm the inverse mesh of the sweeps (0.005 rad) needs the warm start of a chain;
+    // from the static state within the demo's run it shows at very light load and 3500 rpm.
     Point {
         folder: "inverse-mesh",
         rpm: 3500.0,
         load: 0.001,
-        what: "very light load: G1 strikes the back flanks (inverse mesh)",
+        what: "very light load: G1 strikes its back flanks (inverse mesh)",
     },
+    Point {
+        folder: "interruption",
+        rpm: 2300.0,
+        load: 0.05,
+        what: "medium load: periodic motion with impacts (mesh interruption)",
+    },
+    Point { folder: "constant-mesh", rpm: 2300.0, load: 0.10, what: "high load: G1 in constant mesh" },
 ];
 
 /// The bifurcation diagrams (the paper's Figs. 4–8), in the report's order.
@@ -116,10 +119,10 @@ const SWEEPS: &[SweepPlan] = &[
         paper: "Fig. 4",
         param: "rpm",
         unit: "rpm",
-        from: 1000.0,
-        to: 4000.0,
-        steps: 61,
-        quick_steps: 7,
+        from: 1500.0,
+        to: 3500.0,
+        steps: 21,
+        quick_steps: 5,
         both: true,
         rpm: 2300.0,
         load: 0.03,
@@ -127,13 +130,13 @@ const SWEEPS: &[SweepPlan] = &[
     },
     SweepPlan {
         folder: "speed-zoom",
-        title: "GD versus speed, zoomed on the paper's period doubling",
+        title: "GD versus speed, zoomed on the range of the paper's period doubling",
         paper: "Fig. 5",
         param: "rpm",
         unit: "rpm",
         from: 2200.0,
-        to: 2400.0,
-        steps: 41,
+        to: 2600.0,
+        steps: 21,
         quick_steps: 5,
         both: true,
         rpm: 2300.0,
@@ -146,9 +149,9 @@ const SWEEPS: &[SweepPlan] = &[
         paper: "Fig. 6",
         param: "load",
         unit: "rad",
-        from: 0.001,
-        to: 0.1,
-        steps: 34,
+        from: 0.005,
+        to: 0.12,
+        steps: 24,
         quick_steps: 6,
         both: true,
         rpm: 2300.0,
@@ -161,9 +164,9 @@ const SWEEPS: &[SweepPlan] = &[
         paper: "Fig. 7",
         param: "damping:G1",
         unit: "",
-        from: 0.2,
+        from: 0.25,
         to: 2.0,
-        steps: 19,
+        steps: 15,
         quick_steps: 4,
         both: false,
         rpm: 2300.0,
@@ -176,9 +179,9 @@ const SWEEPS: &[SweepPlan] = &[
         paper: "Fig. 8",
         param: "damping:G1",
         unit: "",
-        from: 0.2,
+        from: 0.25,
         to: 2.0,
-        steps: 19,
+        steps: 15,
         quick_steps: 4,
         both: false,
         rpm: 2300.0,
