@@ -272,6 +272,8 @@ fn demo_runs_without_files() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("QUICK"), "the console says it is the quick run: {stdout}");
     // The bifurcation diagrams of the paper's Figs. 4–8, each a sweep folder.
+    assert!(dir.join("map/map.csv").exists() && dir.join("map/regime_G1.png").exists());
+    assert!(dir.join("cascade/cascade.csv").exists() && dir.join("cascade/summary.json").exists());
     for sub in ["speed", "speed-zoom", "load", "damping-constant", "damping-cai"] {
         for f in ["sweep.csv", "bifurcation.png", "poincare.png", "summary.json"] {
             assert!(dir.join(sub).join(f).exists(), "{sub}/{f}");
@@ -290,21 +292,22 @@ fn demo_runs_without_files() {
     for bad in ["<script", "<link", "src=\"http", "url(", "could not be read"] {
         assert!(!html.contains(bad), "{bad}");
     }
-    // The load section's finding for G1 is read from load/sweep.csv: at Δφ = 0.001 rad (the
-    // first point) the static mesh deformation, about 0.2 µm, is far below the 5 µm transmission
-    // error, so G1 must lose contact there, and the table and the report must both say so.
+    // The load section's finding for G1 is read from load/sweep.csv: at Δφ = 0.005 rad (the
+    // first point) the static mesh deformation, about 0.4 µm (2.2 µm at 0.03 rad,
+    // docs/reference-gearbox.md), is far below the 5 µm transmission error, so G1 must lose
+    // contact there, and the table and the report must both say so.
     let csv = std::fs::read_to_string(dir.join("load/sweep.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let first_up = csv.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).find(|r| r[col("direction")] == "up");
     let first_up = first_up.unwrap();
-    assert_eq!(first_up[col("param")], "0.001");
+    assert_eq!(first_up[col("param")], "0.005");
     assert_ne!(first_up[col("regime_G1")], "constant");
     let load = md.split("\n## ").find(|s| s.starts_with(|c: char| c.is_ascii_digit()) && s.contains("GD versus load"));
     let load = load.unwrap();
     assert!(
-        load.contains("G1 loses contact (up sweep) at 0.001 rad")
-            || load.contains("G1 loses contact (up sweep) 0.001–"),
+        load.contains("G1 loses contact (up sweep) at 0.005 rad")
+            || load.contains("G1 loses contact (up sweep) 0.005–"),
         "{load}"
     );
 }

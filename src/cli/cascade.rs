@@ -3,10 +3,11 @@
 
 use super::summary::Summary;
 use super::sweep::{damping_reference, tolerances, PointLengths};
-use super::{load_model_with_sets, CliError};
+use super::{load_model_with_sets, CliError, ModelSource};
 use gearvib::analysis::cascade::{Crossing, FEIGENBAUM_DELTA};
 use gearvib::condensed::gearbox::GearboxOptions;
 use gearvib::model::exact;
+use gearvib::model::Model;
 use gearvib::sweep::cascade::{follow, Boundary, CascadeRun, CascadeSettings, Evaluation, EvaluationKind};
 use gearvib::sweep::{self, Parameter, PointGearbox};
 use gearvib_output::{Color, Figure, Legend, LineKind, MarkerShape, Panel, RefLine, Series, Table, VLine};
@@ -154,9 +155,18 @@ struct Results<'a> {
 }
 
 pub fn run(args: &CascadeArgs) -> Result<(), CliError> {
-    let usage = |m: String| CliError::Usage(m);
     args.memory.apply();
     let (model, source) = load_model_with_sets(&args.model, &args.sets, !args.no_plausibility)?;
+    run_model(args, &model, &source)
+}
+
+/// The cascade of `args` over `model` (`args.model`, `args.sets` and `args.no_plausibility`
+/// are not read: the model is given, already set); `source` is what `summary.json` and
+/// `model.toml` record of it. `gearvib demo` runs its cascade through this.
+pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Result<(), CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    let model = model.clone();
+    let source = source.clone();
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
     if !(args.from.is_finite() && args.to.is_finite()) || args.from == args.to {
         return Err(usage(format!(

@@ -2,7 +2,7 @@
 //! (issue 14, item 4): each row (fixed y) a warm-started sweep chain over x, rows in parallel.
 
 use super::sweep::{period_category, readable, regime_category, PointArgs, Progress, Results, PERIODS, REGIMES};
-use super::CliError;
+use super::{CliError, ModelSource};
 use gearvib::model::Model;
 use gearvib::sweep::map::{row_chain, row_dir, Axis, AxisRecord, MapStore, PlaneGearbox};
 use gearvib::sweep::store::StoredPoint;
@@ -51,8 +51,17 @@ struct Settings<'a> {
 }
 
 pub fn run(args: &MapArgs) -> Result<(), CliError> {
-    let usage = |m: String| CliError::Usage(m);
     let (model, source) = args.point.load_model(&args.model)?;
+    run_model(args, &model, &source)
+}
+
+/// The map of `args` over `model` (`args.model` and the point options' `--set` and
+/// `--no-plausibility` are not read: the model is given, already set); `source` is what
+/// `summary.json` and `model.toml` record of it. `gearvib demo` runs its map through this.
+pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<(), CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    let model = model.clone();
+    let source = source.clone();
     let x = Axis::parse("--x", &args.x, &model).map_err(|e| usage(e.to_string()))?;
     let y = Axis::parse("--y", &args.y, &model).map_err(|e| usage(e.to_string()))?;
     if x.parameter == y.parameter {

@@ -84,6 +84,8 @@ pub trait Stage {
 pub fn stages(plan: &Plan) -> Vec<Box<dyn Stage + '_>> {
     let mut list: Vec<Box<dyn Stage>> = vec![Box::new(TimeCourses)];
     list.extend(plan.sweeps.iter().map(|s| Box::new(SweepStage(s)) as Box<dyn Stage>));
+    list.push(Box::new(RegimeMap));
+    list.push(Box::new(Cascade));
     list.push(Box::new(DampingTimeCourses));
     list.push(Box::new(RotorCampbell));
     list
@@ -374,8 +376,7 @@ impl SweepStage<'_> {
     }
 
     fn args(&self, cx: &Context) -> super::sweep::SweepArgs {
-        use gearvib::sweep::point;
-        let (s, g) = (self.0, cx.plan.grid);
+        let s = self.0;
         super::sweep::SweepArgs {
             model: PathBuf::from("<built-in demo: examples/reference-gearbox.toml>"),
             param: s.param.to_string(),
@@ -386,24 +387,7 @@ impl SweepStage<'_> {
             // An up-only sweep runs as two contiguous chains (the second from its own static state at
             // mid-range) so that it uses both cores of a small machine.
             chains: if s.both { 1 } else { 2 },
-            point: super::sweep::PointArgs {
-                no_plausibility: false,
-                transient: g.transient,
-                record: g.record,
-                max_transient: Some(g.max_transient),
-                max_period: g.max_period,
-                period_tolerance: point::DEFAULT_PERIOD_TOLERANCE,
-                lyapunov: false,
-                lyapunov_periods: point::DEFAULT_LYAPUNOV_PERIODS,
-                threads: None,
-                damping_reference: Some(plan::B1_REF),
-                rtol: None,
-                atol: None,
-                max_steps: None,
-                sets: Vec::new(),
-                cache: cx.cache.clone(),
-                memory: super::MemoryArgs { max_memory: None },
-            },
+            point: point_args(cx),
             resume: false,
             out: cx.out.join(s.folder),
         }
@@ -539,6 +523,154 @@ fn poincare_figure(points: &[StoredPoint], model: &Model, parameter: &Parameter)
         parameter.axis_label(model),
         panels,
     )
+}
+
+/// The point options of the demo's sweeps and map: the plan's grid, sweep defaults otherwise.
+fn point_args(cx: &Context) -> super::sweep::PointArgs {
+    use gearvib::sweep::point;
+    let g = cx.plan.grid;
+    super::sweep::PointArgs {
+        no_plausibility: false,
+        transient: g.transient,
+        record: g.record,
+        max_transient: Some(g.max_transient),
+        max_period: g.max_period,
+        period_tolerance: point::DEFAULT_PERIOD_TOLERANCE,
+        lyapunov: false,
+        lyapunov_periods: point::DEFAULT_LYAPUNOV_PERIODS,
+        threads: None,
+        damping_reference: Some(plan::B1_REF),
+        rtol: None,
+        atol: None,
+        max_steps: None,
+        sets: Vec::new(),
+        cache: cx.cache.clone(),
+        memory: super::MemoryArgs { max_memory: None },
+    }
+}
+
+/// A regime map of the reference gearbox over speed and load (`gearvib map`'s engine).
+struct RegimeMap;
+
+impl Stage for RegimeMap {
+    fn title(&self, _plan: &Plan) -> String {
+        "Regime map of G1 over speed and load (the maps of constant gear mesh of the paper's ref. [5])".to_string()
+    }
+
+    fn run(&self, cx: &Context) -> Result<Section, CliError> {
+        let m = cx.plan.map;
+        let axis = |p: &str, a: f64, b: f64, n: usize| format!("{p}:{a}:{b}:{n}");
+        let args = super::map::MapArgs {
+            model: PathBuf::from("<built-in demo: examples/reference-gearbox.toml>"),
+            x: axis("rpm", m.rpm.0, m.rpm.1, m.rpm.2),
+            y: axis("load_twist", m.load.0, m.load.1, m.load.2),
+            point: point_args(cx),
+            resume: false,
+            out: cx.out.join("map"),
+        };
+        super::map::run_model(&args, cx.gearbox, cx.gearbox_source)?;
+        let csv = std::fs::read_to_string(cx.out.join("map/map.csv"))
+            .map_err(|e| CliError::Usage(format!("demo map: cannot read map.csv: {e}")))?;
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name);
+        let mut section = Section::new(self.title(cx.plan)).text(format!(
+            "{}×{} points: speed {}–{} rpm (x) and load Δφ = {}–{} rad (y); each row (one load) a warm-started chain \
+             over speed, the rows side by side. Cells coloured by G1's mesh regime and by its detected period. Files \
+             in `map/` (`map.csv`, one sweep folder per row).",
+            m.rpm.2, m.load.2, m.rpm.0, m.rpm.1, m.load.0, m.load.1
+        ));
+        section = section
+            .figure("map/regime_G1.png", "Mesh regime of G1 over speed and load")
+            .figure("map/motion_G1.png", "Detected period of G1 over speed and load");
+        if let (Some(y), Some(r)) = (col("y"), col("regime_G1")) {
+            let mut by_regime: Vec<(String, usize, f64, f64)> = Vec::new();
+            for line in lines {
+                let f: Vec<&str> = line.split(',').collect();
+                let (Some(yv), Some(reg)) = (f.get(y).and_then(|v| v.parse::<f64>().ok()), f.get(r)) else { continue };
+                match by_regime.iter_mut().find(|e| e.0 == *reg) {
+                    Some(e) => {
+                        e.1 += 1;
+                        e.2 = e.2.min(yv);
+                        e.3 = e.3.max(yv);
+                    }
+                    None => by_regime.push((reg.to_string(), 1, yv, yv)),
+                }
+            }
+            for (reg, n, lo, hi) in by_regime {
+                let (lo, hi) = (super::sweep::readable(lo), super::sweep::readable(hi));
+                section.finding(format!("G1 in {reg} mesh regime at {n} points, at loads from {lo} to {hi} rad."));
+            }
+        }
+        Ok(section)
+    }
+}
+
+/// The built-in Kahraman–Singh pair with a period-doubling cascade (examples/ks-cascade.toml).
+pub const CASCADE_MODEL: &str = include_str!("../../../examples/ks-cascade.toml");
+
+/// A period-doubling cascade with its δ_k (`gearvib cascade`), on the single-mesh pair where
+/// one is detectable.
+struct Cascade;
+
+impl Stage for Cascade {
+    fn title(&self, _plan: &Plan) -> String {
+        "Period-doubling cascade and its Feigenbaum ratios (a single-mesh spur pair)".to_string()
+    }
+
+    fn run(&self, cx: &Context) -> Result<Section, CliError> {
+        let c = cx.plan.cascade;
+        let label = "examples/ks-cascade.toml";
+        let model = Model::from_toml_str(CASCADE_MODEL, "<built-in demo: examples/ks-cascade.toml>")
+            .map_err(CliError::Model)?;
+        let source = ModelSource::builtin(label, &model, CASCADE_MODEL);
+        let out = cx.out.join("cascade");
+        // The command's own defaults (tolerance, transient, period test), as on the command line.
+        #[derive(clap::Parser)]
+        struct Line {
+            #[command(flatten)]
+            args: super::cascade::CascadeArgs,
+        }
+        let (from, to, dir) = (c.from.to_string(), c.to.to_string(), out.display().to_string());
+        let line = ["cascade", label, "--param", "rpm", "--from", &from, "--to", &to, "--out", &dir];
+        let mut args = <Line as clap::Parser>::try_parse_from(line)
+            .map_err(|e| CliError::Usage(format!("demo cascade: {e}")))?
+            .args;
+        args.cache = cx.cache.clone();
+        super::cascade::run_model(&args, &model, &source)?;
+        let summary = read_json(&out.join("summary.json"))?;
+        let r = &summary["results"];
+        let list = |v: &serde_json::Value| -> Vec<String> {
+            v.as_array()
+                .map_or_else(Vec::new, |a| a.iter().filter_map(|x| x.as_f64()).map(|x| format!("{x:.3}")).collect())
+        };
+        let mut section = Section::new(self.title(cx.plan))
+            .text(format!(
+                "The reference gearbox's period test sees no period (G2's free gear rattles aperiodically and carries \
+                 G1's stroboscopic samples with it; see the speed diagrams above and docs/reference-gearbox.md), so \
+                 `gearvib cascade` is shown on a Kahraman–Singh spur pair (one mesh, ζ = 0.05, built in as {label}): \
+                 the attractor followed from {} to {} rpm, each period doubling bisected. Files in `cascade/`.",
+                c.from, c.to
+            ))
+            .figure("cascade/cascade.png", "Stroboscopic GD samples versus speed, the doubling points dashed");
+        if out.join("cascade-zoom.png").exists() {
+            section = section.figure("cascade/cascade-zoom.png", "The cascade's interval, upper branch");
+        }
+        section.finding(format!("Doubling points p_k: {} rpm.", list(&r["doubling_points"]).join(", ")));
+        section.finding(format!(
+            "δ_k = (p_k − p_(k−1))/(p_(k+1) − p_k): {} (Feigenbaum's δ = 4.669201609, the paper's 4.66292); the first \
+             doublings of this pair follow the onset of back-flank contact, a non-smooth event, so δ_k is far from δ \
+             there (docs/sweeps.md).",
+            list(&r["delta"]).join(", ")
+        ));
+        Ok(section)
+    }
+}
+
+fn read_json(path: &Path) -> Result<serde_json::Value, CliError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Usage(format!("demo: cannot read {}: {e}", path.display())))?;
+    serde_json::from_str(&text).map_err(|e| CliError::Usage(format!("demo: {}: {e}", path.display())))
 }
 
 /// The paper's Figs. 9–10.

@@ -76,6 +76,20 @@ pub struct DampingStudy {
     pub t_end: f64,
 }
 
+/// The regime map: speed (from, to, points) × load Δφ (from, to, points).
+#[derive(Debug, Clone, Copy)]
+pub struct MapPlan {
+    pub rpm: (f64, f64, usize),
+    pub load: (f64, f64, usize),
+}
+
+/// The cascade of the built-in single-mesh pair (examples/ks-cascade.toml), rpm.
+#[derive(Debug, Clone, Copy)]
+pub struct CascadePlan {
+    pub from: f64,
+    pub to: f64,
+}
+
 /// The whole demo.
 #[derive(Debug, Clone)]
 pub struct Plan {
@@ -86,6 +100,8 @@ pub struct Plan {
     pub sweeps: &'static [SweepPlan],
     pub grid: Grid,
     pub damping: DampingStudy,
+    pub map: MapPlan,
+    pub cascade: CascadePlan,
     /// Speeds of the rotor's Campbell diagram: from, to (rpm), count.
     pub rotor_rpm: (f64, f64, usize),
 }
@@ -201,6 +217,10 @@ impl Plan {
             // `gearvib sweep`'s defaults.
             grid: Grid { transient: 100, record: 64, max_transient: 200, max_period: 32 },
             damping: DampingStudy { rpm: 2300.0, load: 0.03, ratios: &[0.5, 1.0, 1.5, 2.0], t_end: 0.1 },
+            // The region docs/reference-gearbox.md recommends: all four regimes of G1.
+            map: MapPlan { rpm: (2000.0, 2600.0, 7), load: (0.005, 0.12, 6) },
+            // The example's cascade (docs/sweeps.md): 2 → 4 → … → 64 at 2855–2860 rpm.
+            cascade: CascadePlan { from: 2800.0, to: 2870.0 },
             rotor_rpm: (0.0, 10_000.0, 101),
         }
     }
@@ -215,6 +235,7 @@ impl Plan {
             t_end: 0.01,
             grid: Grid { transient: 20, record: 16, max_transient: 20, max_period: 8 },
             damping: DampingStudy { t_end: 0.01, ..full.damping },
+            map: MapPlan { rpm: (2000.0, 2600.0, 3), load: (0.005, 0.12, 3) },
             rotor_rpm: (0.0, 10_000.0, 21),
             ..full
         }
