@@ -366,10 +366,12 @@ fn a_long_key_with_a_long_array_loads_in_bounded_memory() {
         Mutation::Fragment(0, "[[mesh]]".to_string()),
         Mutation::Char(2277651815612103362, '{'),
     ];
-    let sources = sources();
-    // proptest's `Index(14757395258967641293)` picks this one (a fixed-point fraction).
-    let which = ((sources.len() as u128 * 14757395258967641293u128) >> 64) as usize;
-    let src = mutations.iter().fold(sources[which].clone(), |s, m| apply(&s, m));
+    // proptest's `Index(14757395258967641293)` (the fraction 0.8) picked the fifth of the five
+    // sources of that run: examples/shafts-in-housing.toml. Named here, so that a new example
+    // (which shifts the index) leaves the regression input as it was found.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/shafts-in-housing.toml");
+    let base = std::fs::read_to_string(path).unwrap();
+    let src = mutations.iter().fold(base, |s, m| apply(&s, m));
     check(&src).unwrap();
     // The syntax errors past the first 50 are counted, not listed.
     let e = Model::from_toml_str(&src, "fuzz.toml").unwrap_err();
