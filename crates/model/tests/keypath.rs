@@ -261,9 +261,9 @@ fn each_error_names_the_path_and_what_would_do() {
         ("mesh.G3.backlash", "`mesh.G3.backlash`: `mesh` has no element `G3`; the elements are `G1`, `G2`"),
         ("mesh.0.backlash", "`mesh.0.backlash`: `mesh` has no element `0`; the elements are `G1`, `G2`"),
         (
-            "shaft.driving.section.2.outer_diameter",
-            "`shaft.driving.section.2.outer_diameter`: `shaft.driving.section` has no element `2`; the \
-             elements are `0`, `1`",
+            "shaft.driving.section.4.outer_diameter",
+            "`shaft.driving.section.4.outer_diameter`: `shaft.driving.section` has no element `4`; the \
+             elements are `0`, `1`, `2`, `3`",
         ),
         ("body.pump.mass", "`body.pump.mass`: `body` has no element `pump`; the model has no such element"),
         (

@@ -72,7 +72,11 @@ fn csv_round_trip() {
     assert_eq!(rows.len(), 6);
     for (i, r) in rows[1..].iter().enumerate() {
         assert_eq!(r.len(), 3);
-        assert!(!r[0].contains('e') && !r[0].contains('E'), "{}", r[0]);
+        // Shortest round-trip text, with an exponent exactly where the plain form would be long
+        // (README "Results": |x| outside 1e-5 ≤ |x| < 1e16, e.g. -2.5e-9 and 1e22 here).
+        let x = speed[i].abs();
+        let exponent = x != 0.0 && !(1e-5..1e16).contains(&x);
+        assert_eq!(r[0].contains('e'), exponent, "{}", r[0]);
         assert_eq!(r[0].parse::<f64>().unwrap().to_bits(), speed[i].to_bits());
         let f: f64 = match r[1].as_str() {
             "NaN" => f64::NAN,
