@@ -99,7 +99,7 @@ def test_map_equals_cli_map_csv(cli, tmp_path):
     )
     assert (tmp_path / "py" / "map.csv").read_text() == (out / "map.csv").read_text()
     assert len(result.points) == 8
-    assert result.axes["x"]["parameter"] == "rpm" and result.axes["y"]["parameter"] == "load"
+    assert result.axes["x"]["parameter"] == "rpm" and result.axes["y"]["parameter"] == "load_twist"
     assert result.grid("x")[1].tolist() == np.linspace(700, 1300, 4).tolist()
     assert result.grid("y")[:, 0].tolist() == [0.1, 0.3]
     # Not one kind of point only.

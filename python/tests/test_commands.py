@@ -83,10 +83,11 @@ def test_response_equals_cli(cli, model, reference_path, tmp_path):
 def test_set_reaches_commands_without_set_option(model, reference_path):
     """modes has no --set: a changed model runs from its text, and the change shows."""
     stiff = gearvib.load(reference_path).set("mesh.G1.single_pair_stiffness", 4.0 * _key(model, "mesh.G1.single_pair_stiffness"))
-    base = model.modes(count=12).modes["frequency_hz"]
-    changed = stiff.modes(count=12).modes["frequency_hz"]
+    base = model.modes(count=30).modes["frequency_hz"]
+    changed = stiff.modes(count=30).modes["frequency_hz"]
     # A stiffer mesh raises no coupled frequency less than round-off (Rayleigh: K grows by a
-    # positive semi-definite term, M stays) and some clearly (mode 12 by about 0.35 %).
+    # positive semi-definite term, M stays) and some clearly: the 30 lowest reach the
+    # pinion-shaft mode with mesh participation near 730 Hz (docs/reference-gearbox.md).
     assert np.all(changed >= base * (1 - 1e-9)) and np.any(changed > base * 1.001)
 
 

@@ -23,9 +23,9 @@ def test_tutorial_runs(tmp_path, monkeypatch):
         exec(compile(cell, f"docs/python.md, cell {i + 1}", "exec"), namespace)
     for figure in ("python-gd-damping.png", "python-sweep.png"):
         assert (tmp_path / "docs" / "img" / figure).stat().st_size > 10_000
-    # What the text says about the figure: G1 stays in contact for every damping value (GD > 0
-    # throughout), G2 reaches its back flanks (GD ≤ −c) in every run.
+    # What the text says about the figure: on the calibrated reference gearbox G1 loses contact
+    # (GD < 0) for every damping value, and G2 reaches its back flanks (GD ≤ −c) in every run.
     for run in namespace["runs"].values():
-        assert run.gd["G1"].min() > 0
+        assert run.gd["G1"].min() < 0
         assert run.extrema["gd_m"][run.extrema["mesh"] == 1].min() <= -12e-6 * (1 - 1e-9)
         assert run.summary["results"]["completed"]
