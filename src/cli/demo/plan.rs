@@ -127,6 +127,24 @@ const POINTS: &[Point] = &[
     Point { folder: "constant-mesh", rpm: 2300.0, load: 0.10, what: "high load: G1 in constant mesh" },
 ];
 
+/// The paper's Fig. 7: G1's damping ratio with constant stiffness; Fig. 8 is the same sweep with
+/// Cai's law.
+const DAMPING_CONSTANT: SweepPlan = SweepPlan {
+    folder: "damping-constant",
+    title: "GD versus G1's damping ratio, constant stiffness",
+    paper: "Fig. 7",
+    param: "damping:G1",
+    unit: "",
+    from: 0.25,
+    to: 2.0,
+    steps: 15,
+    quick_steps: 4,
+    both: false,
+    rpm: 2300.0,
+    load: 0.03,
+    stiffness: Stiffness::Model,
+};
+
 /// The bifurcation diagrams (the paper's Figs. 4–8), in the report's order.
 const SWEEPS: &[SweepPlan] = &[
     SweepPlan {
@@ -174,35 +192,13 @@ const SWEEPS: &[SweepPlan] = &[
         load: 0.03,
         stiffness: Stiffness::Model,
     },
-    SweepPlan {
-        folder: "damping-constant",
-        title: "GD versus G1's damping ratio, constant stiffness",
-        paper: "Fig. 7",
-        param: "damping:G1",
-        unit: "",
-        from: 0.25,
-        to: 2.0,
-        steps: 15,
-        quick_steps: 4,
-        both: false,
-        rpm: 2300.0,
-        load: 0.03,
-        stiffness: Stiffness::Model,
-    },
+    DAMPING_CONSTANT,
     SweepPlan {
         folder: "damping-cai",
         title: "GD versus G1's damping ratio, Cai's time-varying stiffness",
         paper: "Fig. 8",
-        param: "damping:G1",
-        unit: "",
-        from: 0.25,
-        to: 2.0,
-        steps: 15,
-        quick_steps: 4,
-        both: false,
-        rpm: 2300.0,
-        load: 0.03,
         stiffness: Stiffness::Cai,
+        ..DAMPING_CONSTANT
     },
 ];
 
