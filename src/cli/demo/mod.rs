@@ -35,7 +35,8 @@ pub struct DemoArgs {
     /// (about 9 minutes on two free cores): the same figures, the report says it is a quick run.
     #[arg(long)]
     pub quick: bool,
-    /// Simulated time of each of the three operating points, s [default: 0.03; 0.01 with --quick].
+    /// Simulated time of each operating point of the time courses, s [default: 0.03; 0.01 with
+    /// --quick].
     #[arg(long)]
     pub t_end: Option<f64>,
     /// Simulated time of the damping study (the paper's Figs. 9–10: four G1 damping values at
