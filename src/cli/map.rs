@@ -176,8 +176,10 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
     Ok(())
 }
 
-/// Cell edges of equally spaced values: half-way to the neighbours, the ends as far out as
-/// the next edge is in; a single value gets a cell of ±5 % of its size (±0.5 at zero), so
+/// Cell edges of equally spaced values: half-way to the neighbours, and the outer edges at the
+/// first and last value, so that the map covers exactly the requested range (a cell reaching
+/// half a step beyond it would put values on the axis that were never asked for, e.g. a
+/// negative load twist). A single value gets a cell of ±5 % of its size (±0.5 at zero), so
 /// that a 1-D map still shows as a strip.
 fn edges(values: &[f64]) -> Vec<(f64, f64)> {
     let n = values.len();
@@ -187,12 +189,8 @@ fn edges(values: &[f64]) -> Vec<(f64, f64)> {
                 let h = if values[0] == 0.0 { 0.5 } else { 0.05 * values[0].abs() };
                 return (values[0] - h, values[0] + h);
             }
-            let lo = if i == 0 { values[0] - 0.5 * (values[1] - values[0]) } else { 0.5 * (values[i - 1] + values[i]) };
-            let hi = if i + 1 == n {
-                values[n - 1] + 0.5 * (values[n - 1] - values[n - 2])
-            } else {
-                0.5 * (values[i] + values[i + 1])
-            };
+            let lo = if i == 0 { values[0] } else { 0.5 * (values[i - 1] + values[i]) };
+            let hi = if i + 1 == n { values[n - 1] } else { 0.5 * (values[i] + values[i + 1]) };
             (lo, hi)
         })
         .collect()
@@ -326,7 +324,9 @@ mod tests {
 
     #[test]
     fn cells_tile_the_axis_and_a_single_value_gets_a_strip() {
-        assert_eq!(edges(&[1.0, 2.0, 3.0]), vec![(0.5, 1.5), (1.5, 2.5), (2.5, 3.5)]);
+        assert_eq!(edges(&[1.0, 2.0, 3.0]), vec![(1.0, 1.5), (1.5, 2.5), (2.5, 3.0)]);
+        // A load axis from 0.005 rad in steps of 0.023 rad starts at 0.005, not below zero.
+        assert!(edges(&[0.005, 0.028, 0.051]).iter().all(|&(lo, hi)| lo >= 0.005 && hi <= 0.051 && lo < hi));
         assert_eq!(edges(&[200.0]), vec![(190.0, 210.0)]);
         assert_eq!(edges(&[0.0]), vec![(-0.5, 0.5)]);
     }
