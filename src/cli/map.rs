@@ -82,7 +82,7 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
     let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;
     let y_values = y.values();
     // A row's request: the map's, its index and its y value (so a row folder says what it is).
-    let rows = y_values
+    let rows: Vec<_> = y_values
         .iter()
         .enumerate()
         .map(|(r, &yv)| {
@@ -91,23 +91,36 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
         })
         .collect();
     let request = args.point.request(&model, settings_json, format!("{} × {}", x_record.parameter, y_record.parameter));
+    let share = super::shard::share(args.point.shard, &vec![(0, x.points); y.points], "rows", "a map shards by rows")?;
+    // The rows this run computes: all, or the shard's.
+    let mine: Vec<usize> = match &share {
+        Some(s) => s.units.iter().map(|u| u.index).collect(),
+        None => (0..y.points).collect(),
+    };
+    let out = super::shard::out_dir(&args.out, args.point.shard);
     // Checked and locked before any work; temporaries of a killed map removed from every row.
-    let subfolders: Vec<String> = (0..y.points)
-        .flat_map(|r| {
+    let subfolders: Vec<String> = mine
+        .iter()
+        .flat_map(|&r| {
             let d = row_dir(std::path::Path::new(""), r);
             [d.display().to_string(), d.join("points").display().to_string()]
         })
         .collect();
     let subfolders: Vec<&str> = subfolders.iter().map(String::as_str).collect();
-    let folder = gearvib_output::InPlaceDir::open(&args.out, &subfolders)?;
+    let folder = gearvib_output::InPlaceDir::open(&out, &subfolders)?;
     let gearboxes =
         PlaneGearbox::new(&model, &x, &y, args.point.gearbox_options(), (damping_reference[0], damping_reference[1]))
             .map_err(|e| usage(e.to_string()))?;
-    let store =
-        MapStore::open(&args.out, &request, rows, y_values.clone(), args.resume).map_err(|e| usage(e.to_string()))?;
+    let rows: Vec<(usize, _)> = rows.into_iter().enumerate().filter(|(r, _)| mine.contains(r)).collect();
+    let store = MapStore::open_rows(&out, &request, rows, y_values.clone(), args.resume)
+        .map_err(|e| usage(e.to_string()))?;
+    if let Some(share) = &share {
+        share.record("map", &request, &source, &out)?;
+    }
+    // Chain c is row mine[c].
     let chain = row_chain(&x);
-    let chains = vec![chain; y.points];
-    let total = x.points * y.points;
+    let chains = vec![chain; mine.len()];
+    let total = x.points * mine.len();
     let done_before = store.points().len();
     say!(
         "map of {} ({} to {}, {} points) × {} ({} to {}, {} rows): {total} points on {} threads{}",
@@ -119,7 +132,7 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
         readable(y.from),
         readable(y.to),
         y.points,
-        threads.min(y.points),
+        threads.min(mine.len()),
         if done_before > 0 { format!(", {done_before} finished before") } else { String::new() }
     );
 
@@ -130,9 +143,10 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
     // Counted here, not from the table: two rows finishing at once would both see the later
     // count there.
     let finished = std::sync::atomic::AtomicUsize::new(done_before);
-    let sink = |r: usize, p: &sweep::PlannedPoint, result: &sweep::PointResult| match store.record(r, p, result) {
+    let sink = |c: usize, p: &sweep::PlannedPoint, result: &sweep::PointResult| match store.record(mine[c], p, result) {
         Ok(_) => {
             let done = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            let r = mine[c];
             let at = format!("row {r} col {}: x = {}, y = {}", p.step, readable(p.value), readable(y_values[r]));
             progress.point(done, &at, result, &model)
         }
@@ -141,39 +155,61 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
             cancel.store(true, std::sync::atomic::Ordering::Relaxed);
         }
     };
-    let resume = |r: usize| store.row(r).resume_point(&chains[r]);
-    sweep::run_chains(&|r, v| gearboxes.at(r, v), &chains, &point, threads, &resume, &sink, &cancel);
+    let resume = |c: usize| store.row(mine[c]).map_or((0, None), |s| s.resume_point(&chains[c]));
+    sweep::run_chains(&|c, v| gearboxes.at(mine[c], v), &chains, &point, threads, &resume, &sink, &cancel);
     progress.finish();
     if let Some(e) = write_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        return Err(usage(format!("writing the map failed: {e}; finished points are in {}", args.out.display())));
+        return Err(usage(format!("writing the map failed: {e}; finished points are in {}", out.display())));
     }
     let wall = clock.elapsed().as_secs_f64();
-    // Also when nothing was left to compute: the table of what the rows hold.
-    store.write_table().map_err(|e| usage(e.to_string()))?;
-    let points = store.points();
-    for figure in figures(&points, &model, &x, &y, args.point.lyapunov) {
-        figure.1.write_all(&args.out, &figure.0).map_err(|e| usage(e.to_string()))?;
-    }
-    let stored: Vec<StoredPoint> = points.iter().map(|(_, _, p)| p.clone()).collect();
-    let results = Results::new(&stored, &model, wall, points.len() - done_before);
-    let summary_settings = serde_json::json!({
-        "model_hash": request.hash,
-        "map": &request.settings,
-        "threads": threads,
-    });
-    results.write_summary(&args.out, "map", &source, args, summary_settings)?;
+    let plane = (&model, &x, &y, &request);
+    let results = write_results(args, &store, &out, plane, &source, (threads, wall, done_before), share.map(|s| s.summary()))?;
     let rate = results.rate();
-    let missing = total - points.len();
+    let missing = total - results.points;
     say!(
         "{} of {total} points ({} failed, {} not settled{}; {rate}); wrote {}",
         results.points,
         results.failed,
         results.not_settled,
         if missing > 0 { format!(", {missing} not run: --resume continues") } else { String::new() },
-        args.out.display()
+        out.display()
     );
     drop(folder);
     Ok(())
+}
+
+/// What a map folder holds besides its rows, once its points are finished (a run's, a
+/// shard's, or those `gearvib merge` gathered): `map.csv`, the maps and `summary.json` (with
+/// `extra` added to its settings); `run` is the threads, wall time and the points finished
+/// before this run.
+pub(super) fn write_results(
+    args: &MapArgs,
+    store: &MapStore,
+    out: &std::path::Path,
+    (model, x, y, request): (&Model, &Axis, &Axis, &gearvib::sweep::store::Request),
+    source: &ModelSource,
+    (threads, wall, done_before): (usize, f64, usize),
+    extra: Option<(&str, serde_json::Value)>,
+) -> Result<Results, CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    // Also when nothing was left to compute: the table of what the rows hold.
+    store.write_table().map_err(|e| usage(e.to_string()))?;
+    let points = store.points();
+    for figure in figures(&points, model, x, y, args.point.lyapunov) {
+        figure.1.write_all(out, &figure.0).map_err(|e| usage(e.to_string()))?;
+    }
+    let stored: Vec<StoredPoint> = points.iter().map(|(_, _, p)| p.clone()).collect();
+    let results = Results::new(&stored, model, wall, points.len() - done_before);
+    let mut summary_settings = serde_json::json!({
+        "model_hash": request.hash,
+        "map": &request.settings,
+        "threads": threads,
+    });
+    if let Some((key, value)) = extra {
+        summary_settings[key] = value;
+    }
+    results.write_summary(out, "map", source, args, summary_settings)?;
+    Ok(results)
 }
 
 /// Cell edges of equally spaced values: half-way to the neighbours, the ends as far out as

@@ -19,6 +19,18 @@ macro_rules! say {
 
 static IN_PROCESS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// The command line of the running command (program first): a shard records it to name its
+/// rerun.
+static COMMAND_LINE: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
+fn set_command_line(args: Vec<String>) {
+    *COMMAND_LINE.lock().unwrap_or_else(|e| e.into_inner()) = args;
+}
+
+pub(crate) fn command_line() -> Vec<String> {
+    COMMAND_LINE.lock().unwrap_or_else(|e| e.into_inner()).clone()
+}
+
 /// Whether the commands run inside another program ([`run_from`]) rather than as the binary.
 pub fn in_process() -> bool {
     IN_PROCESS.load(std::sync::atomic::Ordering::Relaxed)
@@ -34,10 +46,13 @@ mod drive_modes;
 mod error;
 mod housing;
 mod map;
+mod merge;
 mod modes;
 mod progress;
 mod response;
+mod shard;
 mod simulate;
+mod slurm;
 mod stiffness;
 mod summary;
 mod sweep;
@@ -151,6 +166,27 @@ pub enum Command {
     /// period (1, 2, 4, 8, other, aperiodic; with --lyapunov also the motion type), and
     /// summary.json.
     Map(map::MapArgs),
+    /// Merge the shards of a sweep or map (`--shard K/N`) into the single run's folder.
+    ///
+    /// Reads DIR/shards/1 … N, checks that every shard ran the same model with the same
+    /// settings (the request hash of each shard, and its model.toml), that every point is there
+    /// exactly once, and names each missing or unfinished shard with the command that reruns it
+    /// (nothing is written then). Otherwise writes into DIR what the single-machine run writes
+    /// there: sweep.csv (or map.csv and rows/), the points, the samples, the plots and
+    /// summary.json, byte for byte where the single run is deterministic (all but the wall
+    /// times and the thread count). See docs/cluster.md.
+    Merge(merge::MergeArgs),
+    /// Write (and optionally submit) Slurm job scripts for a sharded sweep or map.
+    ///
+    /// `gearvib slurm sweep|map MODEL [its options] --shards N --out DIR` checks the request as
+    /// the command would, then writes into DIR/slurm/: array.sbatch (a job array of N tasks,
+    /// task K running `--shard K/N --resume` of the exact gearvib binary, its version checked),
+    /// merge.sbatch (`gearvib merge DIR`, submitted with --dependency=afterok on the array),
+    /// report.sbatch (--dependency=afterany: names the shards that failed and how to rerun them,
+    /// and cancels the merge job that can then never run), submit.sh (submits the three), a copy
+    /// of the model (model.toml) and version.txt. Prints the command that submits them;
+    /// --submit runs it and prints the job ids. See docs/cluster.md.
+    Slurm(slurm::SlurmArgs),
     /// Period-doubling cascades: where the followed attractor's period doubles.
     ///
     /// Follows the attractor from --from towards --to (downwards if --to is below) as a
@@ -192,8 +228,9 @@ pub enum Command {
 
 /// Parse the arguments and run the command.
 pub fn run() -> Result<(), CliError> {
+    set_command_line(std::env::args_os().map(|a| a.to_string_lossy().into_owned()).collect());
     let matches = command().get_matches();
-    dispatch(Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.format(&mut command()).exit()))
+    dispatch(Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.format(&mut command()).exit()), &matches)
 }
 
 /// The clap command of [`Cli`], with every option value allowed to be a negative number
@@ -222,11 +259,13 @@ where
     static INITIAL_PARALLELISM: std::sync::OnceLock<faer::Par> = std::sync::OnceLock::new();
     faer::set_global_parallelism(*INITIAL_PARALLELISM.get_or_init(faer::get_global_parallelism));
     let usage = |e: clap::Error| CliError::Usage(e.format(&mut command()).to_string().trim_end().to_string());
+    let args: Vec<std::ffi::OsString> = args.into_iter().map(Into::into).collect();
+    set_command_line(args.iter().map(|a| a.to_string_lossy().into_owned()).collect());
     let matches = command().try_get_matches_from(args).map_err(usage)?;
-    dispatch(Cli::from_arg_matches(&matches).map_err(usage)?)
+    dispatch(Cli::from_arg_matches(&matches).map_err(usage)?, &matches)
 }
 
-fn dispatch(cli: Cli) -> Result<(), CliError> {
+fn dispatch(cli: Cli, matches: &clap::ArgMatches) -> Result<(), CliError> {
     // Commands without --max-memory still name it: those that allocate by request have it.
     gearvib::resources::set_limit(None, Some("--max-memory SIZE"));
     match cli.command {
@@ -240,6 +279,8 @@ fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Response(a) => response::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Map(a) => map::run(&a),
+        Command::Merge(a) => merge::run(&a),
+        Command::Slurm(a) => slurm::run(&a, matches),
         Command::Cascade(a) => cascade::run(&a),
         Command::Demo(a) => demo::run(&a),
     }

@@ -66,6 +66,18 @@ pub struct SweepArgs {
     pub out: PathBuf,
 }
 
+impl SweepArgs {
+    /// The range and directions asked for (unchecked).
+    pub(super) fn range(&self) -> Range {
+        let directions = match self.direction {
+            Directions::Up => vec![Direction::Up],
+            Directions::Down => vec![Direction::Down],
+            Directions::Both => vec![Direction::Up, Direction::Down],
+        };
+        Range { from: self.from, to: self.to, steps: self.steps, directions, chains_per_direction: self.chains }
+    }
+}
+
 /// What every point of a chain is run with, shared by `sweep` and `map` (one chain per
 /// sweep direction, one per map row): the model's options, the point's transient, record
 /// window, settling and period tests, the chaos indicators, tolerances and resources.
@@ -111,9 +123,17 @@ pub struct PointArgs {
     /// λ₁·T is of order 1/this.
     #[arg(long, default_value_t = sweep::point::DEFAULT_LYAPUNOV_PERIODS, requires = "lyapunov")]
     pub lyapunov_periods: u64,
-    /// Worker threads [default: all cores]; results do not depend on it.
+    /// Worker threads [default: $SLURM_CPUS_PER_TASK when set (inside a Slurm job), else all
+    /// cores]; results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Compute only shard K of N (1 ≤ K ≤ N; a Slurm array task's id): a contiguous block of
+    /// the chains (sweep directions, split by --chains; map rows), written into
+    /// --out/shards/K/ exactly as a single run writes its folder; --resume continues that
+    /// shard. `gearvib merge OUT` then writes OUT as the single run would. A chain is never
+    /// split, so a run cannot have more shards than chains. See docs/cluster.md.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<gearvib::sweep::shard::Shard>,
     /// b_ref of `damping:<mesh>`, N s/m [default: the mesh's `damping_reference` in the model,
     /// else the paper's b₁^ref = 1.63e3].
     #[arg(long)]
@@ -172,7 +192,9 @@ impl PointArgs {
 
     /// Worker threads (all cores unless given; at least one).
     pub(super) fn threads(&self) -> Result<usize, CliError> {
-        let threads = self.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        let threads = self.threads.or_else(super::shard::slurm_cpus).unwrap_or_else(|| {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        });
         if threads == 0 {
             return Err(CliError::Usage("--threads must be at least 1".into()));
         }
@@ -285,13 +307,7 @@ pub fn run_model(args: &SweepArgs, model: &Model, source: &ModelSource) -> Resul
     let usage = |m: String| CliError::Usage(m);
     let model = model.clone();
     let parameter = Parameter::parse(&args.param, &model).map_err(|e| usage(e.to_string()))?;
-    let directions = match args.direction {
-        Directions::Up => vec![Direction::Up],
-        Directions::Down => vec![Direction::Down],
-        Directions::Both => vec![Direction::Up, Direction::Down],
-    };
-    let range =
-        Range { from: args.from, to: args.to, steps: args.steps, directions, chains_per_direction: args.chains };
+    let range = args.range();
     range.check().map_err(|e| usage(e.to_string()))?;
     for v in [args.from, args.to] {
         parameter.check(v, &model).map_err(|e| usage(e.to_string()))?;
@@ -307,17 +323,28 @@ pub fn run_model(args: &SweepArgs, model: &Model, source: &ModelSource) -> Resul
         Settings { parameter: &label, range: &range, point: &point, damping_reference, sets: &args.point.sets };
     let settings_json = serde_json::to_value(&settings).map_err(|e| usage(e.to_string()))?;
     let request = args.point.request(&model, settings_json, label.clone());
+    let mut chains = range.plan();
+    let share = super::shard::share(
+        args.point.shard,
+        &chains.iter().map(|c| (c[0].row, c.len())).collect::<Vec<_>>(),
+        "chains",
+        "--chains K splits each direction into K chains, as on one machine",
+    )?;
+    let out = super::shard::out_dir(&args.out, args.point.shard);
     // The folder is checked (a directory, writable) and locked against a second sweep before
     // any work, and temporary files of a killed sweep are removed from it. It is written in
     // place (every finished point at once), not staged: --resume and `kill -9` depend on that.
-    let folder = gearvib_output::InPlaceDir::open(&args.out, &["points"])?;
+    let folder = gearvib_output::InPlaceDir::open(&out, &["points"])?;
     // Condensed (and a key path checked) before the folder's contents are touched.
     let gearboxes = super::progress::timed(super::progress::CONDENSING, || {
         PointGearbox::new(&model, &parameter, args.point.gearbox_options(), damping_reference)
     })
     .map_err(|e| usage(e.to_string()))?;
-    let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
-    let chains = range.plan();
+    let store = Store::open(&out, request, args.resume).map_err(|e| usage(e.to_string()))?;
+    if let Some(share) = &share {
+        share.record("sweep", store.request(), source, &out)?;
+        chains = share.units.iter().map(|u| chains[u.index].clone()).collect();
+    }
     let total: usize = chains.iter().map(|c| c.len()).sum();
     let done_before = store.points().len();
     say!(
@@ -348,31 +375,52 @@ pub fn run_model(args: &SweepArgs, model: &Model, source: &ModelSource) -> Resul
     sweep::run(&gearboxes, &chains, &point, threads, &resume, &sink, &cancel);
     progress.finish();
     if let Some(e) = write_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        return Err(usage(format!("writing the sweep failed: {e}; finished points are in {}", args.out.display())));
+        return Err(usage(format!("writing the sweep failed: {e}; finished points are in {}", out.display())));
     }
     let wall = clock.elapsed().as_secs_f64();
-    store.write_samples().map_err(|e| usage(e.to_string()))?;
-    let points = store.points();
-    bifurcation_figure(&points, &model, &parameter)
-        .write_all(&args.out, "bifurcation")
-        .map_err(|e| usage(e.to_string()))?;
-    let results = Results::new(&points, &model, wall, points.len() - done_before);
-    let summary_settings = serde_json::json!({
-        "model_hash": store.request().hash,
-        "sweep": &store.request().settings,
-        "threads": threads,
-    });
-    results.write_summary(&args.out, "sweep", source, args, summary_settings)?;
+    let shard = share.as_ref().map(|s| s.summary());
+    let results = write_results(args, &store, &model, &parameter, source, (threads, wall, done_before), shard)?;
     let rate = results.rate();
     say!(
         "{} points ({} failed, {} not settled; {rate}); wrote {}",
         results.points,
         results.failed,
         results.not_settled,
-        args.out.display()
+        out.display()
     );
     drop(folder);
-    Ok(points)
+    Ok(store.points())
+}
+
+/// What a sweep folder holds besides its points and `sweep.csv`, once its points are
+/// finished (a run's, a shard's, or those `gearvib merge` gathered): extrema and Poincaré
+/// samples, the bifurcation diagram and `summary.json` (with `extra` added to its
+/// settings); `run` is the threads, wall time and the points finished before this run.
+pub(super) fn write_results(
+    args: &SweepArgs,
+    store: &Store,
+    model: &Model,
+    parameter: &Parameter,
+    source: &ModelSource,
+    run: (usize, f64, usize),
+    extra: Option<(&str, serde_json::Value)>,
+) -> Result<Results, CliError> {
+    let usage = |m: String| CliError::Usage(m);
+    let (threads, wall, done_before) = run;
+    store.write_samples().map_err(|e| usage(e.to_string()))?;
+    let points = store.points();
+    bifurcation_figure(&points, model, parameter).write_all(store.dir(), "bifurcation").map_err(|e| usage(e.to_string()))?;
+    let results = Results::new(&points, model, wall, points.len() - done_before);
+    let mut summary_settings = serde_json::json!({
+        "model_hash": store.request().hash,
+        "sweep": &store.request().settings,
+        "threads": threads,
+    });
+    if let Some((key, value)) = extra {
+        summary_settings[key] = value;
+    }
+    results.write_summary(store.dir(), "sweep", source, args, summary_settings)?;
+    Ok(results)
 }
 
 /// Per mesh, how many points are in constant mesh, interruption and inverse mesh.

@@ -245,7 +245,8 @@ impl PlaneGearbox {
 ///   bytes.
 pub struct MapStore {
     dir: PathBuf,
-    rows: Vec<Store>,
+    /// The rows this folder computes: all of them, or a shard's (`--shard`).
+    rows: std::collections::BTreeMap<usize, Store>,
     y_values: Vec<f64>,
     table: std::sync::Mutex<()>,
 }
@@ -281,6 +282,17 @@ impl MapStore {
         y_values: Vec<f64>,
         resume: bool,
     ) -> Result<Self, MapStoreError> {
+        Self::open_rows(dir, request, rows.into_iter().enumerate().collect(), y_values, resume)
+    }
+
+    /// [`MapStore::open`] for some rows only (`rows`: index and request), a shard's share.
+    pub fn open_rows(
+        dir: &Path,
+        request: &Request,
+        rows: Vec<(usize, Request)>,
+        y_values: Vec<f64>,
+        resume: bool,
+    ) -> Result<Self, MapStoreError> {
         let marker = dir.join("map.json");
         if marker.exists() {
             let found = Request::read(&marker, "a map")?;
@@ -303,20 +315,20 @@ impl MapStore {
         // too (a copied-in row of another request is refused, not mixed in).
         let rows = rows
             .into_iter()
-            .enumerate()
-            .map(|(r, q)| Store::open(&row_dir(dir, r), q, true))
-            .collect::<Result<Vec<_>, _>>()?;
+            .map(|(r, q)| Ok((r, Store::open(&row_dir(dir, r), q, true)?)))
+            .collect::<Result<_, StoreError>>()?;
         Ok(MapStore { dir: dir.to_path_buf(), rows, y_values, table: std::sync::Mutex::new(()) })
     }
 
-    pub fn row(&self, r: usize) -> &Store {
-        &self.rows[r]
+    /// Row `r`'s folder (`None` for a row of another shard).
+    pub fn row(&self, r: usize) -> Option<&Store> {
+        self.rows.get(&r)
     }
 
     /// Every finished point, row by row (each in x order), with its row index and y value.
     pub fn points(&self) -> Vec<(usize, f64, StoredPoint)> {
         let mut all = Vec::new();
-        for (r, store) in self.rows.iter().enumerate() {
+        for (&r, store) in &self.rows {
             all.extend(store.points().into_iter().map(|p| (r, self.y_values[r], p)));
         }
         all
@@ -325,7 +337,10 @@ impl MapStore {
     /// Records a finished point of row `r`, then rewrites `map.csv`; returns the finished
     /// points of the whole map.
     pub fn record(&self, r: usize, p: &PlannedPoint, result: &super::PointResult) -> Result<usize, StoreError> {
-        self.rows[r].record(p, result)?;
+        let Some(row) = self.rows.get(&r) else {
+            return Err(StoreError::File { path: row_dir(&self.dir, r), message: "not a row of this folder".into() });
+        };
+        row.record(p, result)?;
         self.write_table()
     }
 
@@ -333,7 +348,7 @@ impl MapStore {
     pub fn write_table(&self) -> Result<usize, StoreError> {
         let _serial = self.table.lock().unwrap_or_else(|e| e.into_inner());
         let points = self.points();
-        let Some(first) = self.rows.first() else { return Ok(0) };
+        let Some(first) = self.rows.values().next() else { return Ok(0) };
         let table = map_table(first.request(), &points);
         let path = self.dir.join("map.csv");
         let csv = table.to_csv_string().map_err(|m| StoreError::File { path: path.clone(), message: m })?;

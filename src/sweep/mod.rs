@@ -23,6 +23,7 @@ pub mod map;
 pub mod parameter;
 pub mod period;
 pub mod point;
+pub mod shard;
 pub mod store;
 
 pub use parameter::{Parameter, ParameterError, PAPER_DAMPING_REFERENCE};

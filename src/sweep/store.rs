@@ -281,6 +281,11 @@ impl Store {
         self.points.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
+    /// Rewrites `sweep.csv` and `timing.csv` from every finished point (`gearvib merge`).
+    pub fn write_tables(&self) -> Result<(), StoreError> {
+        self.write_table(&self.points())
+    }
+
     fn write_table(&self, points: &[StoredPoint]) -> Result<(), StoreError> {
         let table = sweep_table(&self.request, points);
         let csv =

@@ -540,6 +540,7 @@ fn point_args(cx: &Context) -> super::sweep::PointArgs {
         lyapunov: false,
         lyapunov_periods: point::DEFAULT_LYAPUNOV_PERIODS,
         threads: None,
+        shard: None,
         damping_reference: Some(plan::B1_REF),
         rtol: None,
         atol: None,
