@@ -255,7 +255,7 @@ impl Scripts<'_> {
         let logs = self.slurm.join("logs");
         let header = |name: &str, log: &str, cpus: usize| {
             let mut h = format!(
-                "#!/bin/bash\n# {name} of a sharded gearvib {} (written by `gearvib slurm`; docs/cluster.md).\n\
+                "#!/bin/bash\n# The {name} job of a sharded gearvib {} (written by `gearvib slurm`; docs/cluster.md).\n\
                  #SBATCH --job-name=gearvib-{}-{name}\n#SBATCH --cpus-per-task={cpus}\n#SBATCH --output={}\n",
                 self.kind,
                 self.kind,
@@ -311,8 +311,9 @@ impl Scripts<'_> {
         let submit = format!(
             "#!/bin/bash\n# Submits the shards of {} (written by `gearvib slurm`; docs/cluster.md): the array,\n\
              # then the merge job (afterok: every shard succeeded) and the report job (afterany).\n\
+             # Options given to this script go to the array's sbatch (e.g. --hold, --qos=…).\n\
              set -euo pipefail\ndir={slurm}\n\
-             array=$(sbatch --parsable \"$dir/array.sbatch\")\narray=${{array%%;*}}\n\
+             array=$(sbatch --parsable \"$@\" \"$dir/array.sbatch\")\narray=${{array%%;*}}\n\
              merge=$(sbatch --parsable --dependency=afterok:\"$array\" \"$dir/merge.sbatch\")\nmerge=${{merge%%;*}}\n\
              report=$(sbatch --parsable --dependency=afterany:\"$array\" --export=ALL,GEARVIB_MERGE_JOB=\"$merge\" \
              \"$dir/report.sbatch\")\nreport=${{report%%;*}}\n\
