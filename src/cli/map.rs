@@ -112,8 +112,8 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
         PlaneGearbox::new(&model, &x, &y, args.point.gearbox_options(), (damping_reference[0], damping_reference[1]))
             .map_err(|e| usage(e.to_string()))?;
     let rows: Vec<(usize, _)> = rows.into_iter().enumerate().filter(|(r, _)| mine.contains(r)).collect();
-    let store = MapStore::open_rows(&out, &request, rows, y_values.clone(), args.resume)
-        .map_err(|e| usage(e.to_string()))?;
+    let store =
+        MapStore::open_rows(&out, &request, rows, y_values.clone(), args.resume).map_err(|e| usage(e.to_string()))?;
     if let Some(share) = &share {
         share.record("map", &request, &source, &out)?;
     }
@@ -163,7 +163,8 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
     }
     let wall = clock.elapsed().as_secs_f64();
     let plane = (&model, &x, &y, &request);
-    let results = write_results(args, &store, &out, plane, &source, (threads, wall, done_before), share.map(|s| s.summary()))?;
+    let results =
+        write_results(args, &store, &out, plane, &source, (threads, wall, done_before), share.map(|s| s.summary()))?;
     let rate = results.rate();
     let missing = total - results.points;
     say!(

@@ -84,10 +84,13 @@ pub fn run(args: &MergeArgs) -> Result<(), CliError> {
     let record_model = first.record.model.clone();
     let load = |no_plausibility: bool, sets: &[String]| -> Result<(Model, ModelSource), CliError> {
         let options = gearvib::model::ValidateOptions { plausibility: !no_plausibility };
-        let model =
-            Model::from_toml_str_at_with(&text, Path::new(&record_model), options).map_err(CliError::Model)?;
-        let source =
-            ModelSource { model: record_model.clone(), name: model.name.clone(), text: text.clone(), sets: sets.to_vec() };
+        let model = Model::from_toml_str_at_with(&text, Path::new(&record_model), options).map_err(CliError::Model)?;
+        let source = ModelSource {
+            model: record_model.clone(),
+            name: model.name.clone(),
+            text: text.clone(),
+            sets: sets.to_vec(),
+        };
         Ok((model, source))
     };
     let merged = Some(("merged", serde_json::json!({ "shards": n })));
@@ -149,10 +152,7 @@ fn refuse_other_run(dir: &Path, marker: &str, other: &str, request: &Request, wh
     } else if std::fs::read_dir(dir.join(if what == "map" { "rows" } else { "points" }))
         .is_ok_and(|mut d| d.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().starts_with("row-"))))
     {
-        return usage(format!(
-            "{} already holds {what} points without {marker}; nothing was written",
-            dir.display()
-        ));
+        return usage(format!("{} already holds {what} points without {marker}; nothing was written", dir.display()));
     }
     Ok(())
 }
@@ -210,12 +210,12 @@ fn merge_map(dir: &Path, c: &Collected, y_values: Vec<f64>) -> Result<MapStore, 
         .collect();
     let subfolders: Vec<&str> = subfolders.iter().map(String::as_str).collect();
     let _folder = gearvib_output::InPlaceDir::open(dir, &subfolders)?;
-    gearvib_output::write_json(&dir.join("map.json"), &c.request)?;
+    gearvib_output::write_json(dir.join("map.json"), &c.request)?;
     let mut requests = Vec::new();
     for s in &c.shards {
         for (unit, _) in &s.points {
             let (from, to) = (row_dir(&s.dir, unit.index), row_dir(dir, unit.index));
-            gearvib_output::ensure_dir(&to.join("points"))?;
+            gearvib_output::ensure_dir(to.join("points"))?;
             for sub in ["", "points"] {
                 for f in files_in(&from.join(sub)) {
                     copy_file(&f, &to.join(sub).join(f.file_name().unwrap_or_default()))?;

@@ -120,7 +120,8 @@ pub fn run(args: &SlurmArgs, matches: &clap::ArgMatches) -> Result<(), CliError>
     // The shards run on a copy of the model, so that editing the file while they queue changes
     // nothing; a model that names housing files beside it is run where it is.
     let model_abs = std::path::absolute(model_path).map_err(|e| usage(format!("{}: {e}", model_path.display())))?;
-    let imported = matches!(model.housing.as_ref().map(|h| &h.source), Some(gearvib::model::HousingSource::Imported(_)));
+    let imported =
+        matches!(model.housing.as_ref().map(|h| &h.source), Some(gearvib::model::HousingSource::Imported(_)));
     let run_model = if imported { model_abs.clone() } else { slurm.join("model.toml") };
     let text = std::fs::read_to_string(model_path).map_err(|e| usage(format!("{}: {e}", model_path.display())))?;
 
@@ -261,7 +262,8 @@ impl Scripts<'_> {
                 self.kind,
                 logs.join(log).display()
             );
-            for (option, value) in [("partition", &self.job.partition), ("time", &self.job.time), ("mem", &self.job.mem)]
+            for (option, value) in
+                [("partition", &self.job.partition), ("time", &self.job.time), ("mem", &self.job.mem)]
             {
                 if let Some(v) = value {
                     h += &format!("#SBATCH --{option}={v}\n");

@@ -192,9 +192,10 @@ impl PointArgs {
 
     /// Worker threads (all cores unless given; at least one).
     pub(super) fn threads(&self) -> Result<usize, CliError> {
-        let threads = self.threads.or_else(super::shard::slurm_cpus).unwrap_or_else(|| {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
-        });
+        let threads = self
+            .threads
+            .or_else(super::shard::slurm_cpus)
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
         if threads == 0 {
             return Err(CliError::Usage("--threads must be at least 1".into()));
         }
@@ -409,7 +410,9 @@ pub(super) fn write_results(
     let (threads, wall, done_before) = run;
     store.write_samples().map_err(|e| usage(e.to_string()))?;
     let points = store.points();
-    bifurcation_figure(&points, model, parameter).write_all(store.dir(), "bifurcation").map_err(|e| usage(e.to_string()))?;
+    bifurcation_figure(&points, model, parameter)
+        .write_all(store.dir(), "bifurcation")
+        .map_err(|e| usage(e.to_string()))?;
     let results = Results::new(&points, model, wall, points.len() - done_before);
     let mut summary_settings = serde_json::json!({
         "model_hash": store.request().hash,

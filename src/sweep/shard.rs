@@ -126,7 +126,7 @@ pub struct ShardRecord {
 
 impl ShardRecord {
     pub fn write(&self, dir: &Path) -> Result<(), ShardError> {
-        gearvib_output::write_json(&dir.join(RECORD), self)
+        gearvib_output::write_json(dir.join(RECORD), self)
             .map_err(|e| ShardError::File { path: dir.join(RECORD), message: e.to_string() })
     }
 
@@ -162,8 +162,7 @@ impl ShardRecord {
 
 /// `text` as one word of a POSIX shell (quoted only where needed).
 pub fn shell_quote(text: &str) -> String {
-    let plain = !text.is_empty()
-        && text.chars().all(|c| c.is_ascii_alphanumeric() || "-_./:=,+@%".contains(c));
+    let plain = !text.is_empty() && text.chars().all(|c| c.is_ascii_alphanumeric() || "-_./:=,+@%".contains(c));
     if plain {
         text.to_string()
     } else {
@@ -202,9 +201,9 @@ fn unit_points(kind: &str, shard: &Path, unit: &Unit) -> PathBuf {
 }
 
 fn read_json<T: for<'de> Deserialize<'de>>(path: &Path, what: &str) -> Result<T, ShardError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ShardError::File { path: path.into(), message: e.to_string() })?;
-    serde_json::from_str(&text)
-        .map_err(|e| ShardError::File { path: path.into(), message: format!("not {what}: {e}") })
+    let text =
+        std::fs::read_to_string(path).map_err(|e| ShardError::File { path: path.into(), message: e.to_string() })?;
+    serde_json::from_str(&text).map_err(|e| ShardError::File { path: path.into(), message: format!("not {what}: {e}") })
 }
 
 /// Reads and checks every shard of `out`: all N present, every one of the same request (its
@@ -276,7 +275,8 @@ pub fn collect(out: &Path) -> Result<Collected, ShardError> {
         let mut how = format!("rerun it with: {}", first.rerun(index));
         let script = out.join("slurm").join("array.sbatch");
         if script.exists() {
-            how += &format!("\n    or under Slurm: sbatch --array={index} {}", shell_quote(&script.display().to_string()));
+            how +=
+                &format!("\n    or under Slurm: sbatch --array={index} {}", shell_quote(&script.display().to_string()));
         }
         how
     };
@@ -284,7 +284,8 @@ pub fn collect(out: &Path) -> Result<Collected, ShardError> {
     for k in 1..=n {
         if !found.iter().any(|f| f.0 == k) {
             let state = if started_only.contains(&k) { "started but wrote no point" } else { "has not run" };
-            problems.push((k, format!("shard {k}/{n} {state} (no {}): {}", dir(out, k).join(RECORD).display(), rerun(k))));
+            problems
+                .push((k, format!("shard {k}/{n} {state} (no {}): {}", dir(out, k).join(RECORD).display(), rerun(k))));
         }
     }
     let mut shards = Vec::new();
@@ -336,7 +337,11 @@ pub fn collect(out: &Path) -> Result<Collected, ShardError> {
                 } else {
                     missing += 1;
                     if missing_rows.len() < 8 {
-                        missing_rows.push(if kind == "map" { format!("{}:{row}", unit.index) } else { row.to_string() });
+                        missing_rows.push(if kind == "map" {
+                            format!("{}:{row}", unit.index)
+                        } else {
+                            row.to_string()
+                        });
                     }
                 }
             }
@@ -347,7 +352,10 @@ pub fn collect(out: &Path) -> Result<Collected, ShardError> {
         // the result); a sweep shard's chains share one points/ folder.
         let mut planned: std::collections::BTreeMap<PathBuf, Vec<std::ops::Range<usize>>> = Default::default();
         for unit in &record.units {
-            planned.entry(unit_points(&kind, &path, unit)).or_default().push(unit.first_row..unit.first_row + unit.rows);
+            planned
+                .entry(unit_points(&kind, &path, unit))
+                .or_default()
+                .push(unit.first_row..unit.first_row + unit.rows);
         }
         for (folder, ranges) in &planned {
             for e in std::fs::read_dir(folder).into_iter().flatten().flatten() {
