@@ -300,6 +300,29 @@ fn slurm_writes_the_job_scripts_of_the_request() {
     assert!(report.contains("merge --check") && report.contains("scancel"), "{report}");
     let version = std::fs::read_to_string(slurm.join("version.txt")).unwrap();
     assert!(version.starts_with(concat!("gearvib ", env!("CARGO_PKG_VERSION"), "\nbinary /")), "{version}");
+    // The scripts run without Slurm too (array tasks as plain processes, as `sbatch` would run
+    // them with SLURM_ARRAY_TASK_ID set): the merge job's result is the single run's.
+    let bash = |script: &str, task: Option<usize>| {
+        let mut c = std::process::Command::new("bash");
+        c.arg(slurm.join(script)).env_remove("SLURM_CPUS_PER_TASK");
+        if let Some(k) = task {
+            c.env("SLURM_ARRAY_TASK_ID", k.to_string());
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{script}: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    for k in 1..=4 {
+        assert!(bash("array.sbatch", Some(k)).contains(&format!("shard {k}/4")));
+    }
+    bash("merge.sbatch", None);
+    bash("report.sbatch", None);
+    assert!(std::fs::read_to_string(slurm.join("report.txt"))
+        .unwrap()
+        .contains("all 4 shards of the map are complete"));
+    let single = dir.join("single");
+    run(&map_args(&single, &["--set", "mesh.G.backlash=1.2e-4"]));
+    assert_eq!(std::fs::read(out.join("map.csv")).unwrap(), std::fs::read(single.join("map.csv")).unwrap());
     // The same command again is fine; another request into the same folder is not.
     run(&args);
     let other: Vec<String> = args.iter().map(|a| if a == "32" { "64".to_string() } else { a.clone() }).collect();
@@ -316,4 +339,30 @@ fn slurm_writes_the_job_scripts_of_the_request() {
         assert!(err.contains(expected), "{extra:?}: {err}");
         assert!(!fresh.exists());
     }
+}
+
+/// Inside a Slurm job (SLURM_CPUS_PER_TASK set) a run without --threads uses that many
+/// threads; --threads still wins; the table is the same either way.
+#[test]
+fn threads_follow_slurm_cpus_per_task() {
+    let dir = scratch("shard-threads");
+    let threads = |name: &str, env: Option<&str>, extra: &[&str]| {
+        let out = dir.join(name);
+        let args = map_args(&out, extra);
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_gearvib"));
+        c.args(&args).env_remove("SLURM_CPUS_PER_TASK");
+        if let Some(n) = env {
+            c.env("SLURM_CPUS_PER_TASK", n);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        (s["settings"]["threads"].as_u64().unwrap(), std::fs::read(out.join("map.csv")).unwrap())
+    };
+    let (three, table) = threads("env", Some("3"), &[]);
+    assert_eq!(three, 3);
+    let (one, same) = threads("given", Some("3"), &["--threads", "1"]);
+    assert_eq!(one, 1);
+    assert_eq!(table, same);
 }

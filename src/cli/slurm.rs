@@ -55,15 +55,15 @@ pub struct JobArgs {
     /// Slurm partition of every job (sbatch --partition) [default: the cluster's].
     #[arg(long)]
     pub partition: Option<String>,
-    /// Time limit of each shard's task, as sbatch takes it (`30`, `2:00:00`, `1-12:00:00`)
-    /// [default: the partition's].
+    /// Time limit of every job (each shard's task, the merge, the report), as sbatch takes it
+    /// (`30`, `2:00:00`, `1-12:00:00`) [default: the partition's].
     #[arg(long)]
     pub time: Option<String>,
     /// Cores of each shard's task: its threads (SLURM_CPUS_PER_TASK). A chain uses one core,
-    /// so more than the shard's chains only wait.
+    /// so cores beyond the shard's chains stay idle.
     #[arg(long, default_value_t = 1)]
     pub cpus_per_task: usize,
-    /// Memory of each task, as sbatch takes it (`2G`, `500M`) [default: the partition's].
+    /// Memory of every job, as sbatch takes it (`2G`, `500M`) [default: the partition's].
     #[arg(long)]
     pub mem: Option<String>,
     /// Any other sbatch option for every job, e.g. `--sbatch=--account=vib` (repeatable).
