@@ -33,10 +33,12 @@ fail() {
 }
 [ -x "$gearvib" ] || fail "no gearvib binary at $gearvib (cargo build --release first)"
 
-rm -rf "$work"
-mkdir -p "$work"
 export GEARVIB_SLURM_DIR=$work/cluster
 export SLURM_CONF=$GEARVIB_SLURM_DIR/slurm.conf
+# Daemons of an earlier run that was killed before its trap ran would hold the ports.
+"$root/scripts/local-slurm.sh" stop >/dev/null 2>&1 || true
+rm -rf "$work"
+mkdir -p "$work"
 trap '"$root/scripts/local-slurm.sh" stop || true' EXIT
 "$root/scripts/local-slurm.sh" start || fail "the local Slurm did not start"
 
