@@ -5,6 +5,10 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     match gearvib::cli::run() {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e @ gearvib::cli::CliError::Interrupted(_)) => {
+            eprintln!("{e}");
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("{e}");
             ExitCode::FAILURE

@@ -406,6 +406,10 @@ pub struct Simulation {
     pub solver_stats: gearvib_ode::Stats,
     /// The error that ended the run early, if any (what was computed is kept).
     pub error: Option<SolveError>,
+    /// The run was stopped early by a request of [`crate::interrupt`] (Ctrl-C in the Python
+    /// package or the binary): it ended at `final_time` < `t_end`, with everything up to there
+    /// kept, and no error.
+    pub interrupted: bool,
     /// Final state (to continue from) and its time, s (t_end unless the run stopped early).
     pub final_state: Vec<f64>,
     pub final_time: f64,
@@ -452,7 +456,7 @@ pub fn simulate_with_progress(
             let result = solver
                 .init(t0, y0)
                 .and_then(|_| solver.integrate_observed(&mut system, options.t_end, &mut output, &mut record));
-            (result.map(|_| ()), solver.stats(), solver.y().to_vec(), solver.t())
+            (result, solver.stats(), solver.y().to_vec(), solver.t())
         }
         Err(e) => (Err(e), Default::default(), y0.to_vec(), t0),
     };
@@ -513,6 +517,8 @@ pub fn simulate_with_progress(
         steps: stats.accepted,
         rhs_evaluations: stats.rhs_evals,
         solver_stats: stats,
+        // Only an interrupt returns SwitchAction::Stop (GearboxSystem::on_time_event).
+        interrupted: matches!(result, Ok(gearvib_ode::Outcome::Stopped { .. })),
         error: result.err(),
         final_state,
         final_time,

@@ -214,8 +214,16 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
     };
     let dir = super::output_dir(&args.out)?;
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
-    let gearboxes =
-        PointGearbox::new(&model, &parameter, options, damping_reference).map_err(|e| usage(e.to_string()))?;
+    let gearboxes = super::progress::timed(super::progress::CONDENSING, || {
+        PointGearbox::new_observed(
+            &model,
+            &parameter,
+            options,
+            damping_reference,
+            &mut super::progress::housing_observer,
+        )
+    })
+    .map_err(|e| usage(e.to_string()))?;
     if args.refine == Refine::Floquet {
         if parameter.recondenses() {
             return Err(usage(format!(

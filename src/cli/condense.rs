@@ -136,8 +136,10 @@ pub fn run(args: &CondenseArgs) -> Result<(), CliError> {
     let (model, source) = load_model(&args.model, !args.no_plausibility)?;
     let out = super::output_dir(&args.out)?;
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
-    let (g, state) = super::progress::timed(super::progress::CONDENSING, || Gearbox::from_model(&model, &options))
-        .map_err(|e| super::gearbox_error(&model, e))?;
+    let (g, state) = super::progress::timed(super::progress::CONDENSING, || {
+        Gearbox::from_model_observed(&model, &options, &mut super::progress::housing_observer)
+    })
+    .map_err(|e| super::gearbox_error(&model, e))?;
     let dir = out.path();
     let m = g.size();
     let mut files = vec![

@@ -15,7 +15,9 @@ use std::path::Path;
 /// Condense the drive at its operating point and form its linear operator.
 pub fn build(model: &Model, cache: &super::housing::CacheArgs) -> Result<(Gearbox, LinearDrive), CliError> {
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: cache.cache() };
-    let (gearbox, _) = super::progress::timed(super::progress::CONDENSING, || Gearbox::from_model(model, &options))?;
+    let (gearbox, _) = super::progress::timed(super::progress::CONDENSING, || {
+        Gearbox::from_model_observed(model, &options, &mut super::progress::housing_observer)
+    })?;
     let drive = LinearDrive::new(model, &gearbox)?;
     Ok((gearbox, drive))
 }

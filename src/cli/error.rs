@@ -15,6 +15,10 @@ pub enum CliError {
     Output(#[from] OutputError),
     #[error("error: {0}")]
     Usage(String),
+    /// The run was stopped by Ctrl-C ([`gearvib::interrupt`]) after writing what it had; the
+    /// binary exits with 130 (128 + SIGINT), as a shell does for a command ended by Ctrl-C.
+    #[error("interrupted: {0}")]
+    Interrupted(String),
     #[error("error: {0}")]
     Mtx(gearvib_mtx::MtxError),
     #[error("error: {0}")]

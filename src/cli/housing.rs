@@ -180,7 +180,9 @@ pub fn reduce(
     cache: Option<&ModeCache>,
 ) -> Result<HousingModesResult, CliError> {
     let stage = format!("reducing housing `{}` ({} DOF, {count} modes)", housing.name, housing.dof_count());
-    let r = super::progress::timed(&stage, || housing.reduce(count, cache))?;
+    let r = super::progress::timed(&stage, || {
+        housing.reduce_observed(count, cache, &mut |p| super::progress::housing_observer(&housing.name, p))
+    })?;
     let f = r.modes.frequencies_hz();
     Ok(HousingModesResult {
         dof: housing.dof_count(),

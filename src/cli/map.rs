@@ -52,6 +52,7 @@ struct Settings<'a> {
 
 pub fn run(args: &MapArgs) -> Result<(), CliError> {
     let (model, source) = args.point.load_model(&args.model)?;
+    super::stop_on_ctrl_c();
     run_model(args, &model, &source)
 }
 
@@ -100,9 +101,17 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
         .collect();
     let subfolders: Vec<&str> = subfolders.iter().map(String::as_str).collect();
     let folder = gearvib_output::InPlaceDir::open(&args.out, &subfolders)?;
-    let gearboxes =
-        PlaneGearbox::new(&model, &x, &y, args.point.gearbox_options(), (damping_reference[0], damping_reference[1]))
-            .map_err(|e| usage(e.to_string()))?;
+    let gearboxes = super::progress::timed(super::progress::CONDENSING, || {
+        PlaneGearbox::new_observed(
+            &model,
+            &x,
+            &y,
+            args.point.gearbox_options(),
+            (damping_reference[0], damping_reference[1]),
+            &mut super::progress::housing_observer,
+        )
+    })
+    .map_err(|e| usage(e.to_string()))?;
     let store =
         MapStore::open(&args.out, &request, rows, y_values.clone(), args.resume).map_err(|e| usage(e.to_string()))?;
     let chain = row_chain(&x);
@@ -124,7 +133,7 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
     );
 
     let clock = std::time::Instant::now();
-    let progress = Progress::new(total, done_before);
+    let progress = Progress::new("map", total, done_before);
     let write_error = std::sync::Mutex::new(None::<String>);
     let cancel = AtomicBool::new(false);
     // Counted here, not from the table: two rows finishing at once would both see the later
@@ -155,7 +164,7 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
         figure.1.write_all(&args.out, &figure.0).map_err(|e| usage(e.to_string()))?;
     }
     let stored: Vec<StoredPoint> = points.iter().map(|(_, _, p)| p.clone()).collect();
-    let results = Results::new(&stored, &model, wall, points.len() - done_before);
+    let results = Results::new(&stored, &model, wall, points.len() - done_before, total);
     let summary_settings = serde_json::json!({
         "model_hash": request.hash,
         "map": &request.settings,
@@ -173,7 +182,7 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
         args.out.display()
     );
     drop(folder);
-    Ok(())
+    super::stopped_by_interrupt("map", &args.out)
 }
 
 /// Cell edges of equally spaced values: half-way to the neighbours, the ends as far out as

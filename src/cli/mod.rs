@@ -45,6 +45,8 @@ mod views;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 pub use error::CliError;
+/// How far the run in this process is (the Python package's progress bars poll it).
+pub use progress::{latest as latest_progress, Snapshot as ProgressSnapshot};
 use std::path::Path;
 
 /// Nonlinear vibration analysis of gear drives.
@@ -216,6 +218,7 @@ where
     T: Into<std::ffi::OsString> + Clone,
 {
     IN_PROCESS.store(true, std::sync::atomic::Ordering::Relaxed);
+    progress::clear_latest();
     // Each run starts from the global settings of a fresh process, as the binary's do: a sweep
     // turns faer's parallelism off for good, and the reductions of a parallel factorisation
     // round differently from sequential ones (modes and campbell would differ in the last bits).
@@ -243,6 +246,28 @@ fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Cascade(a) => cascade::run(&a),
         Command::Demo(a) => demo::run(&a),
     }
+}
+
+/// Lets Ctrl-C stop the running command cleanly, as in the Python package: the binary's first
+/// SIGINT asks the run to stop ([`gearvib::interrupt`]), the second ends the process. Only for
+/// commands that look at the request (simulate, sweep, map), which then write what they have
+/// and end with [`stopped_by_interrupt`]; in-process the host (Python) handles its signals.
+pub(crate) fn stop_on_ctrl_c() {
+    if !in_process() {
+        gearvib::interrupt::stop_on_sigint();
+    }
+}
+
+/// `Err(CliError::Interrupted)` when an interrupt stopped `command` (its folder `out` holds
+/// what was finished), else `Ok`.
+pub(crate) fn stopped_by_interrupt(command: &str, out: &Path) -> Result<(), CliError> {
+    if gearvib::interrupt::requested() {
+        return Err(CliError::Interrupted(format!(
+            "{command} stopped early; what was finished is in {} (summary.json: completed false; --resume              continues)",
+            out.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Checks and locks an output folder before any work; the run writes into its staging folder

@@ -347,6 +347,8 @@ struct Results {
     /// The time the run reached (t_end unless it stopped early), s; its state is in
     /// final_state.npy ([x; ẋ] in condensed coordinates), ready for --continue.
     t_reached: f64,
+    /// Stopped early by Ctrl-C (then `completed` is false and `error` says what was kept).
+    interrupted: bool,
     mesh_switches: u64,
     bearing_switches: u64,
     wall_seconds: f64,
@@ -649,6 +651,10 @@ const TOOTH_DEPTH_PER_MODULE: f64 = 2.25;
 /// How a run that wrote its files ended.
 pub enum Outcome {
     Completed,
+    /// Stopped by an interrupt (Ctrl-C) at `reached` < t_end; what was computed is written.
+    Interrupted {
+        reached: f64,
+    },
     /// The integration stopped early (what was computed is written): the report and the time
     /// reached.
     Failed {
@@ -669,8 +675,10 @@ pub fn run_model(
     let Plan { ref model, t_start, t_end, rtol, atol, ref restart } = *plan;
     let start = std::time::Instant::now();
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache };
-    let (gearbox, state) = super::progress::timed(super::progress::CONDENSING, || Gearbox::from_model(model, &options))
-        .map_err(|e| super::gearbox_error(model, e))?;
+    let (gearbox, state) = super::progress::timed(super::progress::CONDENSING, || {
+        Gearbox::from_model_observed(model, &options, &mut super::progress::housing_observer)
+    })
+    .map_err(|e| super::gearbox_error(model, e))?;
     say!("condensed model: m = {}, static state residual {:.2e} N", gearbox.size(), state.residual);
     let m = gearbox.size();
     warn_static_deformation(&gearbox, &state.x, t_start);
@@ -804,8 +812,9 @@ pub fn run_model(
         wall_seconds: wall,
         simulated_seconds_per_wall_second: (reached - t_start) / wall.max(1e-12),
         t_reached: sim.final_time,
-        completed: sim.error.is_none(),
-        error: sim.failure_report(&gearbox),
+        interrupted: sim.interrupted,
+        completed: sim.error.is_none() && !sim.interrupted,
+        error: sim.failure_report(&gearbox).or_else(|| sim.interrupted.then(|| interrupted_report(reached, t_end))),
         meshes,
         restart: restart_record,
         analysis,
@@ -833,8 +842,17 @@ pub fn run_model(
     );
     Ok(match sim.failure_report(&gearbox) {
         Some(report) => Outcome::Failed { report, reached },
+        None if sim.interrupted => Outcome::Interrupted { reached },
         None => Outcome::Completed,
     })
+}
+
+/// What summary.json says of a run stopped by Ctrl-C at `reached`: what it kept.
+fn interrupted_report(reached: f64, t_end: f64) -> String {
+    format!(
+        "interrupted (Ctrl-C) at t = {reached:.6} s, before t_end = {t_end} s: the time courses, extrema and \
+         {STATE_FILE} up to t_reached are kept (`gearvib simulate --continue` this folder goes on from there)"
+    )
 }
 
 /// The checks of a continued state that need the condensed model: its size, and each mesh's
@@ -995,10 +1013,22 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
     let plan = plan(&model, &request)?;
     let dir = super::output_dir(&args.out)?;
     let summary = super::summary::Summary::new("simulate", Some(&source), args);
+    super::stop_on_ctrl_c();
     match run_model(&plan, summary, &request, dir.path(), args.cache.cache())? {
         Outcome::Completed => {
             super::publish(dir)?;
             Ok(())
+        }
+        Outcome::Interrupted { reached } => {
+            // Partial, like a failed run: it does not replace an earlier completed one.
+            let written = dir.commit_failed()?;
+            say!("wrote {}", written.display());
+            Err(CliError::Interrupted(format!(
+                "simulate stopped at t = {reached:.6} s; what was computed is in {} (summary.json: completed \
+                 false; --continue {} goes on from there)",
+                written.display(),
+                written.display()
+            )))
         }
         Outcome::Failed { report, reached } => {
             let target = dir.target().to_path_buf();

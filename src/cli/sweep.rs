@@ -227,14 +227,21 @@ pub(super) struct Results {
     pub regimes: Vec<(String, [usize; 3])>,
     pub wall_seconds: f64,
     pub points_per_minute: f64,
+    /// Points of the plan; `points` is fewer when the run was interrupted (Ctrl-C).
+    pub planned_points: usize,
+    /// Every planned point is finished (ok or failed): false after an interrupt, whose
+    /// finished points are kept (`--resume` computes the rest).
+    pub completed: bool,
     /// Of `points`, how many this run computed (the rest were finished before a resume).
     #[serde(skip)]
     pub computed: usize,
 }
 
 impl Results {
-    pub(super) fn new(points: &[StoredPoint], model: &Model, wall: f64, computed: usize) -> Self {
+    pub(super) fn new(points: &[StoredPoint], model: &Model, wall: f64, computed: usize, planned: usize) -> Self {
         Results {
+            planned_points: planned,
+            completed: points.len() >= planned,
             points: points.len(),
             failed: points.iter().filter(|p| !p.ok).count(),
             not_settled: points.iter().filter(|p| p.ok && !p.settled).count(),
@@ -274,7 +281,9 @@ impl Results {
 
 pub fn run(args: &SweepArgs) -> Result<(), CliError> {
     let (model, source) = args.point.load_model(&args.model)?;
-    run_model(args, &model, &source).map(|_| ())
+    super::stop_on_ctrl_c();
+    run_model(args, &model, &source)?;
+    super::stopped_by_interrupt("sweep", &args.out)
 }
 
 /// The sweep of `args` over `model` (`args.model`, `args.sets` and `args.no_plausibility` are
@@ -313,7 +322,13 @@ pub fn run_model(args: &SweepArgs, model: &Model, source: &ModelSource) -> Resul
     let folder = gearvib_output::InPlaceDir::open(&args.out, &["points"])?;
     // Condensed (and a key path checked) before the folder's contents are touched.
     let gearboxes = super::progress::timed(super::progress::CONDENSING, || {
-        PointGearbox::new(&model, &parameter, args.point.gearbox_options(), damping_reference)
+        PointGearbox::new_observed(
+            &model,
+            &parameter,
+            args.point.gearbox_options(),
+            damping_reference,
+            &mut super::progress::housing_observer,
+        )
     })
     .map_err(|e| usage(e.to_string()))?;
     let store = Store::open(&args.out, request, args.resume).map_err(|e| usage(e.to_string()))?;
@@ -332,7 +347,7 @@ pub fn run_model(args: &SweepArgs, model: &Model, source: &ModelSource) -> Resul
     );
 
     let clock = std::time::Instant::now();
-    let progress = Progress::new(total, done_before);
+    let progress = Progress::new("sweep", total, done_before);
     let write_error = std::sync::Mutex::new(None::<String>);
     let cancel = AtomicBool::new(false);
     let sink = |p: &sweep::PlannedPoint, r: &sweep::PointResult| match store.record(p, r) {
@@ -356,7 +371,7 @@ pub fn run_model(args: &SweepArgs, model: &Model, source: &ModelSource) -> Resul
     bifurcation_figure(&points, &model, &parameter)
         .write_all(&args.out, "bifurcation")
         .map_err(|e| usage(e.to_string()))?;
-    let results = Results::new(&points, &model, wall, points.len() - done_before);
+    let results = Results::new(&points, &model, wall, points.len() - done_before, total);
     let summary_settings = serde_json::json!({
         "model_hash": store.request().hash,
         "sweep": &store.request().settings,
@@ -477,6 +492,8 @@ pub(super) fn tolerances(
 
 /// Progress: a bar with rate and time left on a terminal, one line per point otherwise.
 pub(super) struct Progress {
+    /// The command (`sweep`, `map`): the stage name of the published progress.
+    command: &'static str,
     total: usize,
     before: usize,
     start: std::time::Instant,
@@ -484,14 +501,16 @@ pub(super) struct Progress {
 }
 
 impl Progress {
-    pub(super) fn new(total: usize, before: usize) -> Self {
+    pub(super) fn new(command: &'static str, total: usize, before: usize) -> Self {
         use std::io::IsTerminal;
-        Progress { total, before, start: std::time::Instant::now(), terminal: std::io::stderr().is_terminal() }
+        super::progress::publish(command, Some(before as f64 / total.max(1) as f64), &points(before, total));
+        Progress { command, total, before, start: std::time::Instant::now(), terminal: std::io::stderr().is_terminal() }
     }
 
     /// Reports a finished point, `at` saying where it lies (`up 3 = 2500`).
     pub(super) fn point(&self, done: usize, at: &str, r: &sweep::PointResult, model: &Model) {
         use std::io::Write;
+        super::progress::publish(self.command, Some(done as f64 / self.total.max(1) as f64), &points(done, self.total));
         let elapsed = self.start.elapsed().as_secs_f64();
         let new = (done - self.before).max(1) as f64;
         let rate = new / elapsed.max(1e-9);
@@ -545,6 +564,10 @@ impl Progress {
             eprintln!();
         }
     }
+}
+
+fn points(done: usize, total: usize) -> String {
+    format!("{done}/{total} points")
 }
 
 /// A parameter value for people: 12 significant digits, so that 0.001 + 15·0.003 reads 0.046

@@ -527,6 +527,18 @@ fn bearing_data(b: &crate::model::RollingBearing) -> RollingBearingData {
 impl Gearbox {
     /// Condense `model` at its operating point and find its static state.
     pub fn from_model(model: &Model, options: &GearboxOptions) -> Result<(Self, StaticState), GearboxError> {
+        Self::from_model_observed(model, options, &mut |_, _| {})
+    }
+
+    /// [`Gearbox::from_model`], telling `housing_progress` (with the housing's name) how far
+    /// the reduction of a housing has got — the long step of condensing a drive with a large
+    /// housing (crate::modal::sparse::LanczosProgress; nothing when the modes come from the
+    /// cache). The observer does not change the result.
+    pub fn from_model_observed(
+        model: &Model,
+        options: &GearboxOptions,
+        housing_progress: &mut dyn FnMut(&str, &crate::modal::sparse::LanczosProgress),
+    ) -> Result<(Self, StaticState), GearboxError> {
         let subsystems = build_subsystems(model);
         let shaft_modes = options.shaft_modes.unwrap_or(model.analysis.modes);
         let mut builder = CondensedBuilder::new();
@@ -541,7 +553,7 @@ impl Gearbox {
         let housing_block = match &housing {
             Some(h) => {
                 let count = options.housing_modes.or(model.housing.as_ref().map(|h| h.modes)).unwrap_or(100);
-                let modes = h.reduce(count, options.cache.as_ref())?;
+                let modes = h.reduce_observed(count, options.cache.as_ref(), &mut |p| housing_progress(&h.name, p))?;
                 Some(builder.add_sparse(&h.name, &modes.modes, h.damping.as_ref(), &h.structural_damping))
             }
             None => None,

@@ -307,6 +307,17 @@ impl HousingSubsystem {
 
     /// The `count` lowest modes, from the cache when possible.
     pub fn reduce(&self, count: usize, cache: Option<&ModeCache>) -> Result<HousingModes, SparseEigenError> {
+        self.reduce_observed(count, cache, &mut |_| {})
+    }
+
+    /// [`HousingSubsystem::reduce`], telling `observer` how far the block Lanczos solver has
+    /// got (crate::modal::sparse::lowest_modes_observed; nothing on a cache hit).
+    pub fn reduce_observed(
+        &self,
+        count: usize,
+        cache: Option<&ModeCache>,
+        observer: &mut dyn FnMut(&crate::modal::sparse::LanczosProgress),
+    ) -> Result<HousingModes, SparseEigenError> {
         let n = self.dof_count();
         crate::resources::require(
             format!("{count} modes of the housing `{}` ({n} DOF, block Lanczos)", self.name),
@@ -315,9 +326,17 @@ impl HousingSubsystem {
         let options = SparseEigenOptions::new(count);
         let start = std::time::Instant::now();
         let (modes, outcome) = match cache {
-            Some(c) => c.lowest_modes(self.stiffness.as_ref(), self.mass.as_ref(), &options, &self.name)?,
+            Some(c) => {
+                c.lowest_modes_observed(self.stiffness.as_ref(), self.mass.as_ref(), &options, &self.name, observer)?
+            }
             None => (
-                crate::modal::sparse::lowest_modes(self.stiffness.as_ref(), self.mass.as_ref(), &options, &self.name)?,
+                crate::modal::sparse::lowest_modes_observed(
+                    self.stiffness.as_ref(),
+                    self.mass.as_ref(),
+                    &options,
+                    &self.name,
+                    observer,
+                )?,
                 CacheOutcome::Uncached("caching is off".into()),
             ),
         };

@@ -7,7 +7,7 @@
 //! the matrices changed; corrupt: truncated or overwritten) is never used: the basis is
 //! recomputed and the entry rewritten atomically.
 
-use super::sparse::{lowest_modes, SparseEigenError, SparseEigenOptions, SparseModes};
+use super::sparse::{lowest_modes_observed, LanczosProgress, SparseEigenError, SparseEigenOptions, SparseModes};
 use faer::sparse::SparseColMatRef;
 use faer::Mat;
 use std::path::{Path, PathBuf};
@@ -84,6 +84,19 @@ impl ModeCache {
         options: &SparseEigenOptions,
         label: &str,
     ) -> Result<(SparseModes, CacheOutcome), SparseEigenError> {
+        self.lowest_modes_observed(k, m, options, label, &mut |_| {})
+    }
+
+    /// [`ModeCache::lowest_modes`] with the solver's progress ([`lowest_modes_observed`]); a
+    /// cache hit reports nothing.
+    pub fn lowest_modes_observed(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        m: SparseColMatRef<'_, usize, f64>,
+        options: &SparseEigenOptions,
+        label: &str,
+        observer: &mut dyn FnMut(&LanczosProgress),
+    ) -> Result<(SparseModes, CacheOutcome), SparseEigenError> {
         let key = cache_key(k, m, options);
         let path = self.entry_path(&key);
         self.remove_stale_temporaries();
@@ -94,7 +107,7 @@ impl ModeCache {
             },
             Err(_) => None,
         };
-        let modes = lowest_modes(k, m, options, label)?;
+        let modes = lowest_modes_observed(k, m, options, label, observer)?;
         let outcome = match store(&path, &key, &modes) {
             Err(e) => CacheOutcome::Uncached(format!("cannot write {}: {e}", path.display())),
             Ok(()) => match previous {

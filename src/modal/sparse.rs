@@ -97,6 +97,60 @@ impl SparseEigenOptions {
     }
 }
 
+/// How far a reduction has got: what [`lowest_modes_observed`] reports, for a progress display.
+///
+/// It is cheap to produce (the solver reports only what it computes anyway: at each phase
+/// change and at each Rayleigh–Ritz check, every `max(size/8, 4b)` Krylov vectors) and so says
+/// only what is known. [`LanczosProgress::fraction`] is the share of wanted modes whose explicit
+/// residual is already below the tolerance. A time left extrapolated from it is proportional
+/// to the modes still to converge: block Lanczos converges the lowest modes first at a roughly
+/// steady number of Krylov vectors per mode, but each later block costs more than an earlier
+/// one (it is orthogonalised against the whole, growing basis), so such an estimate is low
+/// rather than high; and the Sturm check at the end costs about one more factorisation of
+/// `K − σM` ([`LanczosProgress::factorisation_seconds`] measures the first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LanczosProgress {
+    pub phase: LanczosPhase,
+    /// Modes wanted (`options.count`, at most the matrix size).
+    pub wanted: usize,
+    /// Modes below the residual tolerance at the latest check: never fewer than at an earlier
+    /// check of the same attempt; `wanted` once the phase is [`LanczosPhase::Done`].
+    pub converged: usize,
+    /// Krylov vectors so far and the most this attempt may use.
+    pub subspace: usize,
+    pub max_subspace: usize,
+    /// 0 for the first attempt; a retry (the Sturm check found skipped modes, the block grows)
+    /// starts the iteration again, and its progress with it.
+    pub attempt: usize,
+    /// Wall time of the factorisation of `K − σM` of this attempt, s (0 until it is done).
+    pub factorisation_seconds: f64,
+}
+
+/// The phases of a reduction, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum LanczosPhase {
+    /// Factorising `K − σM` (sparse Cholesky), once per attempt.
+    Factorising,
+    /// Growing the Krylov basis; `converged` is updated at each Rayleigh–Ritz check.
+    Iterating,
+    /// The LDLᵀ factorisation of the Sturm count.
+    SturmCheck,
+    /// Every wanted mode converged and checked.
+    Done,
+}
+
+impl LanczosProgress {
+    /// Share of the wanted modes converged (see the type's docs), 0 to 1; 1 once all have
+    /// converged (the Sturm check may still be running) and when done.
+    pub fn fraction(&self) -> f64 {
+        match self.phase {
+            LanczosPhase::Done => 1.0,
+            _ if self.wanted == 0 => 0.0,
+            _ => (self.converged as f64 / self.wanted as f64).min(1.0),
+        }
+    }
+}
+
 /// The lowest modes of a sparse subsystem with their quality figures.
 #[derive(Debug, Clone)]
 pub struct SparseModes {
@@ -384,10 +438,29 @@ pub fn lowest_modes(
     options: &SparseEigenOptions,
     label: &str,
 ) -> Result<SparseModes, SparseEigenError> {
+    lowest_modes_observed(k, m, options, label, &mut |_| {})
+}
+
+/// [`lowest_modes`], telling `observer` how far it has got ([`LanczosProgress`]): at the start
+/// of each phase and at each Rayleigh–Ritz check, last with [`LanczosPhase::Done`] when it
+/// succeeds. The observer does not change the result.
+pub fn lowest_modes_observed(
+    k: SparseColMatRef<'_, usize, f64>,
+    m: SparseColMatRef<'_, usize, f64>,
+    options: &SparseEigenOptions,
+    label: &str,
+    observer: &mut dyn FnMut(&LanczosProgress),
+) -> Result<SparseModes, SparseEigenError> {
     let mut attempt = options.clone();
     let mut retries = options.retries;
+    let mut number = 0;
     loop {
-        match lowest_modes_once(k, m, &attempt, label) {
+        let result = lowest_modes_once(k, m, &attempt, label, &mut |p: &mut LanczosProgress| {
+            p.attempt = number;
+            observer(p)
+        });
+        number += 1;
+        match result {
             Err(SparseEigenError::MissedModes { count, found, .. }) if retries > 0 => {
                 // A block of b vectors resolves multiplicities up to b: grow it by at least the
                 // number of copies that were missed.
@@ -405,6 +478,7 @@ fn lowest_modes_once(
     m: SparseColMatRef<'_, usize, f64>,
     options: &SparseEigenOptions,
     label: &str,
+    observer: &mut dyn FnMut(&mut LanczosProgress),
 ) -> Result<SparseModes, SparseEigenError> {
     let n = k.nrows();
     if k.ncols() != n || m.nrows() != n || m.ncols() != n {
@@ -412,6 +486,16 @@ fn lowest_modes_once(
     }
     let wanted = options.count.min(n);
     if wanted == 0 {
+        let phase = LanczosPhase::Done;
+        observer(&mut LanczosProgress {
+            phase,
+            wanted,
+            converged: 0,
+            subspace: 0,
+            max_subspace: 0,
+            attempt: 0,
+            factorisation_seconds: 0.0,
+        });
         return Ok(SparseModes {
             eigenvalues: vec![],
             vectors: Mat::zeros(n, 0),
@@ -422,13 +506,27 @@ fn lowest_modes_once(
         });
     }
     let b = options.block_size.max(1).min(n);
+    let max_subspace = options.max_subspace.max(wanted + 2 * b).min(n);
+    let mut progress = LanczosProgress {
+        phase: LanczosPhase::Factorising,
+        wanted,
+        converged: 0,
+        subspace: 0,
+        max_subspace,
+        attempt: 0,
+        factorisation_seconds: 0.0,
+    };
+    observer(&mut progress);
+    let factorising = std::time::Instant::now();
     let sigma = options.shift.unwrap_or_else(|| -DEFAULT_SHIFT_FRACTION * trace(k) / trace(m).max(f64::MIN_POSITIVE));
     let a = shifted(k, m, sigma).map_err(|message| SparseEigenError::Factorization { label: label.into(), message })?;
     let llt = a
         .sp_cholesky(Side::Lower)
         .map_err(|_| SparseEigenError::NotPositiveDefinite { label: label.into(), shift: sigma })?;
+    progress.factorisation_seconds = factorising.elapsed().as_secs_f64();
+    progress.phase = LanczosPhase::Iterating;
+    observer(&mut progress);
 
-    let max_subspace = options.max_subspace.max(wanted + 2 * b).min(n);
     let mut krylov = Krylov::new(n, max_subspace + b);
     let mut seed = 0x9E37_79B9_7F4A_7C15u64;
     let mut w = Mat::<f64>::zeros(n, b);
@@ -460,10 +558,15 @@ fn lowest_modes_once(
                 let vectors = krylov.vectors(&coeffs);
                 let res = residuals(k, m, &eigenvalues[..target], vectors.as_ref(), sigma);
                 let done = res.iter().all(|&r| r <= options.residual_tolerance);
+                let conv = res.iter().filter(|&&r| r <= options.residual_tolerance).count();
                 if std::env::var_os("GEARVIB_LANCZOS_TRACE").is_some() {
-                    let conv = res.iter().filter(|&&r| r <= options.residual_tolerance).count();
                     eprintln!("lanczos: sigma {sigma:e} size {size}: {conv}/{target} converged");
                 }
+                // Of the wanted modes (a multiplet taken whole counts up to `wanted`), never
+                // fewer than before: a mode's residual can rise again between checks.
+                progress.converged = progress.converged.max(conv.min(wanted));
+                progress.subspace = size;
+                observer(&mut progress);
                 if done || last {
                     break (eigenvalues, vectors, res, target, done);
                 }
@@ -486,10 +589,16 @@ fn lowest_modes_once(
     // Sturm check just above the highest converged eigenvalue (the whole top multiplet).
     let top = eigenvalues[target - 1];
     let sturm_shift = top + CLUSTER * top.abs().max(1e-6 * sigma.abs());
+    progress.phase = LanczosPhase::SturmCheck;
+    progress.converged = wanted;
+    progress.subspace = krylov.size;
+    observer(&mut progress);
     let count = sturm_count(k, m, sturm_shift, label)?;
     if count != target {
         return Err(SparseEigenError::MissedModes { label: label.into(), count, found: target, shift: sturm_shift });
     }
+    progress.phase = LanczosPhase::Done;
+    observer(&mut progress);
     Ok(SparseModes {
         eigenvalues: eigenvalues[..wanted].to_vec(),
         vectors: vectors.subcols(0, wanted).to_owned(),
@@ -529,6 +638,55 @@ fn residuals(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The progress a reduction reports: phases in order, the converged count never falling
+    /// within an attempt and never above `wanted`, the subspace growing, and a last report of
+    /// 100 % — on a spring chain large enough to need several Rayleigh–Ritz checks. Observing
+    /// does not change the result (same bits as unobserved).
+    #[test]
+    fn progress_is_monotonic_and_ends_at_one() {
+        let n = 600;
+        let (mut tk, mut tm) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            tk.push(Triplet::new(i, i, 2e4));
+            tm.push(Triplet::new(i, i, 1.0 + 0.01 * i as f64));
+            if i + 1 < n {
+                tk.push(Triplet::new(i, i + 1, -1e4));
+                tk.push(Triplet::new(i + 1, i, -1e4));
+            }
+        }
+        let k = SparseColMat::try_new_from_triplets(n, n, &tk).unwrap();
+        let m = SparseColMat::try_new_from_triplets(n, n, &tm).unwrap();
+        let options = SparseEigenOptions::new(40);
+        let mut seen: Vec<LanczosProgress> = Vec::new();
+        let observed = lowest_modes_observed(k.as_ref(), m.as_ref(), &options, "chain", &mut |p| seen.push(p.clone()))
+            .expect("a spring chain reduces");
+        let plain = lowest_modes(k.as_ref(), m.as_ref(), &options, "chain").unwrap();
+        assert_eq!(observed.eigenvalues, plain.eigenvalues);
+
+        let checks = seen.iter().filter(|p| p.phase == LanczosPhase::Iterating).count();
+        assert!(checks >= 3, "{checks} reports while iterating: {seen:?}");
+        assert_eq!(seen[0].phase, LanczosPhase::Factorising);
+        for pair in seen.windows(2) {
+            let (a, b) = (&pair[0], &pair[1]);
+            if a.attempt == b.attempt {
+                assert!(b.phase >= a.phase, "{a:?} then {b:?}");
+                assert!(b.converged >= a.converged && b.subspace >= a.subspace, "{a:?} then {b:?}");
+                assert!(b.fraction() >= a.fraction(), "{a:?} then {b:?}");
+            }
+        }
+        for p in &seen {
+            assert!(p.converged <= p.wanted && p.wanted == 40, "{p:?}");
+            assert!((0.0..=1.0).contains(&p.fraction()), "{p:?}");
+        }
+        let last = seen.last().unwrap();
+        assert_eq!(last.phase, LanczosPhase::Done);
+        assert_eq!(last.fraction(), 1.0);
+        assert_eq!(last.subspace, observed.subspace_size);
+        assert!(last.factorisation_seconds > 0.0);
+        // Some report lies strictly between 0 and 1: the display has something to extrapolate.
+        assert!(seen.iter().any(|p| p.fraction() > 0.0 && p.fraction() < 1.0), "{seen:?}");
+    }
 
     /// What a failed reduction suggests is something a CLI user can change (the number of
     /// modes, the memory limit, the matrix files), never a field of [`SparseEigenOptions`];

@@ -159,6 +159,20 @@ impl PlaneGearbox {
         options: GearboxOptions,
         damping_reference: (f64, f64),
     ) -> Result<Self, SweepError> {
+        Self::new_observed(model, x, y, options, damping_reference, &mut |_, _| {})
+    }
+
+    /// [`PlaneGearbox::new`], telling `housing_progress` how far the reduction of a housing in
+    /// the one condensation of an operating-point y axis has got
+    /// ([`Gearbox::from_model_observed`]).
+    pub fn new_observed(
+        model: &Model,
+        x: &Axis,
+        y: &Axis,
+        options: GearboxOptions,
+        damping_reference: (f64, f64),
+        housing_progress: &mut dyn FnMut(&str, &crate::modal::sparse::LanczosProgress),
+    ) -> Result<Self, SweepError> {
         if x.parameter == y.parameter {
             return Err(SweepError::Range(format!(
                 "--x and --y are both `{}`: a map needs two different parameters",
@@ -175,7 +189,7 @@ impl PlaneGearbox {
         }
         let base = match y.parameter {
             Parameter::Key(_) => None,
-            _ => Some(Gearbox::from_model(model, &options)?.0),
+            _ => Some(Gearbox::from_model_observed(model, &options, housing_progress)?.0),
         };
         Ok(PlaneGearbox {
             model: model.clone(),

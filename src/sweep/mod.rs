@@ -175,6 +175,19 @@ impl PointGearbox {
         options: GearboxOptions,
         damping_reference: f64,
     ) -> Result<Self, SweepError> {
+        Self::new_observed(model, parameter, options, damping_reference, &mut |_, _| {})
+    }
+
+    /// [`PointGearbox::new`], telling `housing_progress` how far the reduction of a housing
+    /// in the one condensation of an operating-point sweep has got
+    /// ([`Gearbox::from_model_observed`]).
+    pub fn new_observed(
+        model: &Model,
+        parameter: &Parameter,
+        options: GearboxOptions,
+        damping_reference: f64,
+        housing_progress: &mut dyn FnMut(&str, &crate::modal::sparse::LanczosProgress),
+    ) -> Result<Self, SweepError> {
         if model.meshes.is_empty() {
             return Err(SweepError::Model("a sweep needs a model with at least one gear mesh".into()));
         }
@@ -185,7 +198,7 @@ impl PointGearbox {
                 PointGearbox::Recondense { model: Box::new(model.clone()), path: path.clone(), options }
             }
             _ => {
-                let (base, _) = Gearbox::from_model(model, &options)?;
+                let (base, _) = Gearbox::from_model_observed(model, &options, housing_progress)?;
                 PointGearbox::Operating { base: Box::new(base), parameter: parameter.clone(), damping_reference }
             }
         })
