@@ -616,7 +616,8 @@ fn modes_of_the_coupled_drive_report_damping_and_shapes() {
     }
     let csv = std::fs::read_to_string(dir.join("modes.csv")).unwrap();
     assert!(csv.starts_with("mode,frequency_hz,damped_frequency_hz,damping_ratio,log_decrement"), "{csv}");
-    let bad = gearvib(&["modes", &example("kahraman-singh.toml"), "--subsystem", "nope"]);
+    let bad =
+        gearvib(&["modes", &example("kahraman-singh.toml"), "--subsystem", "nope", "--out", dir.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(!bad.status.success() && err.contains("no subsystem named `nope`") && err.contains("wheel-shaft"), "{err}");
 }

@@ -576,7 +576,9 @@ fn numerical_failures_name_the_keys_behind_them() {
     let text = std::fs::read_to_string(rotor).unwrap().replace("youngs_modulus = 211e9", "youngs_modulus = 1e-300");
     let file = dir.join("soft.toml");
     std::fs::write(&file, text).unwrap();
-    for args in [vec!["modes", s(&file)], vec!["modes", s(&file), "--uncoupled"]] {
+    // `modes` writes gearvib-out/modes by default: into the scratch folder, not the repository.
+    let out = dir.join("out");
+    for args in [vec!["modes", s(&file), "--out", s(&out)], vec!["modes", s(&file), "--uncoupled", "--out", s(&out)]] {
         let o = gearvib(&args);
         refused(&o, "matrices of `rotor` contain non-finite entries: beam element 0 of shaft `rotor`");
         let err = stderr(&o);

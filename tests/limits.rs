@@ -141,9 +141,11 @@ fn housing_requests_beyond_the_budget_are_refused_before_the_work() {
     let e = refused(&["check", &model, "--max-memory", "8G"]);
     assert!(e.contains("element_size = 0.0025 m") && e.contains("e5 DOF"), "{e}");
     // `housing modes`: more modes than DOF, and a count beyond the budget.
-    let e = refused(&["housing", "modes", "--count", "100000", "--no-cache"]);
+    // `housing modes` writes gearvib-out/housing-modes by default: into the scratch folder.
+    let out = scratch("housing-modes").display().to_string();
+    let e = refused(&["housing", "modes", "--count", "100000", "--no-cache", "--out", &out]);
     assert!(e.contains("more modes than the housing"), "{e}");
-    let e = refused(&["housing", "modes", "--count", "3000", "--no-cache", "--max-memory", "2G"]);
+    let e = refused(&["housing", "modes", "--count", "3000", "--no-cache", "--max-memory", "2G", "--out", &out]);
     assert!(e.contains("3000 modes of the housing") && e.contains("block Lanczos"), "{e}");
 }
 

@@ -373,3 +373,42 @@ fn former_option_spellings_are_hidden_aliases() {
     }
     std::fs::remove_dir_all(&root).unwrap();
 }
+
+/// Without --out every command that writes a folder writes `gearvib-out/<command>` (issue 10:
+/// one default everywhere) — `modes` and `housing modes` too — and the folder follows the one
+/// schema; `check`, a validation command, writes only when --out is given (docs/results.md).
+#[test]
+fn commands_without_out_write_gearvib_out_command() {
+    let cwd = std::env::temp_dir().join(format!("gearvib-default-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&cwd);
+    std::fs::create_dir_all(&cwd).unwrap();
+    let cache = cwd.join("cache").display().to_string();
+    let ks = example("kahraman-singh.toml");
+    let runs: [&[&str]; 4] = [
+        &["modes", &ks, "--modes", "2"],
+        &["housing", "modes", "--modes", "6", "--cache", &cache],
+        &["simulate", &ks, "--t-end", "0.001"],
+        &["check", &ks],
+    ];
+    for args in runs {
+        let out = Command::new(env!("CARGO_BIN_EXE_gearvib")).args(args).current_dir(&cwd).output().unwrap();
+        assert!(out.status.success(), "gearvib {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let schema: Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/summary.schema.json")).unwrap(),
+    )
+    .unwrap();
+    for (folder, command) in [("modes", "modes"), ("housing-modes", "housing modes"), ("simulate", "simulate")] {
+        let path = cwd.join("gearvib-out").join(folder).join("summary.json");
+        let s: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap_or_else(|e| {
+            panic!("{}: {e}", path.display());
+        }))
+        .unwrap();
+        assert_eq!(s["command"], command);
+        validate(&s, &schema, folder).unwrap();
+        assert!(path.with_file_name("modes.csv").is_file() || folder == "simulate", "{folder}: modes.csv");
+    }
+    assert!(cwd.join("gearvib-out/modes/model.toml").is_file());
+    assert!(!cwd.join("gearvib-out/check").exists(), "check wrote a folder without --out");
+    std::fs::remove_dir_all(&cwd).unwrap();
+}

@@ -8,8 +8,9 @@
     >>> sim.summary["results"]["meshes"][0]["regime"]
 
 Each analysis runs the very command of the ``gearvib`` binary in-process (its Rust code, the
-GIL released, Ctrl-C honoured), writes its files into a temporary folder (or ``out=``) and reads
-them back: every array equals the command line's NPY output to the last bit, and ``summary``
+GIL released, Ctrl-C honoured; with tqdm installed, the long ones show progress bars in a
+notebook or on a terminal, ``progress=False`` turns them off), writes its files into a
+temporary folder (or ``out=``) and reads them back: every array equals the command line's NPY output to the last bit, and ``summary``
 is its ``summary.json``. Errors raise :class:`GearvibError` with gearvib's message (file, line,
 column and key of a bad model).
 """
@@ -23,7 +24,7 @@ import tempfile
 from pathlib import Path
 from typing import Iterable, List, Optional, Sequence, Tuple, Union
 
-from . import _gearvib
+from . import _gearvib, _progress
 from ._gearvib import GearvibError, __version__
 from ._results import (
     CampbellResult,
@@ -216,13 +217,24 @@ class Model:
         except OSError:
             return False
 
-    def _run(self, command: str, result: type, options: Sequence[str], out: Optional[PathLike], with_set: bool):
+    def _run(
+        self,
+        command: str,
+        result: type,
+        options: Sequence[str],
+        out: Optional[PathLike],
+        with_set: bool,
+        progress: Optional[bool] = False,
+    ):
         tmp = Path(tempfile.mkdtemp(prefix="gearvib-"))
+        bars = _progress.bars(progress)
         try:
             target = Path(out) if out is not None else tmp / command
-            _gearvib.run([command, *self._model_args(tmp, with_set), *options, f"--out={os.fspath(target)}"])
+            _gearvib.run([command, *self._model_args(tmp, with_set), *options, f"--out={os.fspath(target)}"], bars)
             return result(target, keep=out is not None)
         finally:
+            if bars is not None:
+                bars.close()
             shutil.rmtree(tmp, ignore_errors=True)
 
     def simulate(
@@ -237,6 +249,7 @@ class Model:
         max_steps: Optional[int] = None,
         cache: Optional[PathLike] = None,
         out: Optional[PathLike] = None,
+        progress: Optional[bool] = None,
     ) -> SimulationResult:
         """Time courses of the drive from its static state (``gearvib simulate``).
 
@@ -246,7 +259,11 @@ class Model:
         DOFs to record, ``subsystem:node:component[:vel]`` (e.g. ``"driving:7:uy"``);
         ``points_per_period``: output points per mesh period [40]; ``cache``: folder of the
         housing's mode cache; ``out``: keep the files in this folder (a run stopped with Ctrl-C
-        leaves there what it computed: ``t_reached`` in its summary says how far it got).
+        leaves there what it computed: its summary says ``completed: false``, ``interrupted:
+        true`` and ``t_reached``, how far it got; ``final_state.npy`` continues it);
+        ``progress``: progress bars (tqdm, if installed) of the condensation, the housing
+        reduction and the integration (simulated time) — by default (``None``) in a notebook or on a terminal,
+        ``True`` also elsewhere, ``False`` never.
         """
         opts = []
         for name, value in [("rpm", rpm), ("load-twist", load), ("t-end", t_end), ("rtol", rtol), ("atol", atol)]:
@@ -261,7 +278,7 @@ class Model:
         opts += [f"--dof={d}" for d in dof]
         if cache is not None:
             opts.append(f"--cache={os.fspath(cache)}")
-        return self._run("simulate", SimulationResult, opts, out, with_set=True)
+        return self._run("simulate", SimulationResult, opts, out, with_set=True, progress=progress)
 
     def sweep(
         self,
@@ -285,6 +302,7 @@ class Model:
         max_steps: Optional[int] = None,
         cache: Optional[PathLike] = None,
         out: Optional[PathLike] = None,
+        progress: Optional[bool] = None,
     ) -> SweepResult:
         """A bifurcation diagram (``gearvib sweep``): ``param`` (``rpm``, ``load``,
         ``damping:<mesh>``, ``backlash:<mesh>``, ``te:<mesh>`` or a numeric key path) over
@@ -292,8 +310,12 @@ class Model:
         ``start``, ``stop``, ``steps`` — in ``direction`` ``up``, ``down`` or ``both``
         (warm-started chains), on ``threads`` threads [all cores]; the other options are those
         of the command (transient and record periods, period detection, tolerances).
-        With ``out``, a sweep stopped with Ctrl-C keeps its finished points there, and
+        With ``out``, a sweep stopped with Ctrl-C keeps its finished points there (its summary
+        says ``completed: false`` and ``points`` of ``planned_points``), and
         ``gearvib sweep … --resume --out`` (the same options) continues it.
+        ``progress``: progress bars (tqdm, if installed) of the condensation, the housing
+        reduction and the points — by default (``None``) in a notebook or on a terminal,
+        ``True`` also elsewhere, ``False`` never.
         """
         if values is not None:
             if start is not None or stop is not None or steps is not None:
@@ -311,7 +333,7 @@ class Model:
         if chains is not None:
             opts.append(f"--chains={int(chains)}")
         opts += _point_options(locals())
-        return self._run("sweep", SweepResult, opts, out, with_set=True)
+        return self._run("sweep", SweepResult, opts, out, with_set=True, progress=progress)
 
     def map(
         self,
@@ -330,6 +352,7 @@ class Model:
         max_steps: Optional[int] = None,
         cache: Optional[PathLike] = None,
         out: Optional[PathLike] = None,
+        progress: Optional[bool] = None,
     ) -> MapResult:
         """A regime map (``gearvib map``): ``x`` and ``y`` are each ``(param, values)`` —
         a parameter of :meth:`sweep` and an equally spaced array
@@ -338,11 +361,13 @@ class Model:
         sweep chain over ``x``; rows run side by side on ``threads`` threads [all cores]. The
         other options are those of :meth:`sweep`. With ``out``, a map stopped with Ctrl-C
         keeps its finished points there, and ``gearvib map … --resume --out`` (the same
-        options) continues it.
+        options) continues it. ``progress``: progress bars (tqdm, if installed) of the condensation, the housing
+        reduction and the points — by default (``None``) in a notebook or on a terminal,
+        ``True`` also elsewhere, ``False`` never.
         """
         opts = [f"--x={_axis('x', x)}", f"--y={_axis('y', y)}"]
         opts += _point_options(locals())
-        return self._run("map", MapResult, opts, out, with_set=True)
+        return self._run("map", MapResult, opts, out, with_set=True, progress=progress)
 
     def modes(
         self,

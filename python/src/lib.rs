@@ -35,23 +35,44 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 /// Ctrl-C it asks the run to stop ([`gearvib::interrupt`]: a simulation after its step in
 /// progress, a sweep dropping its points in progress), waits for it and raises
 /// `KeyboardInterrupt`.
+///
+/// With `progress`, a callable, it is called as `progress(stage, fraction, detail)` at each
+/// poll where the run's progress changed ([`gearvib::cli::latest_progress`]: the stage's name,
+/// its share done from 0 to 1 or `None` where the stage does not know, and what the share is
+/// made of), with the GIL held, and once more when the run ends. An exception it raises stops
+/// the run as Ctrl-C does and is raised in its place.
 #[pyfunction]
-fn run(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
+#[pyo3(signature = (args, progress = None))]
+fn run(py: Python<'_>, args: Vec<String>, progress: Option<Py<PyAny>>) -> PyResult<()> {
     gearvib::interrupt::clear();
     let argv: Vec<String> = std::iter::once("gearvib".to_string()).chain(args).collect();
     let worker = std::thread::Builder::new()
         .name("gearvib".into())
         .spawn(move || gearvib::cli::run_from(argv))
         .map_err(|e| GearvibError::new_err(format!("cannot start the run's thread: {e}")))?;
+    let mut seen = 0;
+    // The progress of the run, if it changed since the last call.
+    let mut report = |py: Python<'_>| -> PyResult<()> {
+        let Some(callback) = &progress else { return Ok(()) };
+        let (serial, snapshot) = gearvib::cli::latest_progress();
+        match snapshot {
+            Some(s) if serial != seen => {
+                seen = serial;
+                callback.call1(py, (s.stage, s.fraction, s.detail)).map(drop)
+            }
+            _ => Ok(()),
+        }
+    };
     while !worker.is_finished() {
         py.detach(|| std::thread::park_timeout(SIGNAL_POLL));
-        if let Err(interrupt) = py.check_signals() {
+        if let Err(interrupt) = py.check_signals().and_then(|()| report(py)) {
             gearvib::interrupt::request();
             let _ = py.detach(|| worker.join());
             gearvib::interrupt::clear();
             return Err(interrupt);
         }
     }
+    report(py)?;
     match py.detach(|| worker.join()) {
         Ok(Ok(())) => Ok(()),
         Ok(Err(e)) => Err(GearvibError::new_err(message(&e))),

@@ -1,6 +1,8 @@
 """Ctrl-C stops a long run: the package raises KeyboardInterrupt within seconds instead of
-finishing the run (which would take a minute or more here)."""
+finishing the run (which would take a minute or more here), and the folder of ``out=`` keeps
+what was finished with ``completed: false`` in its summary."""
 
+import json
 import signal
 import subprocess
 import sys
@@ -15,9 +17,9 @@ SCRIPT = textwrap.dedent(
     model = gearvib.load(sys.argv[1])
     try:
         if sys.argv[2] == "simulate":
-            model.simulate(t_end=10.0)
+            model.simulate(t_end=10.0, out=sys.argv[3])
         else:
-            model.sweep("rpm", start=1500, stop=3000, steps=60, threads=1)
+            model.sweep("rpm", start=1500, stop=3000, steps=60, threads=1, out=sys.argv[3])
     except KeyboardInterrupt:
         print("interrupted", flush=True)
         sys.exit(3)
@@ -27,9 +29,10 @@ SCRIPT = textwrap.dedent(
 
 
 @pytest.mark.parametrize("command, started", [("simulate", "condensed model"), ("sweep", "sweep of")])
-def test_ctrl_c_interrupts(reference_path, command, started):
+def test_ctrl_c_interrupts(reference_path, command, started, tmp_path):
+    out = tmp_path / command
     process = subprocess.Popen(
-        [sys.executable, "-c", SCRIPT, str(reference_path), command],
+        [sys.executable, "-c", SCRIPT, str(reference_path), command, str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         text=True,
@@ -53,6 +56,16 @@ def test_ctrl_c_interrupts(reference_path, command, started):
     # best); 60 sweep points about 50 s. The stop comes after the integrator's step in
     # progress (a sweep point's too): well under 15 s even on a loaded machine.
     assert waited < 15.0
+    # What was finished is kept, and the summary says the run is not complete.
+    results = json.loads((out / "summary.json").read_text())["results"]
+    assert results["completed"] is False, results
+    if command == "simulate":
+        assert results["interrupted"] is True
+        assert 0.0 < results["t_reached"] < 10.0
+        assert "final_state.npy" in results["error"]
+        assert (out / "final_state.npy").is_file() and (out / "time_courses.npy").is_file()
+    else:
+        assert results["planned_points"] == 60 and results["points"] < 60, results
 
 
 def test_runs_release_the_gil(reference_path):

@@ -20,7 +20,9 @@ pub struct CheckArgs {
     #[arg(long)]
     pub no_plausibility: bool,
     /// Also write summary.json (the subsystems, their DOF, the shafts' speeds) and model.toml
-    /// to this folder [default: none, print only] — a record of the model as checked.
+    /// to this folder [default: none, print only] — a record of the model as checked. Unlike
+    /// the analysis commands (default gearvib-out/<command>), `check` writes only when asked:
+    /// it validates, and runs in editors and CI hooks where a folder per call would be litter.
     #[arg(long)]
     pub out: Option<PathBuf>,
     #[command(flatten)]

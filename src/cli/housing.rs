@@ -29,7 +29,7 @@ pub enum HousingCommand {
     /// Sparse shift-invert block Lanczos; every mode's relative residual ‖Kv − λMv‖/‖Kv‖ is
     /// checked against 1e-8 and a Sturm count confirms no mode below the highest was skipped.
     /// Results are cached on disk keyed by the matrices (see --cache). Writes modes.csv and
-    /// summary.json (frequencies, residuals, Sturm check) with --out.
+    /// summary.json (frequencies, residuals, Sturm check) to --out.
     Modes(ModesArgs),
     /// Write the built-in generated housing as mass.mtx, stiffness.mtx and nodes.csv.
     ///
@@ -74,10 +74,9 @@ pub struct ModesArgs {
     /// Number of lowest modes (`--count` is the former name, still accepted).
     #[arg(long, alias = "count", value_name = "N", default_value_t = 100)]
     pub modes: usize,
-    /// Folder for modes.csv and summary.json [default: none, the modes are only printed; the
-    /// other commands' folder would be gearvib-out/housing-modes].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
+    /// Folder for modes.csv and summary.json.
+    #[arg(long, default_value = "gearvib-out/housing-modes")]
+    pub out: PathBuf,
     #[command(flatten)]
     pub cache: CacheArgs,
     #[command(flatten)]
@@ -218,7 +217,7 @@ fn modes(a: &ModesArgs) -> Result<(), CliError> {
     if a.modes == 0 {
         return Err(CliError::Usage("--modes must be at least 1".into()));
     }
-    let out = a.out.as_deref().map(super::output_dir).transpose()?;
+    let out = super::output_dir(&a.out)?;
     let housing = match (&a.mass, &a.stiffness) {
         (Some(m), Some(k)) => HousingSubsystem::import("housing", m, k, a.damping.as_deref(), a.nodes.as_deref())?,
         _ => HousingSubsystem::generated_default()?,
@@ -234,20 +233,18 @@ fn modes(a: &ModesArgs) -> Result<(), CliError> {
     let cache = a.cache.cache();
     let result = reduce(&housing, a.modes, cache.as_ref())?;
     print(&housing.name, &result);
-    if let Some(out) = out {
-        let dir = out.path();
-        write_modes(dir, &result)?;
-        let settings = ModesSettings {
-            mass: a.mass.as_ref().map(|p| p.display().to_string()),
-            stiffness: a.stiffness.as_ref().map(|p| p.display().to_string()),
-            housing: housing.source.clone(),
-            modes: a.modes,
-            residual_tolerance: 1e-8,
-            cache: cache.as_ref().map(|c| c.dir().display().to_string()),
-        };
-        Summary::new("housing modes", None, a).settings(&settings).results(&result).write(dir)?;
-        super::publish(out)?;
-    }
+    let dir = out.path();
+    write_modes(dir, &result)?;
+    let settings = ModesSettings {
+        mass: a.mass.as_ref().map(|p| p.display().to_string()),
+        stiffness: a.stiffness.as_ref().map(|p| p.display().to_string()),
+        housing: housing.source.clone(),
+        modes: a.modes,
+        residual_tolerance: 1e-8,
+        cache: cache.as_ref().map(|c| c.dir().display().to_string()),
+    };
+    Summary::new("housing modes", None, a).settings(&settings).results(&result).write(dir)?;
+    super::publish(out)?;
     Ok(())
 }
 

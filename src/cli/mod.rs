@@ -79,8 +79,8 @@ pub enum Command {
     /// stiffness, the operator `simulate` starts from: undamped coupled frequencies, the damped
     /// ones at the operating speed with their modal damping ratios, and per mode its type
     /// (lateral, axial, torsional, housing), dominant subsystem and its kinetic and strain
-    /// energy shares per subsystem. With --out writes modes.csv, mode_shapes.csv (the shafts'
-    /// node deflections), modal_coordinates.npy, mode_shapes.png/.svg and summary.json.
+    /// energy shares per subsystem. Writes modes.csv, mode_shapes.csv (the shafts' node
+    /// deflections), modal_coordinates.npy, mode_shapes.png/.svg and summary.json to --out.
     /// --subsystem NAME solves the undamped, non-rotating eigenproblem K v = λ M v of one shaft
     /// or body on its own linear supports (or reduces the housing); --uncoupled does that for
     /// every subsystem.

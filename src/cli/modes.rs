@@ -40,10 +40,8 @@ pub struct ModesArgs {
     /// subsystem), mode_shapes.csv (every shaft's node deflections per mode),
     /// modal_coordinates.npy (the shapes in the condensed coordinates, m × count),
     /// mode_shapes.png/.svg and summary.json. One subsystem: modes.csv and summary.json.
-    /// [default: none, the modes are only printed; the other commands' folder would be
-    /// gearvib-out/modes]
-    #[arg(long)]
-    pub out: Option<PathBuf>,
+    #[arg(long, default_value = "gearvib-out/modes")]
+    pub out: PathBuf,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
     #[command(flatten)]
@@ -157,14 +155,6 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
     if count == 0 || args.modes == Some(0) {
         return Err(CliError::Usage("--modes (or analysis.modes) must be at least 1".into()));
     }
-    let dir = args.out.as_deref().map(super::output_dir).transpose()?;
-    if !args.uncoupled && args.subsystem.is_none() {
-        super::drive_modes::run(args, &model, &source, args.modes.unwrap_or(30), dir.as_ref().map(|d| d.path()))?;
-        if let Some(dir) = dir {
-            super::publish(dir)?;
-        }
-        return Ok(());
-    }
     let only = args.subsystem.as_deref();
     if let Some(name) = only {
         let known = build_subsystems(&model).iter().any(|s| s.name == name)
@@ -177,6 +167,13 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
                 names.join(", ")
             )));
         }
+    }
+    // The folder is checked and locked before any work (a bad subsystem name is refused first).
+    let dir = super::output_dir(&args.out)?;
+    if !args.uncoupled && args.subsystem.is_none() {
+        super::drive_modes::run(args, &model, &source, args.modes.unwrap_or(30), Some(dir.path()))?;
+        super::publish(dir)?;
+        return Ok(());
     }
     let mut results = compute(&model, count)?;
     results.retain(|r| only.is_none_or(|n| n == r.subsystem));
@@ -192,10 +189,8 @@ pub fn run(args: &ModesArgs) -> Result<(), CliError> {
         }
         _ => None,
     };
-    if let Some(dir) = dir {
-        let summary = Summary::new("modes", Some(&source), args);
-        write(dir.path(), &model, summary, count, &results, housing.as_ref())?;
-        super::publish(dir)?;
-    }
+    let summary = Summary::new("modes", Some(&source), args);
+    write(dir.path(), &model, summary, count, &results, housing.as_ref())?;
+    super::publish(dir)?;
     Ok(())
 }

@@ -194,6 +194,10 @@ struct Reduction {
     phase_start: Instant,
     observed: Instant,
     last: LanczosProgress,
+    /// The first and the latest Rayleigh–Ritz check: (subspace size, converged modes, seconds
+    /// since the iteration began).
+    first_check: Option<(f64, f64, f64)>,
+    latest_check: Option<(f64, f64, f64)>,
 }
 
 static REDUCTION: Mutex<Option<Reduction>> = Mutex::new(None);
@@ -203,20 +207,33 @@ static REDUCTION: Mutex<Option<Reduction>> = Mutex::new(None);
 /// line of the enclosing [`timed`] stage; otherwise one line when it ends, if it took at least
 /// [`QUIET_BELOW_S`]; in-process it is published ([`latest`]).
 ///
-/// The time left is proportional to the modes still to converge at the rate of those so far
-/// (LanczosProgress's docs say why that tends to be low), plus one more factorisation's time
-/// for the Sturm check at the end; before the first mode converges it is unknown (`?`).
+/// The time left is [`lanczos_time_left`] plus one more factorisation's time for the Sturm
+/// check at the end; unknown (`?`) until the first Rayleigh–Ritz check has counted converged
+/// modes.
 pub fn housing_observer(name: &str, p: &LanczosProgress) {
     let Ok(mut guard) = REDUCTION.lock() else { return };
     let now = Instant::now();
     if p.phase == LanczosPhase::Factorising {
         // A retry keeps the reduction's start: its elapsed time is the whole reduction's.
         let start = guard.as_ref().filter(|r| r.name == name && p.attempt > 0).map_or(now, |r| r.start);
-        *guard = Some(Reduction { name: name.to_string(), start, phase_start: now, observed: now, last: p.clone() });
+        *guard = Some(Reduction {
+            name: name.to_string(),
+            start,
+            phase_start: now,
+            observed: now,
+            last: p.clone(),
+            first_check: None,
+            latest_check: None,
+        });
     }
     let Some(r) = guard.as_mut() else { return };
     if r.last.phase != p.phase {
         r.phase_start = now;
+    }
+    if p.phase == LanczosPhase::Iterating && p.checks > r.last.checks {
+        let check = (p.subspace as f64, p.converged as f64, r.phase_start.elapsed().as_secs_f64());
+        r.first_check.get_or_insert(check);
+        r.latest_check = Some(check);
     }
     r.observed = now;
     r.last = p.clone();
@@ -246,13 +263,14 @@ fn reduction_line() -> Option<String> {
     let p = &r.last;
     let in_phase = r.phase_start.elapsed().as_secs_f64();
     let left = match p.phase {
-        LanczosPhase::Iterating if p.converged > 0 => {
-            // The rate at the last check (when `converged` was counted), less the time since.
-            let until_check = r.observed.duration_since(r.phase_start).as_secs_f64();
-            let since = r.observed.elapsed().as_secs_f64();
-            let lanczos = until_check * (p.wanted - p.converged) as f64 / p.converged as f64;
-            Some((lanczos - since).max(0.0) + p.factorisation_seconds)
-        }
+        LanczosPhase::Iterating => r.latest_check.and_then(|latest| {
+            let first = r.first_check.unwrap_or(latest);
+            let at_check =
+                lanczos_time_left(first, latest, p.wanted as f64, p.next_check as f64, p.max_subspace as f64)?;
+            // Counted from the latest check, when `converged` was counted.
+            let since = in_phase - latest.2;
+            Some((at_check - since).max(0.0) + p.factorisation_seconds)
+        }),
         LanczosPhase::SturmCheck => Some((p.factorisation_seconds - in_phase).max(0.0)),
         LanczosPhase::Done => Some(0.0),
         _ => None,
@@ -268,4 +286,35 @@ fn reduction_line() -> Option<String> {
         100.0 * p.fraction(),
         left.map_or_else(|| "?".to_string(), clock)
     ))
+}
+
+/// The Lanczos iteration's time left at the `latest` of its Rayleigh–Ritz checks, from that one
+/// and the `first`, each (subspace size s, converged modes c, seconds since the iteration
+/// began t); `None` before any mode has converged.
+///
+/// Two extrapolations, both from what the run has shown so far: the subspace size S at which
+/// all `wanted` modes will have converged, at the vectors per converged mode between the two
+/// checks (s/c at a single check), but at least `next_check` (the iteration ends only at a
+/// check); and the time's growth with the subspace size, t ∝ s^p with p
+/// measured between the checks (2 at a single check: each vector is orthogonalised against all
+/// earlier ones), clamped to 1..3 against the noise of two close checks. The time left is then
+/// t·((S/s)^p − 1). Measured on the generated housing (`gearvib housing modes --modes 200
+/// --no-cache`, 14 856 DOF, 24 s): from the first check on it stayed between 0.6 and 1.6 times
+/// the actual time left, where a time left proportional to the modes still to converge was low
+/// by up to a factor of three.
+fn lanczos_time_left(
+    first: (f64, f64, f64),
+    latest: (f64, f64, f64),
+    wanted: f64,
+    next_check: f64,
+    max_subspace: f64,
+) -> Option<f64> {
+    let ((s1, c1, t1), (s, c, t)) = (first, latest);
+    if c <= 0.0 {
+        return None;
+    }
+    let per_mode = if c > c1 && s > s1 { (s - s1) / (c - c1) } else { s / c };
+    let total = (s + (wanted - c).max(0.0) * per_mode).max(next_check).min(max_subspace.max(s));
+    let p = if s > s1 && t > t1 && t1 > 0.0 { ((t / t1).ln() / (s / s1).ln()).clamp(1.0, 3.0) } else { 2.0 };
+    Some(t * ((total / s).powf(p) - 1.0))
 }

@@ -100,14 +100,16 @@ impl SparseEigenOptions {
 /// How far a reduction has got: what [`lowest_modes_observed`] reports, for a progress display.
 ///
 /// It is cheap to produce (the solver reports only what it computes anyway: at each phase
-/// change and at each Rayleigh–Ritz check, every `max(size/8, 4b)` Krylov vectors) and so says
-/// only what is known. [`LanczosProgress::fraction`] is the share of wanted modes whose explicit
-/// residual is already below the tolerance. A time left extrapolated from it is proportional
-/// to the modes still to converge: block Lanczos converges the lowest modes first at a roughly
-/// steady number of Krylov vectors per mode, but each later block costs more than an earlier
-/// one (it is orthogonalised against the whole, growing basis), so such an estimate is low
-/// rather than high; and the Sturm check at the end costs about one more factorisation of
-/// `K − σM` ([`LanczosProgress::factorisation_seconds`] measures the first).
+/// change, after each block of Krylov vectors, and at each Rayleigh–Ritz check, every
+/// `max(size/8, 4b)` vectors) and so says only what is known. [`LanczosProgress::fraction`]
+/// is the share of wanted modes whose explicit residual is already below the tolerance. It is
+/// not the share of the work: block Lanczos converges the lowest modes first at a roughly
+/// steady number of Krylov vectors per mode, but each later vector costs more than an earlier
+/// one (it is orthogonalised against the whole, growing basis, and the checks grow with it),
+/// so a time left proportional to the modes still to converge would be low. The CLI's estimate
+/// (src/cli/progress.rs) therefore extrapolates the subspace size still needed and the time's
+/// growth with it; the Sturm check at the end costs about one more factorisation of `K − σM`
+/// ([`LanczosProgress::factorisation_seconds`] measures the first).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LanczosProgress {
     pub phase: LanczosPhase,
@@ -118,6 +120,10 @@ pub struct LanczosProgress {
     pub converged: usize,
     /// Krylov vectors so far and the most this attempt may use.
     pub subspace: usize,
+    /// Rayleigh–Ritz checks so far (each one updates `converged`), and the subspace size of
+    /// the next one: the iteration can end only at a check.
+    pub checks: usize,
+    pub next_check: usize,
     pub max_subspace: usize,
     /// 0 for the first attempt; a retry (the Sturm check found skipped modes, the block grows)
     /// starts the iteration again, and its progress with it.
@@ -492,6 +498,8 @@ fn lowest_modes_once(
             wanted,
             converged: 0,
             subspace: 0,
+            checks: 0,
+            next_check: 0,
             max_subspace: 0,
             attempt: 0,
             factorisation_seconds: 0.0,
@@ -512,6 +520,8 @@ fn lowest_modes_once(
         wanted,
         converged: 0,
         subspace: 0,
+        checks: 0,
+        next_check: 0,
         max_subspace,
         attempt: 0,
         factorisation_seconds: 0.0,
@@ -536,6 +546,7 @@ fn lowest_modes_once(
     // K v − λ M v = −A r / θ; a Lanczos residual ‖r‖_M/θ a little below the requested
     // tolerance × |λ − σ| is a cheap pre-test before the explicit check on K and M.
     let mut next_check = wanted + 2 * b;
+    progress.next_check = next_check.min(max_subspace);
     let result = loop {
         // Next block of the Krylov sequence: Y = A⁻¹ M Q_j.
         let mut y = mw.clone();
@@ -543,9 +554,12 @@ fn lowest_modes_once(
         let my = sp_mul(m, y.as_ref());
         krylov.push(&w, &mw, &y, &my);
         let size = krylov.size;
+        progress.subspace = size;
+        observer(&mut progress);
         let last = size + b > max_subspace;
         if size >= next_check || last {
             next_check = size + (size / 8).max(4 * b);
+            progress.next_check = next_check.min(max_subspace);
             if let Some((theta, coeffs, lanczos)) = krylov.ritz(wanted + b + 1) {
                 let eigenvalues: Vec<f64> = theta.iter().map(|t| sigma + 1.0 / t).collect();
                 // A multiplet cut by `wanted` is taken whole: the Sturm count below cannot
@@ -565,7 +579,7 @@ fn lowest_modes_once(
                 // Of the wanted modes (a multiplet taken whole counts up to `wanted`), never
                 // fewer than before: a mode's residual can rise again between checks.
                 progress.converged = progress.converged.max(conv.min(wanted));
-                progress.subspace = size;
+                progress.checks += 1;
                 observer(&mut progress);
                 if done || last {
                     break (eigenvalues, vectors, res, target, done);
@@ -664,14 +678,15 @@ mod tests {
         let plain = lowest_modes(k.as_ref(), m.as_ref(), &options, "chain").unwrap();
         assert_eq!(observed.eigenvalues, plain.eigenvalues);
 
-        let checks = seen.iter().filter(|p| p.phase == LanczosPhase::Iterating).count();
-        assert!(checks >= 3, "{checks} reports while iterating: {seen:?}");
+        let checks = seen.iter().map(|p| p.checks).max().unwrap();
+        assert!(checks >= 3, "{checks} Rayleigh–Ritz checks: {seen:?}");
         assert_eq!(seen[0].phase, LanczosPhase::Factorising);
         for pair in seen.windows(2) {
             let (a, b) = (&pair[0], &pair[1]);
             if a.attempt == b.attempt {
                 assert!(b.phase >= a.phase, "{a:?} then {b:?}");
                 assert!(b.converged >= a.converged && b.subspace >= a.subspace, "{a:?} then {b:?}");
+                assert!(b.checks >= a.checks && (b.converged == a.converged || b.checks > a.checks));
                 assert!(b.fraction() >= a.fraction(), "{a:?} then {b:?}");
             }
         }
