@@ -594,4 +594,12 @@ fn negative_numbers_are_option_values() {
     let o = gearvib(&["simulate", &model(), "--rpm", "-800", "--t-end", "0.001"]);
     refused(&o, "--rpm must be positive, got -800");
     assert!(!stderr(&o).contains("unexpected argument"), "{}", stderr(&o));
+    // A range that starts with a negative number, too (clap alone reads `-100:0:3` as a flag).
+    let rotor = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/friswell-5.9.1.toml");
+    let o = gearvib(&["campbell", s(&rotor), "--rpm", "-100:0:3"]);
+    let err = stderr(&o);
+    // A value refused by its parser: clap's usage error (exit status 2) naming the value.
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("invalid value '-100:0:3' for '--rpm <RPM>'") && err.contains("non-negative"), "{err}");
+    assert!(!err.contains("unexpected argument"), "{err}");
 }

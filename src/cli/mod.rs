@@ -194,7 +194,7 @@ pub enum Command {
 
 /// Parse the arguments and run the command.
 pub fn run() -> Result<(), CliError> {
-    let matches = command().get_matches();
+    let matches = command().get_matches_from(negative_values_joined(std::env::args_os()));
     dispatch(Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.format(&mut command()).exit()))
 }
 
@@ -207,6 +207,36 @@ fn command() -> clap::Command {
             .mut_subcommands(negative_values)
     }
     negative_values(Cli::command())
+}
+
+/// `--opt VALUE` as `--opt=VALUE` where VALUE starts with `-` and a digit or `.`: a negative
+/// number clap would accept anyway, and also a range or list that begins with one
+/// (`--rpm -100:0:3`), which clap would read as a flag. No gearvib flag looks like that.
+fn negative_values_joined<I, T>(args: I) -> Vec<std::ffi::OsString>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let mut out: Vec<std::ffi::OsString> = Vec::new();
+    for arg in args.into_iter().map(Into::into) {
+        let negative = arg.to_str().is_some_and(|a| {
+            let mut c = a.chars();
+            c.next() == Some('-') && c.next().is_some_and(|d| d.is_ascii_digit() || d == '.')
+        });
+        let joins = negative
+            && out
+                .last()
+                .and_then(|o| o.to_str())
+                .is_some_and(|o| o.starts_with("--") && o.len() > 2 && !o.contains('='));
+        match out.last_mut() {
+            Some(option) if joins => {
+                option.push("=");
+                option.push(&arg);
+            }
+            _ => out.push(arg),
+        }
+    }
+    out
 }
 
 /// Run the command of `args` (the program name first, as in `std::env::args`), with a parse
@@ -225,7 +255,7 @@ where
     static INITIAL_PARALLELISM: std::sync::OnceLock<faer::Par> = std::sync::OnceLock::new();
     faer::set_global_parallelism(*INITIAL_PARALLELISM.get_or_init(faer::get_global_parallelism));
     let usage = |e: clap::Error| CliError::Usage(e.format(&mut command()).to_string().trim_end().to_string());
-    let matches = command().try_get_matches_from(args).map_err(usage)?;
+    let matches = command().try_get_matches_from(negative_values_joined(args)).map_err(usage)?;
     dispatch(Cli::from_arg_matches(&matches).map_err(usage)?)
 }
 
