@@ -52,6 +52,7 @@ struct Settings<'a> {
 
 pub fn run(args: &MapArgs) -> Result<(), CliError> {
     let (model, source) = args.point.load_model(&args.model)?;
+    super::stop_on_ctrl_c();
     run_model(args, &model, &source)
 }
 
@@ -108,9 +109,17 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
         .collect();
     let subfolders: Vec<&str> = subfolders.iter().map(String::as_str).collect();
     let folder = gearvib_output::InPlaceDir::open(&out, &subfolders)?;
-    let gearboxes =
-        PlaneGearbox::new(&model, &x, &y, args.point.gearbox_options(), (damping_reference[0], damping_reference[1]))
-            .map_err(|e| usage(e.to_string()))?;
+    let gearboxes = super::progress::timed(super::progress::CONDENSING, || {
+        PlaneGearbox::new_observed(
+            &model,
+            &x,
+            &y,
+            args.point.gearbox_options(),
+            (damping_reference[0], damping_reference[1]),
+            &mut super::progress::housing_observer,
+        )
+    })
+    .map_err(|e| usage(e.to_string()))?;
     let rows: Vec<(usize, _)> = rows.into_iter().enumerate().filter(|(r, _)| mine.contains(r)).collect();
     let store =
         MapStore::open_rows(&out, &request, rows, y_values.clone(), args.resume).map_err(|e| usage(e.to_string()))?;
@@ -137,7 +146,7 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
     );
 
     let clock = std::time::Instant::now();
-    let progress = Progress::new(total, done_before);
+    let progress = Progress::new("map", total, done_before);
     let write_error = std::sync::Mutex::new(None::<String>);
     let cancel = AtomicBool::new(false);
     // Counted here, not from the table: two rows finishing at once would both see the later
@@ -163,8 +172,8 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
     }
     let wall = clock.elapsed().as_secs_f64();
     let plane = (&model, &x, &y, &request);
-    let results =
-        write_results(args, &store, &out, plane, &source, (threads, wall, done_before), share.map(|s| s.summary()))?;
+    let run = (threads, wall, done_before, total);
+    let results = write_results(args, &store, &out, plane, &source, run, share.map(|s| s.summary()))?;
     let rate = results.rate();
     let missing = total - results.points;
     say!(
@@ -176,20 +185,20 @@ pub fn run_model(args: &MapArgs, model: &Model, source: &ModelSource) -> Result<
         out.display()
     );
     drop(folder);
-    Ok(())
+    super::stopped_by_interrupt("map", &out)
 }
 
 /// What a map folder holds besides its rows, once its points are finished (a run's, a
 /// shard's, or those `gearvib merge` gathered): `map.csv`, the maps and `summary.json` (with
-/// `extra` added to its settings); `run` is the threads, wall time and the points finished
-/// before this run.
+/// `extra` added to its settings); `run` is the threads, wall time, the points finished
+/// before this run and the points planned (fewer finished: `completed` false).
 pub(super) fn write_results(
     args: &MapArgs,
     store: &MapStore,
     out: &std::path::Path,
     (model, x, y, request): (&Model, &Axis, &Axis, &gearvib::sweep::store::Request),
     source: &ModelSource,
-    (threads, wall, done_before): (usize, f64, usize),
+    (threads, wall, done_before, planned): (usize, f64, usize, usize),
     extra: Option<(&str, serde_json::Value)>,
 ) -> Result<Results, CliError> {
     let usage = |m: String| CliError::Usage(m);
@@ -200,7 +209,7 @@ pub(super) fn write_results(
         figure.1.write_all(out, &figure.0).map_err(|e| usage(e.to_string()))?;
     }
     let stored: Vec<StoredPoint> = points.iter().map(|(_, _, p)| p.clone()).collect();
-    let results = Results::new(&stored, model, wall, points.len() - done_before);
+    let results = Results::new(&stored, model, wall, points.len() - done_before, planned);
     let mut summary_settings = serde_json::json!({
         "model_hash": request.hash,
         "map": &request.settings,

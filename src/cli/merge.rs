@@ -103,7 +103,9 @@ pub fn run(args: &MergeArgs) -> Result<(), CliError> {
             let store = merge_sweep(&args.dir, &collected)?;
             let wall = store.points().iter().map(|p| p.wall_seconds).sum();
             let threads = a.point.threads()?;
-            super::sweep::write_results(&a, &store, &model, &parameter, &source, (threads, wall, 0), merged)?.points
+            // `collect` refused a folder with a point missing: every planned point is here.
+            let run = (threads, wall, 0, store.points().len());
+            super::sweep::write_results(&a, &store, &model, &parameter, &source, run, merged)?.points
         }
         super::Command::Map(mut a) if collected.kind == "map" => {
             let (model, source) = load(a.point.no_plausibility, &a.point.sets)?;
@@ -115,7 +117,8 @@ pub fn run(args: &MergeArgs) -> Result<(), CliError> {
             let wall = store.points().iter().map(|(_, _, p)| p.wall_seconds).sum();
             let threads = a.point.threads()?;
             let plane = (&model, &x, &y, &collected.request);
-            super::map::write_results(&a, &store, &args.dir, plane, &source, (threads, wall, 0), merged)?.points
+            let run = (threads, wall, 0, store.points().len());
+            super::map::write_results(&a, &store, &args.dir, plane, &source, run, merged)?.points
         }
         _ => {
             return Err(usage(format!(

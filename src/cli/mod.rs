@@ -60,6 +60,8 @@ mod views;
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 pub use error::CliError;
+/// How far the run in this process is (the Python package's progress bars poll it).
+pub use progress::{latest as latest_progress, Snapshot as ProgressSnapshot};
 use std::path::Path;
 
 /// Nonlinear vibration analysis of gear drives.
@@ -92,8 +94,8 @@ pub enum Command {
     /// stiffness, the operator `simulate` starts from: undamped coupled frequencies, the damped
     /// ones at the operating speed with their modal damping ratios, and per mode its type
     /// (lateral, axial, torsional, housing), dominant subsystem and its kinetic and strain
-    /// energy shares per subsystem. With --out writes modes.csv, mode_shapes.csv (the shafts'
-    /// node deflections), modal_coordinates.npy, mode_shapes.png/.svg and summary.json.
+    /// energy shares per subsystem. Writes modes.csv, mode_shapes.csv (the shafts' node
+    /// deflections), modal_coordinates.npy, mode_shapes.png/.svg and summary.json to --out.
     /// --subsystem NAME solves the undamped, non-rotating eigenproblem K v = λ M v of one shaft
     /// or body on its own linear supports (or reduces the housing); --uncoupled does that for
     /// every subsystem.
@@ -229,7 +231,7 @@ pub enum Command {
 /// Parse the arguments and run the command.
 pub fn run() -> Result<(), CliError> {
     set_command_line(std::env::args_os().map(|a| a.to_string_lossy().into_owned()).collect());
-    let matches = command().get_matches();
+    let matches = command().get_matches_from(negative_values_joined(std::env::args_os()));
     dispatch(Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.format(&mut command()).exit()), &matches)
 }
 
@@ -244,6 +246,36 @@ fn command() -> clap::Command {
     negative_values(Cli::command())
 }
 
+/// `--opt VALUE` as `--opt=VALUE` where VALUE starts with `-` and a digit or `.`: a negative
+/// number clap would accept anyway, and also a range or list that begins with one
+/// (`--rpm -100:0:3`), which clap would read as a flag. No gearvib flag looks like that.
+fn negative_values_joined<I, T>(args: I) -> Vec<std::ffi::OsString>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let mut out: Vec<std::ffi::OsString> = Vec::new();
+    for arg in args.into_iter().map(Into::into) {
+        let negative = arg.to_str().is_some_and(|a| {
+            let mut c = a.chars();
+            c.next() == Some('-') && c.next().is_some_and(|d| d.is_ascii_digit() || d == '.')
+        });
+        let joins = negative
+            && out
+                .last()
+                .and_then(|o| o.to_str())
+                .is_some_and(|o| o.starts_with("--") && o.len() > 2 && !o.contains('='));
+        match out.last_mut() {
+            Some(option) if joins => {
+                option.push("=");
+                option.push(&arg);
+            }
+            _ => out.push(arg),
+        }
+    }
+    out
+}
+
 /// Run the command of `args` (the program name first, as in `std::env::args`), with a parse
 /// error or a `--help` request returned as an error instead of ending the process: the entry
 /// of the Python package (python/), which runs the commands in-process.
@@ -253,6 +285,7 @@ where
     T: Into<std::ffi::OsString> + Clone,
 {
     IN_PROCESS.store(true, std::sync::atomic::Ordering::Relaxed);
+    progress::clear_latest();
     // Each run starts from the global settings of a fresh process, as the binary's do: a sweep
     // turns faer's parallelism off for good, and the reductions of a parallel factorisation
     // round differently from sequential ones (modes and campbell would differ in the last bits).
@@ -261,7 +294,7 @@ where
     let usage = |e: clap::Error| CliError::Usage(e.format(&mut command()).to_string().trim_end().to_string());
     let args: Vec<std::ffi::OsString> = args.into_iter().map(Into::into).collect();
     set_command_line(args.iter().map(|a| a.to_string_lossy().into_owned()).collect());
-    let matches = command().try_get_matches_from(args).map_err(usage)?;
+    let matches = command().try_get_matches_from(negative_values_joined(args)).map_err(usage)?;
     dispatch(Cli::from_arg_matches(&matches).map_err(usage)?, &matches)
 }
 
@@ -284,6 +317,28 @@ fn dispatch(cli: Cli, matches: &clap::ArgMatches) -> Result<(), CliError> {
         Command::Cascade(a) => cascade::run(&a),
         Command::Demo(a) => demo::run(&a),
     }
+}
+
+/// Lets Ctrl-C stop the running command cleanly, as in the Python package: the binary's first
+/// SIGINT asks the run to stop ([`gearvib::interrupt`]), the second ends the process. Only for
+/// commands that look at the request (simulate, sweep, map), which then write what they have
+/// and end with [`stopped_by_interrupt`]; in-process the host (Python) handles its signals.
+pub(crate) fn stop_on_ctrl_c() {
+    if !in_process() {
+        gearvib::interrupt::stop_on_sigint();
+    }
+}
+
+/// `Err(CliError::Interrupted)` when an interrupt stopped `command` (its folder `out` holds
+/// what was finished), else `Ok`.
+pub(crate) fn stopped_by_interrupt(command: &str, out: &Path) -> Result<(), CliError> {
+    if gearvib::interrupt::requested() {
+        return Err(CliError::Interrupted(format!(
+            "{command} stopped early; what was finished is in {} (summary.json: completed false; --resume or --continue goes on)",
+            out.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Checks and locks an output folder before any work; the run writes into its staging folder
