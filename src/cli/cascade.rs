@@ -8,7 +8,9 @@ use gearvib::analysis::cascade::{Crossing, FEIGENBAUM_DELTA};
 use gearvib::condensed::gearbox::GearboxOptions;
 use gearvib::model::exact;
 use gearvib::model::Model;
-use gearvib::sweep::cascade::{follow, Boundary, CascadeRun, CascadeSettings, Evaluation, EvaluationKind};
+use gearvib::sweep::cascade::{
+    follow, Boundary, CascadeRun, CascadeSettings, Evaluation, EvaluationKind, PeriodReading,
+};
 use gearvib::sweep::{self, Parameter, PointGearbox};
 use gearvib_output::{Color, Figure, Legend, LineKind, MarkerShape, Panel, RefLine, Series, Table, VLine};
 use serde::Serialize;
@@ -30,6 +32,31 @@ pub enum Refine {
     /// multiplier of the period-m orbit crosses −1 (only where every excitation is periodic
     /// with the first mesh's period).
     Floquet,
+}
+
+/// Which period of the first mesh `cascade` follows (`--period`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PeriodChoice {
+    /// `strict` on a one-mesh drive, `cluster` on a drive with several meshes (whose other
+    /// meshes blur the first one's Poincaré points).
+    Auto,
+    /// The samples repeat to --period-tolerance.
+    Strict,
+    /// Clusters of samples visited in a fixed order (docs/sweeps.md, "Cluster period").
+    Cluster,
+}
+
+impl PeriodChoice {
+    /// The reading on `model`.
+    pub fn reading(self, model: &Model) -> PeriodReading {
+        match self {
+            PeriodChoice::Strict => PeriodReading::Strict,
+            PeriodChoice::Cluster => PeriodReading::Cluster,
+            PeriodChoice::Auto if model.meshes.len() > 1 => PeriodReading::Cluster,
+            PeriodChoice::Auto => PeriodReading::Strict,
+        }
+    }
 }
 
 #[derive(Debug, clap::Args, Serialize)]
@@ -90,6 +117,17 @@ pub struct CascadeArgs {
     /// (as `sweep --period-tolerance`).
     #[arg(long, default_value_t = sweep::point::DEFAULT_PERIOD_TOLERANCE)]
     pub period_tolerance: f64,
+    /// The period followed: `strict` (the samples repeat to --period-tolerance), `cluster`
+    /// (clusters of samples visited in a fixed order: a period blurred by other excitations,
+    /// docs/sweeps.md) or `auto` (strict with one mesh, cluster with several).
+    #[arg(long, value_enum, default_value = "auto")]
+    pub period: PeriodChoice,
+    /// When a point's transient is long enough (as `sweep --settle`) [default: `strict` when
+    /// the strict period is followed — next to a doubling the orbit converges slowly and only
+    /// the strict period says when it has, up to --max-transient —, `stationary` when the
+    /// cluster period is].
+    #[arg(long, value_enum)]
+    pub settle: Option<sweep::point::Settle>,
     /// b_ref of `damping:<mesh>`, N s/m (as `sweep --damping-reference`).
     #[arg(long)]
     pub damping_reference: Option<f64>,
@@ -202,6 +240,10 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         max_period: args.max_period,
         period_tolerance: args.period_tolerance,
         max_steps: args.max_steps,
+        settle: args.settle.unwrap_or(match args.period.reading(&model) {
+            PeriodReading::Strict => sweep::point::Settle::Strict,
+            PeriodReading::Cluster => sweep::point::Settle::Stationary,
+        }),
     }
     .settings(rtol, atol)?;
     let settings = CascadeSettings {
@@ -211,6 +253,7 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         points_per_gap: args.points_per_gap,
         max_doublings: args.doublings,
         max_evaluations: args.max_evaluations,
+        reading: args.period.reading(&model),
     };
     let dir = super::output_dir(&args.out)?;
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
@@ -327,9 +370,11 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         "to": args.to,
         "tol": tol,
         "tol_default": args.tol.is_none(),
-        "method": match args.refine {
-            Refine::Bisection => "bisection on the first mesh's stroboscopic period",
-            Refine::Floquet => "bisection on the first mesh's stroboscopic period, then the Floquet multiplier crossing −1",
+        "method": match (args.refine, settings.reading) {
+            (Refine::Bisection, PeriodReading::Strict) => "bisection on the first mesh's stroboscopic period",
+            (Refine::Bisection, PeriodReading::Cluster) => "bisection on the first mesh's cluster period",
+            (Refine::Floquet, PeriodReading::Strict) => "bisection on the first mesh's stroboscopic period, then the Floquet multiplier crossing −1",
+            (Refine::Floquet, PeriodReading::Cluster) => "bisection on the first mesh's cluster period, then the Floquet multiplier crossing −1",
         },
         "cascade": &settings,
         "damping_reference": damping_reference,

@@ -85,7 +85,7 @@ pub struct PointArgs {
     #[arg(long, default_value_t = sweep::point::DEFAULT_RECORD_PERIODS)]
     pub record: u64,
     /// Longest transient of the settling test, periods [default: 2 × --transient]; a point that
-    /// still shows no period there is recorded as aperiodic with settled = 0.
+    /// still fails the settling test there is recorded with settled = 0.
     #[arg(long)]
     pub max_transient: Option<u64>,
     /// Largest period detected (distinct Poincaré points); longer cycles count as aperiodic
@@ -96,6 +96,13 @@ pub struct PointArgs {
     /// backlash, and that times the mesh frequency for dGD/dt), are one point.
     #[arg(long, default_value_t = sweep::point::DEFAULT_PERIOD_TOLERANCE)]
     pub period_tolerance: f64,
+    /// When a point's transient is long enough. `stationary`: every mesh has a strict period,
+    /// or else (compared with the window before, the first window with the transient's last
+    /// --record periods) the same cluster period or GD's window statistics within 5 % of the
+    /// motion's size; `strict`: only the strict period (an aperiodic point runs to
+    /// --max-transient). Column settled_by says which criterion passed (docs/sweeps.md).
+    #[arg(long, value_enum, default_value = "stationary")]
+    pub settle: sweep::point::Settle,
     /// Per point, after the record window: the largest Lyapunov exponent (1/s; variational
     /// equations with the saltation matrix at every located contact switch, renormalised
     /// every mesh period, over --lyapunov-periods), the 0–1 test for chaos on the first
@@ -160,6 +167,7 @@ impl PointArgs {
             max_period: self.max_period,
             period_tolerance: self.period_tolerance,
             max_steps: self.max_steps,
+            settle: self.settle,
         };
         let mut point = lengths.settings(rtol, atol)?;
         self.threads()?;
@@ -224,6 +232,8 @@ pub(super) struct Results {
     pub points: usize,
     pub failed: usize,
     pub not_settled: usize,
+    /// Points by the criterion that settled them (`period`, `cluster`, `statistics`, `none`).
+    pub settled_by: std::collections::BTreeMap<String, usize>,
     pub regimes: Vec<(String, [usize; 3])>,
     pub wall_seconds: f64,
     pub points_per_minute: f64,
@@ -238,6 +248,10 @@ impl Results {
             points: points.len(),
             failed: points.iter().filter(|p| !p.ok).count(),
             not_settled: points.iter().filter(|p| p.ok && !p.settled).count(),
+            settled_by: points.iter().filter(|p| p.ok).fold(Default::default(), |mut m, p| {
+                *m.entry(gearvib::sweep::store::settled_by(p)).or_insert(0) += 1;
+                m
+            }),
             regimes: regime_counts(points, model),
             wall_seconds: wall,
             points_per_minute: 60.0 * computed as f64 / wall.max(1e-9),
@@ -398,6 +412,7 @@ pub(super) struct PointLengths {
     pub max_period: usize,
     pub period_tolerance: f64,
     pub max_steps: Option<u64>,
+    pub settle: sweep::point::Settle,
 }
 
 impl PointLengths {
@@ -433,6 +448,7 @@ impl PointLengths {
             max_steps: self.max_steps,
             period_tolerance: self.period_tolerance,
             max_period: self.max_period,
+            settle: self.settle,
             lyapunov: None,
         })
     }
@@ -519,10 +535,12 @@ impl Progress {
                     .zip(&r.meshes)
                     .map(|(m, x)| {
                         format!(
-                            "{} {} period {} GD [{:.3}, {:.3}] µm",
+                            "{} {} period {} (clusters {}, spread {:.3}) GD [{:.3}, {:.3}] µm",
                             m.name,
                             gearvib::sweep::store::regime_name(x.regime),
                             x.period.unwrap_or(0),
+                            x.cluster_period.unwrap_or(0),
+                            x.cluster_spread,
                             x.gd_min * 1e6,
                             x.gd_max * 1e6
                         )

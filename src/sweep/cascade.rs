@@ -2,7 +2,8 @@
 //!
 //! The attractor is followed from `from` towards `to` as one warm-started chain of sweep
 //! points ([`super::run_point`]: transient, settling test, record window), and its period is
-//! read off the first mesh's stroboscopic samples ([`super::period::stroboscopic_period`]).
+//! read off the first mesh's stroboscopic samples ([`super::period::stroboscopic_period`], or
+//! with [`PeriodReading::Cluster`] the cluster period [`super::period::cluster_period`]).
 //! Wherever the period changes from `m` between two chain points, the boundary is bisected:
 //! each evaluation starts from the end state of the bracket's period-`m` end, so that it stays
 //! on the attractor being followed (from a cold start a point may land on a coexisting one),
@@ -30,6 +31,22 @@
 use super::{ChainState, PointGearbox, PointResult, PointSettings};
 use crate::analysis::cascade::{delta_ratios, FEIGENBAUM_DELTA};
 
+/// Which period of the first mesh the cascade follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum PeriodReading {
+    /// The strict period ([`super::period::stroboscopic_period`]): the samples repeat to the
+    /// period tolerance.
+    #[default]
+    Strict,
+    /// The cluster period ([`super::period::cluster_period`]): clusters of samples visited in
+    /// a fixed order, for drives whose other excitations (a second mesh's rattle, roller
+    /// passing) blur the first mesh's Poincaré points. Its doubling points lie where the
+    /// splitting has grown to [`super::period::CLUSTER_SEPARATION`] × the blur, a little past
+    /// the true bifurcation (docs/sweeps.md).
+    Cluster,
+}
+
 /// Settings of [`follow`].
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct CascadeSettings {
@@ -45,6 +62,8 @@ pub struct CascadeSettings {
     pub max_doublings: usize,
     /// Stop after this many point evaluations in all (a guard against a range that never ends).
     pub max_evaluations: usize,
+    /// The period followed.
+    pub reading: PeriodReading,
 }
 
 /// What an evaluation was for.
@@ -72,15 +91,22 @@ pub struct Evaluation {
     pub value: f64,
     pub kind: EvaluationKind,
     pub result: PointResult,
+    /// Which period [`Evaluation::period`] reads.
+    pub reading: PeriodReading,
 }
 
 impl Evaluation {
-    /// The first mesh's period (`None`: aperiodic, above the limit, or the point failed).
+    /// The first mesh's period as read by `reading` (`None`: aperiodic, above the limit, or
+    /// the point failed).
     pub fn period(&self) -> Option<usize> {
         if self.result.error.is_some() {
             return None;
         }
-        self.result.meshes.first().and_then(|m| m.period)
+        let mesh = self.result.meshes.first()?;
+        match self.reading {
+            PeriodReading::Strict => mesh.period,
+            PeriodReading::Cluster => mesh.cluster_period,
+        }
     }
 }
 
@@ -182,7 +208,12 @@ pub fn follow(
         stop: String::new(),
     };
     let mut evaluate = |run: &mut CascadeRun, value: f64, start: Option<ChainState>, kind| -> Evaluation {
-        let e = Evaluation { value, kind, result: point_at(gearboxes, value, start, &settings.point) };
+        let e = Evaluation {
+            value,
+            kind,
+            result: point_at(gearboxes, value, start, &settings.point),
+            reading: settings.reading,
+        };
         progress(&e);
         run.evaluations.push(e.clone());
         e

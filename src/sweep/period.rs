@@ -27,6 +27,129 @@ pub fn stroboscopic_period(
     })
 }
 
+
+/// Clusters must lie at least this many times their largest diameter apart (single-linkage
+/// gap ≥ factor × diameter) to count as distinct Poincaré points. At 1 two clusters could
+/// touch a third one's span and banded chaos next to a band merging (bands wider than their
+/// gaps) would read as periodic; at 2 the clusters of a diagram read as separate dots, and a
+/// noisy period-P orbit with a spread of ε·scale is resolved once its points are 3ε apart.
+pub const CLUSTER_SEPARATION: f64 = 2.0;
+/// Largest cluster diameter, relative to the motion's scale (GD range plus backlash), that
+/// still counts as one Poincaré point. The reference gearbox's quasi-periodic forcing by its
+/// rolling bearings (roller passing incommensurate with the mesh) leaves a spread of
+/// 0.003–0.02 of the scale on G1's period-1/-4 points (docs/reference-gearbox.md), whereas its
+/// chaotic clouds span 0.1 and more; 0.05 lies between, and a dot of 5 % of the axis is what a
+/// reader of a bifurcation diagram still takes for one point.
+pub const CLUSTER_MAX_SPREAD: f64 = 0.05;
+
+/// The cluster reading of a stroboscopic sequence ([`cluster_period`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClusterReading {
+    /// Number of clusters the samples visit in a fixed cyclic order, `None` if none fits.
+    pub period: Option<usize>,
+    /// Largest cluster diameter over the scale for the period found; without one, the
+    /// diameter of the whole sample set over the scale (the cloud's size). NaN without samples.
+    pub spread: f64,
+}
+
+/// The period a reader of a bifurcation diagram would see: the samples (GD over `scale`,
+/// dGD/dt over `scale·omega`) are grouped by single linkage (the minimum spanning tree cut at
+/// its `c − 1` longest edges gives `c` clusters), and `c` is accepted when the cluster labels
+/// repeat with period `c` over the whole sequence (each cluster once per cycle, the sequence
+/// at least two cycles long), the clusters are well separated (smallest gap ≥ `separation` ×
+/// largest diameter, gap > 0) and no cluster is wider than `max_spread`. The largest accepted
+/// `c ≤ max_period` wins: a resolved splitting (just past a doubling) beats the coarser
+/// reading that lumps its two halves together. Unlike [`stroboscopic_period`] it tolerates a
+/// small spread of each point — noise from an incommensurate excitation, a slow transient —
+/// and reports it; it cannot tell a noisy orbit from narrow chaotic bands (the Lyapunov
+/// exponent does).
+pub fn cluster_period(
+    samples: &[StroboscopicSample],
+    max_period: usize,
+    scale: f64,
+    omega: f64,
+    separation: f64,
+    max_spread: f64,
+) -> ClusterReading {
+    let n = samples.len();
+    if n == 0 || !(scale > 0.0 && omega > 0.0) {
+        return ClusterReading { period: None, spread: f64::NAN };
+    }
+    let pts: Vec<(f64, f64)> = samples.iter().map(|s| (s.gd / scale, s.gd_rate / (scale * omega))).collect();
+    let dist = |i: usize, j: usize| ((pts[i].0 - pts[j].0).powi(2) + (pts[i].1 - pts[j].1).powi(2)).sqrt();
+    // Prim's minimum spanning tree, O(n²): a few hundred to a few thousand samples.
+    let mut edges: Vec<(f64, usize, usize)> = Vec::with_capacity(n.saturating_sub(1));
+    let mut best: Vec<(f64, usize)> = (0..n).map(|j| (dist(0, j), 0)).collect();
+    let mut in_tree = vec![false; n];
+    in_tree[0] = true;
+    for _ in 1..n {
+        let Some(j) = (0..n).filter(|&j| !in_tree[j]).min_by(|&a, &b| best[a].0.total_cmp(&best[b].0)) else { break };
+        in_tree[j] = true;
+        edges.push((best[j].0, best[j].1, j));
+        for k in (0..n).filter(|&k| !in_tree[k]) {
+            let d = dist(j, k);
+            if d < best[k].0 {
+                best[k] = (d, j);
+            }
+        }
+    }
+    edges.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let diameter = |labels: &[usize], c: usize| {
+        let mut d = vec![0.0f64; c];
+        for i in 0..n {
+            for j in i + 1..n {
+                if labels[i] == labels[j] {
+                    d[labels[i]] = d[labels[i]].max(dist(i, j));
+                }
+            }
+        }
+        d.into_iter().fold(0.0, f64::max)
+    };
+    let whole = diameter(&vec![0; n], 1);
+    for c in (1..=max_period.min(n / 2)).rev() {
+        let labels = components(n, &edges[c - 1..], c);
+        let Some(labels) = labels else { continue };
+        if !(0..n - c).all(|k| labels[k + c] == labels[k]) {
+            continue;
+        }
+        let d = if c == 1 { whole } else { diameter(&labels, c) };
+        let gap = if c == 1 { f64::INFINITY } else { edges[c - 2].0 };
+        if gap > 0.0 && gap >= separation * d && d <= max_spread {
+            return ClusterReading { period: Some(c), spread: d };
+        }
+    }
+    ClusterReading { period: None, spread: whole }
+}
+
+/// Labels `0..c` of the components of the forest `edges` over `n` vertices, numbered in
+/// order of first appearance, or `None` if it does not have exactly `c` components.
+fn components(n: usize, edges: &[(f64, usize, usize)], c: usize) -> Option<Vec<usize>> {
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for &(_, a, b) in edges {
+        let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+        parent[ra] = rb;
+    }
+    let mut id = vec![usize::MAX; n];
+    let mut labels = vec![0; n];
+    let mut next = 0;
+    for i in 0..n {
+        let r = root(&mut parent, i);
+        if id[r] == usize::MAX {
+            id[r] = next;
+            next += 1;
+        }
+        labels[i] = id[r];
+    }
+    (next == c).then_some(labels)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,5 +188,74 @@ mod tests {
         assert_eq!(stroboscopic_period(&near, 32, 1e-8, 1.0, 1.0), Some(2));
         near[3].gd_rate += 1.0;
         assert_eq!(stroboscopic_period(&near, 32, 1e-6, 1.0, 1.0), None);
+    }
+
+    /// The logistic map's attractor plus uniform noise of amplitude `noise`, 128 samples.
+    fn noisy_logistic(r: f64, noise: f64) -> Vec<StroboscopicSample> {
+        let mut x = 0.3;
+        for _ in 0..10_000 {
+            x = r * x * (1.0 - x);
+        }
+        // A small deterministic pseudo-random sequence (no dependency): an LCG in [−1, 1).
+        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut uniform = move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        samples((0..128).map(|_| {
+            x = r * x * (1.0 - x);
+            x + noise * uniform()
+        }))
+    }
+
+    #[test]
+    fn clusters_of_the_noisy_logistic_map() {
+        let read = |s: &[StroboscopicSample]| cluster_period(s, 32, 1.0, 1.0, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD);
+        // Period 1, 2, 4 with noise 1e-3 (the rate is −x here, so a cluster is at most
+        // √2 · 2e-3 = 2.8e-3 across): the strict test sees nothing, the clusters the period.
+        // The period-4 cycle at r = 3.5 (0.3828, 0.8269, 0.5009, 0.8750) has its closest points
+        // 0.048 apart in x (√2 × 0.048 = 0.068 in the plane), far above 2 × 2.8e-3.
+        for (r, p) in [(2.8, 1), (3.2, 2), (3.5, 4)] {
+            let s = noisy_logistic(r, 1e-3);
+            assert_eq!(stroboscopic_period(&s, 32, 1e-4, 1.0, 1.0), None, "r = {r}: the noise hides the strict period");
+            let c = read(&s);
+            assert_eq!(c.period, Some(p), "r = {r}");
+            assert!(c.spread > 0.0 && c.spread <= 2.0 * 2f64.sqrt() * 1e-3, "r = {r}: spread {}", c.spread);
+        }
+        // Without noise the cluster period is the strict one, with no spread.
+        let exact = noisy_logistic(3.5, 0.0);
+        assert_eq!(read(&exact), ClusterReading { period: Some(4), spread: 0.0 });
+        // Chaos (r = 3.9: one cloud over most of [0, 1]) has no cluster period; its spread is
+        // the cloud's size.
+        let c = read(&noisy_logistic(3.9, 0.0));
+        assert_eq!(c.period, None);
+        assert!(c.spread > 0.5, "spread {}", c.spread);
+        // Noise larger than the gaps: period 4 at r = 3.5 with noise 0.05 merges the points
+        // 0.8269 and 0.8750 (and the rest is then too wide for the limit); period 2 at r = 3.2 (points 0.513 and 0.800)
+        // with noise 0.2 merges everything into one cloud wider than the limit.
+        assert_eq!(read(&noisy_logistic(3.5, 0.05)).period, None);
+        assert_eq!(read(&noisy_logistic(3.2, 0.2)).period, None);
+        // The separation is what decides: period 2 (0.5130, 0.7995) with noise 0.03 has
+        // clusters at most √2 · 0.06 = 0.085 across and at least √2 · (0.2865 − 0.06) = 0.32
+        // apart: accepted at factor 2, refused at factor 5 (and the whole set, √2 · 0.35 =
+        // 0.49 across, is too wide for one cluster at a limit of 0.2).
+        let s = noisy_logistic(3.2, 0.03);
+        assert_eq!(cluster_period(&s, 32, 1.0, 1.0, 2.0, 0.2).period, Some(2));
+        assert_eq!(cluster_period(&s, 32, 1.0, 1.0, 5.0, 0.2).period, None);
+    }
+
+    #[test]
+    fn a_cluster_period_needs_two_cycles_and_a_fixed_order() {
+        let read = |s: &[StroboscopicSample], max| cluster_period(s, max, 1.0, 1.0, CLUSTER_SEPARATION, 0.05);
+        let three = samples((0..5).map(|k| (k % 3) as f64 * 0.3));
+        assert_eq!(read(&three, 32).period, None, "5 samples cannot show period 3 twice");
+        let three = samples((0..6).map(|k| (k % 3) as f64 * 0.3));
+        assert_eq!(read(&three, 32).period, Some(3));
+        assert_eq!(read(&three, 2).period, None);
+        // Two well-separated clusters visited in no fixed order are no period.
+        let order = [0, 1, 1, 0, 1, 0, 0, 1, 0, 1, 1, 1, 0, 0, 1, 0];
+        assert_eq!(read(&samples(order.iter().map(|&k| k as f64 * 0.3)), 32).period, None);
+        let empty = read(&[], 32);
+        assert!(empty.period.is_none() && empty.spread.is_nan());
     }
 }

@@ -5,7 +5,7 @@ use crate::condensed::gearbox::Gearbox;
 use crate::simulate::{simulate, Extremum, ExtremumKind, Simulation, SimulationOptions, StroboscopicSample};
 use gearvib_coupling::mesh::MeshRegime;
 
-use super::period::stroboscopic_period;
+use super::period::{cluster_period, stroboscopic_period, CLUSTER_MAX_SPREAD, CLUSTER_SEPARATION};
 
 /// Where a chain stands between points: `periods` mesh periods of the first mesh have
 /// passed, and `state` is the state there. The time of that instant is `periods·T` at the
@@ -30,6 +30,55 @@ pub const DEFAULT_PERIOD_TOLERANCE: f64 = 1e-4;
 /// error of order 1/200 in λ₁T, half the chaos threshold [`CHAOS_EXPONENT_PER_PERIOD`].
 pub const DEFAULT_LYAPUNOV_PERIODS: u64 = 200;
 
+/// Window statistics of GD (min, max, mean, standard deviation of the stroboscopic samples)
+/// of two consecutive record windows that agree to this fraction of the motion's scale (GD
+/// range plus backlash) make a point stationary ([`Settle::Stationary`]). On the reference
+/// gearbox at 2300 and 2500 rpm the 64-period windows of a 920-period record differ by at most
+/// 0.004 (G1) and 0.03 (G2's chaotic rattle, its minimum) of the scale from one window to the
+/// next (docs/reference-gearbox.md); 0.05 accepts that and still catches a motion whose size
+/// or offset changes by a twentieth between windows.
+pub const STATIONARY_TOLERANCE: f64 = 0.05;
+
+/// When a point's transient is long enough ([`run_point`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Settle {
+    /// Only when every mesh's samples repeat to the period tolerance (the strict period): an
+    /// aperiodic or noisy motion runs to the longest transient.
+    Strict,
+    /// Also when every mesh without a strict period has the same cluster period in this
+    /// record window and the one before, or the same window statistics
+    /// ([`STATIONARY_TOLERANCE`]); the window before the first is the transient's last
+    /// record-length stretch (recorded, not integrated again).
+    #[default]
+    Stationary,
+}
+
+/// Which criterion settled a point (`settled_by` in sweep.csv).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SettledBy {
+    /// Every mesh has a strict period.
+    Period,
+    /// Every mesh has a strict period or an unchanged cluster period.
+    Cluster,
+    /// Some mesh only by unchanged window statistics.
+    Statistics,
+    /// Not settled: the transient reached its limit.
+    None,
+}
+
+impl SettledBy {
+    pub fn name(self) -> &'static str {
+        match self {
+            SettledBy::Period => "period",
+            SettledBy::Cluster => "cluster",
+            SettledBy::Statistics => "statistics",
+            SettledBy::None => "none",
+        }
+    }
+}
+
 /// How long and how accurately each point is integrated, and how its period is judged.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct PointSettings {
@@ -47,6 +96,8 @@ pub struct PointSettings {
     pub period_tolerance: f64,
     /// Largest period detected; longer cycles count as aperiodic.
     pub max_period: usize,
+    /// When the transient is long enough.
+    pub settle: Settle,
     /// Lyapunov exponent and 0–1 test per point (`--lyapunov`); absent from the settings
     /// record when off, so that sweeps without it keep their hash and their files.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -94,6 +145,7 @@ impl PointSettings {
             max_steps: None,
             period_tolerance: DEFAULT_PERIOD_TOLERANCE,
             max_period: DEFAULT_MAX_PERIOD,
+            settle: Settle::default(),
             lyapunov: None,
         }
     }
@@ -109,6 +161,16 @@ pub struct MeshPoint {
     pub regime: MeshRegime,
     /// Distinct Poincaré points (1, 2, 4, …), `None` for aperiodic (or above the limit).
     pub period: Option<usize>,
+    /// Clusters of Poincaré points visited in a fixed order ([`cluster_period`]): the period a
+    /// reader of the diagram sees where a small spread hides the strict one.
+    pub cluster_period: Option<usize>,
+    /// Largest cluster diameter over the motion's scale (the whole cloud's without a cluster
+    /// period).
+    pub cluster_spread: f64,
+    /// GD's min and max (as `gd_min`, `gd_max`), the mean and standard deviation of the
+    /// stroboscopic GD samples, and the motion's scale, all m: what [`Settle::Stationary`]
+    /// compares between windows.
+    pub window: [f64; 5],
     /// Mesh frequency at this point, Hz.
     pub f_mesh_hz: f64,
     pub extrema: Vec<Extremum>,
@@ -125,8 +187,10 @@ pub struct PointResult {
     pub bearing_min_loaded: Vec<usize>,
     /// Periods of transient actually run (more than asked if the settling test extended it).
     pub transient_periods: u64,
-    /// Whether every mesh showed a period within the transient limit.
+    /// Whether the settling test passed within the transient limit.
     pub settled: bool,
+    /// Which criterion passed.
+    pub settled_by: SettledBy,
     pub steps: u64,
     pub rhs_evaluations: u64,
     pub rejected_steps: u64,
@@ -162,6 +226,7 @@ impl PointResult {
             bearing_min_loaded: Vec::new(),
             transient_periods: 0,
             settled: false,
+            settled_by: SettledBy::None,
             steps: 0,
             rhs_evaluations: 0,
             rejected_steps: 0,
@@ -177,8 +242,11 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
     let clock = std::time::Instant::now();
     let period = gearbox.meshes[0].mesh.period();
     let mut counters = [0u64; 3];
-    let segment = |from: u64, length: u64, y: &[f64], record: bool, counters: &mut [u64; 3]| -> Simulation {
+    // `record`: periods at the segment's end that are recorded (extrema, samples, regimes); the
+    // step sequence does not depend on it, so a recorded stretch is the same trajectory.
+    let segment = |from: u64, length: u64, y: &[f64], record: u64, counters: &mut [u64; 3]| -> Simulation {
         let (t0, t1) = (from as f64 * period, (from + length) as f64 * period);
+        let record_from = (from + length - record.min(length)) as f64 * period;
         let sim = simulate(
             gearbox,
             y,
@@ -190,8 +258,8 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
                 points_per_mesh_period: 0,
                 probes: Vec::new(),
                 max_steps: settings.max_steps,
-                record_from: Some(if record { t0 } else { f64::INFINITY }),
-                stroboscopic: record,
+                record_from: Some(if record > 0 { record_from } else { f64::INFINITY }),
+                stroboscopic: record > 0,
             },
         );
         counters[0] += sim.steps;
@@ -209,21 +277,27 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
     };
 
     let mut at = start.periods;
-    let transient = segment(at, settings.transient_periods, &start.state, false, &mut counters);
+    // The stationarity test compares a window with the one before; the first record window's
+    // predecessor is the transient's tail, recorded on the way.
+    let stationary = settings.settle == Settle::Stationary;
+    let tail = if stationary { settings.record_periods } else { 0 };
+    let transient = segment(at, settings.transient_periods, &start.state, tail, &mut counters);
     if transient.error.is_some() {
         return failed(&transient, counters, settings.transient_periods);
     }
     at += settings.transient_periods;
+    let mut before = stationary.then(|| summarise(gearbox, &transient, settings));
     let mut state = transient.final_state;
     let mut transient_periods = settings.transient_periods;
     loop {
-        let record = segment(at, settings.record_periods, &state, true, &mut counters);
+        let record = segment(at, settings.record_periods, &state, settings.record_periods, &mut counters);
         if record.error.is_some() {
             return failed(&record, counters, transient_periods);
         }
         at += settings.record_periods;
         let meshes = summarise(gearbox, &record, settings);
-        let settled = meshes.iter().all(|m| m.period.is_some());
+        let settled_by = settled_by(&meshes, before.as_deref());
+        let settled = settled_by != SettledBy::None;
         if settled || transient_periods + settings.record_periods > settings.max_transient_periods {
             let end = ChainState { periods: at, state: record.final_state };
             let lyapunov = settings.lyapunov.map(|l| point_lyapunov(gearbox, &end, &meshes, settings, &l));
@@ -233,6 +307,7 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
                 bearing_min_loaded: record.bearing_min_loaded,
                 transient_periods,
                 settled,
+                settled_by,
                 steps: counters[0],
                 rhs_evaluations: counters[1],
                 rejected_steps: counters[2],
@@ -244,6 +319,9 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
         // Not settled yet: this window becomes transient, and another is recorded.
         transient_periods += settings.record_periods;
         state = record.final_state;
+        if stationary {
+            before = Some(meshes);
+        }
     }
 }
 
@@ -297,15 +375,27 @@ pub fn point_lyapunov(
         m.poincare.iter().map(|s| (s.gd / q).round() * q).collect()
     });
     let chaos_01 = if samples.len() >= ZERO_ONE_MIN_SAMPLES { zero_one_test(&samples).ok() } else { None };
-    let motion = motion_type(meshes.first().and_then(|m| m.period), lyapunov_1.map(|l| l * period), chaos_01);
+    let first = meshes.first();
+    let motion = motion_type(
+        first.and_then(|m| m.period),
+        first.and_then(|m| m.cluster_period),
+        lyapunov_1.map(|l| l * period),
+        chaos_01,
+    );
     PointLyapunov { lyapunov_1, chaos_01, motion, error }
 }
 
-/// The motion type from the first mesh's detected period, `λ₁T` (per mesh period) and K:
+/// The motion type from the first mesh's detected period, its cluster period, `λ₁T` (per
+/// mesh period) and K:
 ///
 /// * a detected period N (the samples repeat to the period tolerance over the whole record
 ///   window) is `periodic-N`, whatever λ₁ (a periodic attractor's λ₁ is ≤ 0 up to the
 ///   estimate's error; a neutral mode makes it ≈ 0);
+/// * no strict period but a cluster period C: `banded-C` where the exponent says chaotic
+///   (`λ₁T > CHAOS_EXPONENT_PER_PERIOD` and K does not veto: the samples stay in C narrow bands
+///   visited in turn while the drive is chaotic — on a two-mesh drive often another mesh's
+///   chaos seen through the shafts), else `noisy-periodic-C` (a C-cycle blurred by an
+///   excitation incommensurate with the mesh, such as roller passing, or by a slow decay);
 /// * no period and `λ₁T > CHAOS_EXPONENT_PER_PERIOD` is `chaotic`, unless the 0–1 test ran
 ///   and gave `K < CHAOS_K` (the two disagree: `unknown`);
 /// * no period and `|λ₁T| ≤ CHAOS_EXPONENT_PER_PERIOD`: `quasi-periodic` (a torus has
@@ -313,12 +403,21 @@ pub fn point_lyapunov(
 /// * no period and `λ₁T < −CHAOS_EXPONENT_PER_PERIOD`: `periodic-long`, a contracting
 ///   motion that is a cycle longer than `--max-period` or has not settled in the window;
 /// * no exponent (its run failed): `unknown`.
-pub fn motion_type(period: Option<usize>, lyapunov_per_period: Option<f64>, k: Option<f64>) -> String {
+pub fn motion_type(
+    period: Option<usize>,
+    cluster: Option<usize>,
+    lyapunov_per_period: Option<f64>,
+    k: Option<f64>,
+) -> String {
     if let Some(n) = period {
         return format!("periodic-{n}");
     }
-    let Some(l) = lyapunov_per_period else { return "unknown".into() };
     let k_chaotic = k.map(|k| k > CHAOS_K);
+    if let Some(c) = cluster {
+        let chaotic = lyapunov_per_period.is_some_and(|l| l > CHAOS_EXPONENT_PER_PERIOD) && k_chaotic != Some(false);
+        return if chaotic { format!("banded-{c}") } else { format!("noisy-periodic-{c}") };
+    }
+    let Some(l) = lyapunov_per_period else { return "unknown".into() };
     if l > CHAOS_EXPONENT_PER_PERIOD {
         if k_chaotic == Some(false) { "unknown" } else { "chaotic" }.into()
     } else if l >= -CHAOS_EXPONENT_PER_PERIOD {
@@ -326,6 +425,29 @@ pub fn motion_type(period: Option<usize>, lyapunov_per_period: Option<f64>, k: O
     } else {
         "periodic-long".into()
     }
+}
+
+/// Which criterion settles a point with the record window `now` and the window `before` it
+/// (`None`: only the strict period may, [`Settle::Strict`]).
+fn settled_by(now: &[MeshPoint], before: Option<&[MeshPoint]>) -> SettledBy {
+    if now.iter().all(|m| m.period.is_some()) {
+        return SettledBy::Period;
+    }
+    let Some(before) = before.filter(|b| b.len() == now.len()) else { return SettledBy::None };
+    let mut by = SettledBy::Cluster;
+    for (a, b) in now.iter().zip(before) {
+        if a.period.is_some() || (a.cluster_period.is_some() && a.cluster_period == b.cluster_period) {
+            continue;
+        }
+        // Both windows' statistics over the larger of their scales.
+        let scale = a.window[4].max(b.window[4]);
+        let same = (0..4).all(|i| (a.window[i] - b.window[i]).abs() <= STATIONARY_TOLERANCE * scale);
+        if !same {
+            return SettledBy::None;
+        }
+        by = SettledBy::Statistics;
+    }
+    by
 }
 
 /// The diagram's quantities per mesh from a record window.
@@ -345,11 +467,19 @@ fn summarise(gearbox: &Gearbox, sim: &Simulation, settings: &PointSettings) -> V
             let backlash = mc.mesh.law().backlash();
             let scale = (gd_max - gd_min).max(0.0) + backlash.max(1e-9);
             let omega = 2.0 * std::f64::consts::PI / mc.mesh.period();
+            let clusters =
+                cluster_period(&poincare, settings.max_period, scale, omega, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD);
+            let gd: Vec<f64> = poincare.iter().map(|s| s.gd).collect();
+            let mean = gd.iter().sum::<f64>() / gd.len().max(1) as f64;
+            let std = (gd.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / gd.len().max(1) as f64).sqrt();
             MeshPoint {
                 gd_max,
                 gd_min,
                 regime: sim.regimes_seen[k].summary(),
                 period: stroboscopic_period(&poincare, settings.max_period, settings.period_tolerance, scale, omega),
+                cluster_period: clusters.period,
+                cluster_spread: clusters.spread,
+                window: [gd_min, gd_max, mean, std, scale],
                 f_mesh_hz: 1.0 / mc.mesh.period(),
                 extrema,
                 poincare,
@@ -365,16 +495,24 @@ mod tests {
     #[test]
     fn motion_types_follow_the_documented_thresholds() {
         // A detected period wins, whatever λ₁ and K say.
-        assert_eq!(motion_type(Some(2), Some(0.3), Some(0.9)), "periodic-2");
-        assert_eq!(motion_type(Some(1), None, None), "periodic-1");
+        assert_eq!(motion_type(Some(2), None, Some(0.3), Some(0.9)), "periodic-2");
+        assert_eq!(motion_type(Some(1), None, None, None), "periodic-1");
         // No period: λ₁T decides, K may veto.
-        assert_eq!(motion_type(None, Some(0.2), Some(0.95)), "chaotic");
-        assert_eq!(motion_type(None, Some(0.2), None), "chaotic");
-        assert_eq!(motion_type(None, Some(0.2), Some(0.1)), "unknown");
-        assert_eq!(motion_type(None, Some(0.005), Some(0.05)), "quasi-periodic");
-        assert_eq!(motion_type(None, Some(-0.005), None), "quasi-periodic");
-        assert_eq!(motion_type(None, Some(0.005), Some(0.9)), "unknown");
-        assert_eq!(motion_type(None, Some(-0.05), Some(0.0)), "periodic-long");
-        assert_eq!(motion_type(None, None, Some(0.9)), "unknown");
+        assert_eq!(motion_type(None, None, Some(0.2), Some(0.95)), "chaotic");
+        assert_eq!(motion_type(None, None, Some(0.2), None), "chaotic");
+        assert_eq!(motion_type(None, None, Some(0.2), Some(0.1)), "unknown");
+        assert_eq!(motion_type(None, None, Some(0.005), Some(0.05)), "quasi-periodic");
+        assert_eq!(motion_type(None, None, Some(-0.005), None), "quasi-periodic");
+        assert_eq!(motion_type(None, None, Some(0.005), Some(0.9)), "unknown");
+        assert_eq!(motion_type(None, None, Some(-0.05), Some(0.0)), "periodic-long");
+        assert_eq!(motion_type(None, None, None, Some(0.9)), "unknown");
+        // No strict period but clusters: banded where the exponent says chaotic (K may veto),
+        // noisy-periodic otherwise; the strict period still wins.
+        assert_eq!(motion_type(None, Some(4), Some(0.2), Some(0.9)), "banded-4");
+        assert_eq!(motion_type(None, Some(4), Some(0.2), None), "banded-4");
+        assert_eq!(motion_type(None, Some(4), Some(0.2), Some(0.1)), "noisy-periodic-4");
+        assert_eq!(motion_type(None, Some(1), Some(-0.05), None), "noisy-periodic-1");
+        assert_eq!(motion_type(None, Some(2), None, None), "noisy-periodic-2");
+        assert_eq!(motion_type(Some(2), Some(2), Some(0.3), None), "periodic-2");
     }
 }

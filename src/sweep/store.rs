@@ -33,6 +33,10 @@ pub struct StoredPoint {
     pub bearing_min_loaded: Vec<usize>,
     pub transient_periods: u64,
     pub settled: bool,
+    /// `period`, `cluster`, `statistics` or `none` ([`crate::sweep::point::SettledBy`]);
+    /// absent in files written before the stationarity test (then `period` or `none`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settled_by: Option<String>,
     pub steps: u64,
     pub rhs_evaluations: u64,
     pub rejected_steps: u64,
@@ -64,6 +68,12 @@ pub struct StoredMesh {
     pub regime: String,
     /// 0 for aperiodic.
     pub period: usize,
+    /// Cluster period, 0 for none (absent in older files).
+    #[serde(default)]
+    pub cluster_period: usize,
+    /// Largest cluster diameter over the motion's scale (`None`: no samples, or an older file).
+    #[serde(default)]
+    pub cluster_spread: Option<f64>,
     pub f_mesh_hz: f64,
     /// `[t, value, +1 max / −1 min]` of every located extremum.
     pub extrema: Vec<[f64; 3]>,
@@ -97,6 +107,8 @@ impl StoredPoint {
                     gd_min: m.gd_min,
                     regime: regime_name(m.regime).to_string(),
                     period: m.period.unwrap_or(0),
+                    cluster_period: m.cluster_period.unwrap_or(0),
+                    cluster_spread: Some(m.cluster_spread).filter(|s| s.is_finite()),
                     f_mesh_hz: m.f_mesh_hz,
                     extrema: m
                         .extrema
@@ -109,6 +121,7 @@ impl StoredPoint {
             bearing_min_loaded: r.bearing_min_loaded.clone(),
             transient_periods: r.transient_periods,
             settled: r.settled,
+            settled_by: Some(r.settled_by.name().to_string()),
             steps: r.steps,
             rhs_evaluations: r.rhs_evaluations,
             rejected_steps: r.rejected_steps,
@@ -364,6 +377,11 @@ pub fn with_point_columns(mut t: Table, request: &Request, points: &[StoredPoint
         );
         t.push_column(format!("period_{name}"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.period as f64)));
         t.push_column(format!("f_mesh_{name}_hz"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.f_mesh_hz)));
+        t.push_column(format!("cluster_period_{name}"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.cluster_period as f64)));
+        t.push_column(
+            format!("cluster_spread_{name}"),
+            col(&|p| mesh(p).and_then(|m| m.cluster_spread).unwrap_or(f64::NAN)),
+        );
     }
     for (b, name) in request.bearings.iter().enumerate() {
         t.push_column(
@@ -373,6 +391,7 @@ pub fn with_point_columns(mut t: Table, request: &Request, points: &[StoredPoint
     }
     t.push_column("transient_periods", col(&|p| p.transient_periods as f64));
     t.push_column("settled", col(&|p| p.settled as u8 as f64));
+    t.push_text_column("settled_by", points.iter().map(settled_by).collect());
     t.push_column("steps", col(&|p| p.steps as f64));
     t.push_column("rhs_evaluations", col(&|p| p.rhs_evaluations as f64));
     t.push_column("rejected_steps", col(&|p| p.rejected_steps as f64));
@@ -387,6 +406,11 @@ pub fn with_point_columns(mut t: Table, request: &Request, points: &[StoredPoint
         points.iter().map(|p| p.error.clone().unwrap_or_default().replace([',', '\n', '"'], ";")).collect(),
     );
     t
+}
+
+/// How a stored point settled (files before the stationarity test: by the period or not).
+pub fn settled_by(p: &StoredPoint) -> String {
+    p.settled_by.clone().unwrap_or_else(|| if p.settled { "period" } else { "none" }.to_string())
 }
 
 fn read_points(dir: &Path) -> Result<Vec<StoredPoint>, StoreError> {

@@ -537,6 +537,7 @@ fn point_args(cx: &Context) -> super::sweep::PointArgs {
         max_transient: Some(g.max_transient),
         max_period: g.max_period,
         period_tolerance: point::DEFAULT_PERIOD_TOLERANCE,
+        settle: point::Settle::default(),
         lyapunov: false,
         lyapunov_periods: point::DEFAULT_LYAPUNOV_PERIODS,
         threads: None,
