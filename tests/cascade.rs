@@ -202,3 +202,44 @@ fn floquet_refinement_is_refused_where_the_drive_is_not_periodic_with_the_first_
     assert!(t.contains("exactly periodic") && t.contains("mesh G2") && t.contains("rolling bearings"), "{t}");
     assert!(!out.join("run").join("cascade.csv").exists(), "refused before any work");
 }
+
+/// The doubling points and periods of a cascade of the pair with extra options.
+fn cascade_points(name: &str, extra: &[&str]) -> (Vec<f64>, Vec<usize>, serde_json::Value) {
+    let out = scratch(name);
+    let m = model();
+    let mut args = vec!["cascade", &m, "--param", "rpm", "--from", "2800", "--to", "2870", "--doublings", "3"];
+    args.extend(extra);
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = gearvib(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let r = &summary["results"];
+    (
+        serde_json::from_value(r["doubling_points"].clone()).unwrap(),
+        serde_json::from_value(r["periods_before"].clone()).unwrap(),
+        summary["settings"].clone(),
+    )
+}
+
+/// `--period cluster` (issue 14, item 4) on a drive whose Poincaré points are not blurred: the
+/// cluster period is the strict one wherever the orbit has settled, so the same doublings
+/// appear at nearly the same speeds. "Nearly": both readings are blurred next to p* (the
+/// period-m orbit converges as |μ|ⁿ with μ → −1); the strict boundary itself moves by up to
+/// 0.06 rpm with the transient and period tolerance (docs/sweeps.md), and the cluster reading
+/// resolves a splitting once it exceeds twice the clusters' residual spread, which is the same
+/// blur; 0.1 rpm is a tenth of the smallest gap p₃ − p₂ (1.7 rpm).
+#[test]
+fn the_cluster_period_follows_the_same_cascade_on_a_clean_single_mesh_pair() {
+    let (strict, strict_periods, s) = cascade_points("cascade-strict", &["--period", "strict"]);
+    assert_eq!(s["cascade"]["reading"], "strict");
+    assert_eq!(s["cascade"]["point"]["settle"], "strict", "strict reading, strict settling by default");
+    let (cluster, cluster_periods, c) = cascade_points("cascade-cluster", &["--period", "cluster"]);
+    assert_eq!(c["cascade"]["reading"], "cluster");
+    assert_eq!(c["cascade"]["point"]["settle"], "stationary");
+    assert_eq!(strict_periods, [2, 4, 8]);
+    assert_eq!(cluster_periods, strict_periods);
+    for (k, (a, b)) in strict.iter().zip(&cluster).enumerate() {
+        assert!((a - b).abs() <= 0.1, "p{}: strict {a}, cluster {b}", k + 1);
+    }
+}

@@ -27,7 +27,6 @@ pub fn stroboscopic_period(
     })
 }
 
-
 /// Clusters must lie at least this many times their largest diameter apart (single-linkage
 /// gap ≥ factor × diameter) to count as distinct Poincaré points. At 1 two clusters could
 /// touch a third one's span and banded chaos next to a band merging (bands wider than their

@@ -377,7 +377,10 @@ pub fn with_point_columns(mut t: Table, request: &Request, points: &[StoredPoint
         );
         t.push_column(format!("period_{name}"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.period as f64)));
         t.push_column(format!("f_mesh_{name}_hz"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.f_mesh_hz)));
-        t.push_column(format!("cluster_period_{name}"), col(&|p| mesh(p).map_or(f64::NAN, |m| m.cluster_period as f64)));
+        t.push_column(
+            format!("cluster_period_{name}"),
+            col(&|p| mesh(p).map_or(f64::NAN, |m| m.cluster_period as f64)),
+        );
         t.push_column(
             format!("cluster_spread_{name}"),
             col(&|p| mesh(p).and_then(|m| m.cluster_spread).unwrap_or(f64::NAN)),
