@@ -199,7 +199,7 @@ fn edges(values: &[f64]) -> Vec<(f64, f64)> {
 }
 
 /// The motion classes of `--lyapunov` (the `motion` column), with their colours.
-const MOTIONS: [(&str, Color); 9] = [
+const MOTIONS: [(&str, Color); 11] = [
     ("periodic-1", Color::Rgb(199, 233, 192)),
     ("periodic-2", Color::Rgb(116, 196, 118)),
     ("periodic-4", Color::Rgb(35, 139, 69)),
@@ -208,6 +208,9 @@ const MOTIONS: [(&str, Color); 9] = [
     ("periodic-long", Color::Rgb(198, 219, 239)),
     ("quasi-periodic", Color::Rgb(253, 174, 97)),
     ("chaotic", Color::Rgb(215, 25, 28)),
+    // A cluster period without a strict one (docs/sweeps.md, "Cluster period").
+    ("noisy-periodic", Color::Rgb(186, 228, 179)),
+    ("banded", Color::Rgb(244, 109, 67)),
     ("unknown", Color::Rgb(120, 120, 120)),
 ];
 
@@ -215,7 +218,14 @@ fn motion_category(motion: &str) -> Option<usize> {
     if let Some(i) = MOTIONS.iter().position(|m| m.0 == motion) {
         return Some(i);
     }
-    motion.strip_prefix("periodic-").and_then(|n| n.parse::<usize>().ok()).map(|_| 4)
+    let numbered = |prefix: &str| motion.strip_prefix(prefix).is_some_and(|n| n.parse::<usize>().is_ok());
+    if numbered("noisy-periodic-") {
+        Some(8)
+    } else if numbered("banded-") {
+        Some(9)
+    } else {
+        numbered("periodic-").then_some(4)
+    }
 }
 
 /// A point that failed: its own colour in every map.
@@ -337,6 +347,9 @@ mod tests {
         assert_eq!(motion_category("periodic-3"), Some(4));
         assert_eq!(motion_category("periodic-long"), Some(5));
         assert_eq!(motion_category("chaotic"), Some(7));
+        assert_eq!(motion_category("noisy-periodic-2"), Some(8));
+        assert_eq!(motion_category("banded-4"), Some(9));
+        assert_eq!(motion_category("unknown"), Some(10));
         assert_eq!(motion_category(""), None);
     }
 }

@@ -108,7 +108,7 @@ pub struct PointArgs {
     /// every mesh period, over --lyapunov-periods), the 0–1 test for chaos on the first
     /// mesh's stroboscopic GD samples of the record window (needs --record ≥ 100; a few
     /// hundred for a clear answer; with fewer `chaos_01` is NaN), and the motion type
-    /// (periodic-N, periodic-long, quasi-periodic, chaotic, unknown; see
+    /// (periodic-N, noisy-periodic-N, banded-N, periodic-long, quasi-periodic, chaotic, unknown; see
     /// docs/sweeps.md): columns lyapunov_1, chaos_01 and motion in the table. The chain still
     /// continues from the record window's end, so every other column is as without it.
     #[arg(long)]

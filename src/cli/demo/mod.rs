@@ -648,9 +648,11 @@ impl Stage for Cascade {
         };
         let mut section = Section::new(self.title(cx.plan))
             .text(format!(
-                "The reference gearbox's period test sees no period (G2's free gear rattles aperiodically and carries \
-                 G1's stroboscopic samples with it; see the speed diagrams above and docs/reference-gearbox.md), so \
-                 `gearvib cascade` is shown on a Kahraman–Singh spur pair (one mesh, ζ = 0.05, built in as {label}): \
+                "On the reference gearbox the strict period test sees no period (the rolling bearings' roller passing, \
+                 incommensurate with the meshes, blurs every Poincaré point), and the cluster period that `gearvib \
+                 cascade` follows there finds no doubling at 0.03 rad over 2200–2620 rpm: period 2 at about 2490–2500 \
+                 and 2531–2564 rpm, period 1 near 2520 rpm (downwards), no period elsewhere (docs/reference-gearbox.md). \
+                 The cascade is therefore shown on a Kahraman–Singh spur pair (one mesh, ζ = 0.05, built in as {label}): \
                  the attractor followed from {} to {} rpm, each period doubling bisected. Files in `cascade/`.",
                 c.from, c.to
             ))
