@@ -225,10 +225,11 @@ fn cascade_points(name: &str, extra: &[&str]) -> (Vec<f64>, Vec<usize>, serde_js
 /// `--period cluster` (issue 14, item 4) on a drive whose Poincaré points are not blurred: the
 /// cluster period is the strict one wherever the orbit has settled, so the same doublings
 /// appear at nearly the same speeds. "Nearly": both readings are blurred next to p* (the
-/// period-m orbit converges as |μ|ⁿ with μ → −1); the strict boundary itself moves by up to
-/// 0.06 rpm with the transient and period tolerance (docs/sweeps.md), and the cluster reading
-/// resolves a splitting once it exceeds twice the clusters' residual spread, which is the same
-/// blur; 0.1 rpm is a tenth of the smallest gap p₃ − p₂ (1.7 rpm).
+/// period-m orbit converges as |μ|ⁿ with μ → −1, an alternation that the cluster reading takes
+/// for two clusters while it decays slowly); the strict boundary itself moves by up to 0.06 rpm
+/// with the transient and period tolerance (docs/sweeps.md). 0.1 rpm is that blur with a
+/// margin and a seventeenth of the smallest gap p₃ − p₂ (1.7 rpm); measured: 0.079, 0.028 and
+/// 0.042 rpm.
 #[test]
 fn the_cluster_period_follows_the_same_cascade_on_a_clean_single_mesh_pair() {
     let (strict, strict_periods, s) = cascade_points("cascade-strict", &["--period", "strict"]);

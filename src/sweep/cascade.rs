@@ -41,9 +41,11 @@ pub enum PeriodReading {
     Strict,
     /// The cluster period ([`super::period::cluster_period`]): clusters of samples visited in
     /// a fixed order, for drives whose other excitations (a second mesh's rattle, roller
-    /// passing) blur the first mesh's Poincaré points. Its doubling points lie where the
-    /// splitting has grown to [`super::period::CLUSTER_SEPARATION`] × the blur, a little past
-    /// the true bifurcation (docs/sweeps.md).
+    /// passing) blur the first mesh's Poincaré points. Its doubling points are blurred on both
+    /// sides of the bifurcation: past it the splitting must reach
+    /// [`super::period::CLUSTER_SEPARATION`] × the blur, before it the slowly decaying
+    /// alternation towards the period-m orbit (multiplier near −1) already looks like two
+    /// clusters (docs/sweeps.md).
     Cluster,
 }
 
