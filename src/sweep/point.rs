@@ -278,8 +278,11 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
 
     let mut at = start.periods;
     // The stationarity test compares a window with the one before; the first record window's
-    // predecessor is the transient's tail, recorded on the way.
-    let stationary = settings.settle == Settle::Stationary;
+    // predecessor is the transient's tail, recorded on the way — unless the transient cannot
+    // be lengthened anyway (`--max-transient` below transient + record: `demo --quick`), where
+    // settling early saves nothing and the recording would only cost.
+    let stationary = settings.settle == Settle::Stationary
+        && settings.transient_periods + settings.record_periods <= settings.max_transient_periods;
     let tail = if stationary { settings.record_periods } else { 0 };
     let transient = segment(at, settings.transient_periods, &start.state, tail, &mut counters);
     if transient.error.is_some() {
