@@ -112,8 +112,10 @@ pub struct PointArgs {
     /// or else (compared with the window before, the first window with the transient's last
     /// --record periods) the same cluster period or GD's window statistics within 5 % of the
     /// motion's size; `strict`: only the strict period (an aperiodic point runs to
-    /// --max-transient). Column settled_by says which criterion passed (docs/sweeps.md).
-    #[arg(long, value_enum, default_value = "stationary")]
+    /// --max-transient); `auto`: strict on a drive that can be exactly periodic (one mesh, no
+    /// rolling bearing, no unbalance), stationary otherwise (the reference gearbox). Column
+    /// settled_by says which criterion passed (docs/sweeps.md).
+    #[arg(long, value_enum, default_value = "auto")]
     pub settle: sweep::point::Settle,
     /// Per point, after the record window: the largest Lyapunov exponent (1/s; variational
     /// equations with the saltation matrix at every located contact switch, renormalised
@@ -187,7 +189,7 @@ impl PointArgs {
             max_period: self.max_period,
             period_tolerance: self.period_tolerance,
             max_steps: self.max_steps,
-            settle: self.settle,
+            settle: self.settle.resolve(model),
         };
         let mut point = lengths.settings(rtol, atol)?;
         self.threads()?;

@@ -52,6 +52,30 @@ pub enum Settle {
     /// record-length stretch (recorded, not integrated again).
     #[default]
     Stationary,
+    /// `strict` where a strict period is attainable — one mesh, no rolling bearing (its cage and
+    /// ball-pass frequencies are no harmonics of the mesh frequency) and no unbalance (it turns
+    /// at a shaft speed) —, `stationary` otherwise ([`Settle::resolve`]). On a drive that can be
+    /// exactly periodic, a slowly decaying transient near a bifurcation must not be cut short
+    /// by window statistics that already agree to 5 %; on the reference gearbox no point has a
+    /// strict period (rollers, two meshes), so waiting for one only doubles the cost.
+    Auto,
+}
+
+impl Settle {
+    /// The criterion used on `model` (`Auto` decided as documented there).
+    pub fn resolve(self, model: &crate::model::Model) -> Settle {
+        match self {
+            Settle::Auto => {
+                let rolling = model.bearings.iter().any(|b| matches!(b.model, crate::model::BearingModel::Rolling(_)));
+                if model.meshes.len() == 1 && !rolling && model.unbalances.is_empty() {
+                    Settle::Strict
+                } else {
+                    Settle::Stationary
+                }
+            }
+            other => other,
+        }
+    }
 }
 
 /// Which criterion settled a point (`settled_by` in sweep.csv).
@@ -281,7 +305,7 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
     // predecessor is the transient's tail, recorded on the way — unless the transient cannot
     // be lengthened anyway (`--max-transient` below transient + record: `demo --quick`), where
     // settling early saves nothing and the recording would only cost.
-    let stationary = settings.settle == Settle::Stationary
+    let stationary = settings.settle != Settle::Strict
         && settings.transient_periods + settings.record_periods <= settings.max_transient_periods;
     let tail = if stationary { settings.record_periods } else { 0 };
     let transient = segment(at, settings.transient_periods, &start.state, tail, &mut counters);
