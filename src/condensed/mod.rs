@@ -101,21 +101,27 @@ impl Endpoint {
         let (xs, vs) = (&x[self.offset..self.offset + m], &v[self.offset..self.offset + m]);
         let (r0, r1, r2) = (self.row(0), self.row(1), self.row(2));
         // Two lanes per sum (one SSE2 register each; six independent sums hide the addition
-        // latency, and 12 accumulators fit the 16 registers without spilling).
+        // latency, and 12 accumulators fit the 16 registers without spilling). Lane l sums
+        // the terms j ≡ l (mod 2), each sum its own register: written over pairs of
+        // components, the compiler keeps the lanes apart instead of shuffling pairs of
+        // different sums together (which cost a third of the time in shuffles).
         let mut acc = [[0.0f64; 2]; 6];
-        let chunks = m / 2;
-        for k in 0..chunks {
+        let pairs = r0
+            .chunks_exact(2)
+            .zip(r1.chunks_exact(2))
+            .zip(r2.chunks_exact(2))
+            .zip(xs.chunks_exact(2).zip(vs.chunks_exact(2)));
+        for (((a, b), c), (xj, vj)) in pairs {
             for l in 0..2 {
-                let j = 2 * k + l;
-                let (xj, vj) = (xs[j], vs[j]);
-                acc[0][l] += r0[j] * xj;
-                acc[1][l] += r1[j] * xj;
-                acc[2][l] += r2[j] * xj;
-                acc[3][l] += r0[j] * vj;
-                acc[4][l] += r1[j] * vj;
-                acc[5][l] += r2[j] * vj;
+                acc[0][l] += a[l] * xj[l];
+                acc[1][l] += b[l] * xj[l];
+                acc[2][l] += c[l] * xj[l];
+                acc[3][l] += a[l] * vj[l];
+                acc[4][l] += b[l] * vj[l];
+                acc[5][l] += c[l] * vj[l];
             }
         }
+        let chunks = m / 2;
         let mut sums: [f64; 6] = std::array::from_fn(|c| acc[c][0] + acc[c][1]);
         for j in 2 * chunks..m {
             let (xj, vj) = (xs[j], vs[j]);
@@ -486,14 +492,7 @@ impl StructuredLinear {
                         *oi -= di * vi;
                     }
                 }
-                BlockDamping::Dense(d) => {
-                    // Column-major: out −= Σ_j d[:, j] v_j (independent lanes: vectorises).
-                    for (col, &vj) in d.chunks_exact(n).zip(vs) {
-                        for (oi, dij) in o.iter_mut().zip(col) {
-                            *oi -= dij * vj;
-                        }
-                    }
-                }
+                BlockDamping::Dense(d) => dense_subtract(d, vs, o),
             }
         }
         for (a, b, k, c) in &self.springs {
@@ -510,6 +509,36 @@ impl StructuredLinear {
             if let Some(b) = b {
                 b.add_force6(&f, 1.0, out);
             }
+        }
+    }
+}
+
+/// Rows per register block of [`dense_subtract`]: eight accumulators (four SSE2 registers).
+const DENSE_ROWS: usize = 8;
+
+/// `o −= D v` for a column-major n × n `D`, each `o_i` reduced over the columns in order
+/// `j = 0, 1, …` (the same sums, bit for bit, as a column-by-column update) but held in
+/// registers for a block of [`DENSE_ROWS`] rows: a column-by-column update loads and stores
+/// all of `o` once per column, and that load–store traffic was the block's whole cost.
+#[inline]
+fn dense_subtract(d: &[f64], v: &[f64], o: &mut [f64]) {
+    let n = v.len();
+    debug_assert!(d.len() == n * n && o.len() == n);
+    let full = n / DENSE_ROWS * DENSE_ROWS;
+    for i0 in (0..full).step_by(DENSE_ROWS) {
+        let ob: &mut [f64; DENSE_ROWS] = (&mut o[i0..i0 + DENSE_ROWS]).try_into().expect("block of rows");
+        let mut acc = *ob;
+        for (col, &vj) in d.chunks_exact(n).zip(v) {
+            let c: &[f64; DENSE_ROWS] = col[i0..i0 + DENSE_ROWS].try_into().expect("block of rows");
+            for (a, &dij) in acc.iter_mut().zip(c) {
+                *a -= dij * vj;
+            }
+        }
+        *ob = acc;
+    }
+    for (i, oi) in o.iter_mut().enumerate().skip(full) {
+        for (col, &vj) in d.chunks_exact(n).zip(v) {
+            *oi -= col[i] * vj;
         }
     }
 }
