@@ -103,6 +103,13 @@ impl GearboxSystem<'_> {
         self.gearbox.bearings[b].loaded_elements(t, &y[..m], &mut self.deflections)
     }
 
+    /// `(f(y + h w) − f(y − h w)) / (2h)` on the current branch, by structure
+    /// ([`Gearbox::rhs_difference_on_branch`]): the variational equations' Jacobian-vector
+    /// product at the cost of about one right-hand side instead of two.
+    pub fn rhs_difference(&self, t: f64, y: &[f64], w: &[f64], h: f64, out: &mut [f64]) {
+        self.gearbox.rhs_difference_on_branch(t, y, w, h, &self.branch, &self.loaded, out);
+    }
+
     /// What switching function `index` is, in the gearbox's terms.
     pub fn switching_name(&self, index: usize) -> String {
         let meshes = self.gearbox.meshes.len();

@@ -93,6 +93,50 @@ fn structured_right_hand_side_equals_the_dense_form() {
     }
 }
 
+/// The variational equations' difference by structure (exact linear part, coupling laws
+/// differenced on their own coordinates) is the central difference of two full right-hand
+/// sides on the same branch: they differ only by the rounding of the full one, whose
+/// cancelling terms are ~ε·max|f| each, divided by 2h.
+#[test]
+fn structured_difference_equals_the_difference_of_two_right_hand_sides() {
+    use gearvib::simulate::GearboxSystem;
+    use gearvib_ode::System;
+    let (gearbox, state) = common::reference_gearbox();
+    let m = gearbox.size();
+    let (mut fp, mut fm, mut structured) = (vec![0.0; 2 * m], vec![0.0; 2 * m], vec![0.0; 2 * m]);
+    let mut worst = 0.0f64;
+    for k in 0..20 {
+        let mut y = vec![0.0; 2 * m];
+        let mut w = vec![0.0; 2 * m];
+        for i in 0..m {
+            let s = ((i * 31 + k * 17) as f64 * 0.61).sin();
+            y[i] = state.x[i] * (1.0 + 0.5 * s) + 2e-6 * s;
+            y[m + i] = 1e-3 * ((i * 13 + k * 7) as f64 * 0.43).cos();
+            w[i] = ((i * 7 + k * 3) as f64 * 0.29).sin();
+            w[m + i] = 1e3 * ((i * 5 + k) as f64 * 0.37).cos();
+        }
+        let t = 1e-4 * k as f64;
+        // On the branch of y (some rollers and flanks in contact, some not); a step that
+        // moves the relative translations by ~1e-9 m, well inside each branch's smooth law.
+        let mut sys = GearboxSystem::new(&gearbox, t, &y);
+        let h = 1e-9 / w.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let shifted = |sign: f64| -> Vec<f64> { y.iter().zip(&w).map(|(a, b)| a + sign * h * b).collect() };
+        sys.rhs(t, &shifted(1.0), &mut fp);
+        sys.rhs(t, &shifted(-1.0), &mut fm);
+        sys.rhs_difference(t, &y, &w, h, &mut structured);
+        let f_scale = fp.iter().chain(&fm).fold(0.0f64, |a, b| a.max(b.abs()));
+        let j_scale = structured.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let tol = 100.0 * f64::EPSILON * f_scale / h + 1e-9 * j_scale;
+        for i in 0..2 * m {
+            let full = (fp[i] - fm[i]) / (2.0 * h);
+            let diff = (full - structured[i]).abs();
+            worst = worst.max(diff / tol);
+            assert!(diff <= tol, "state {k}, component {i}: {full:e} vs {:e} (tolerance {tol:e})", structured[i]);
+        }
+    }
+    eprintln!("worst difference: {worst:.2e} of the tolerance");
+}
+
 /// A speed sweep moves the condensed drive to another speed without condensing again
 /// (`set_driving_speed`): the result must be the gearbox condensed at that speed — the same
 /// right-hand side (gyroscopic term, mesh periods of Cai's law and the transmission error, cage

@@ -1,6 +1,7 @@
 //! The gearbox as a [`ForcedSystem`]: [`GearboxSystem`] already holds every mesh and rolling
 //! element on one branch of its law between switches, so the default Jacobian-vector product
-//! (central differences of `rhs_on_branch`) never mixes contact states, and its switching
+//! (central differences of `rhs_on_branch`, formed by structure: exact linear part, the
+//! coupling laws differenced on their own coordinates) never mixes contact states, and its switching
 //! functions (GD, GD + c, the elements' deflections) are the same continuous functions on
 //! all branches, as the differenced saltation needs. The state is continuous through every
 //! switch (no impact law), and Cai's stiffness jumps are time events (saltation = I).
@@ -33,6 +34,11 @@ impl ForcedSystem for GearboxSystem<'_> {
 
     fn sync_branch(&mut self, t: f64, y: &[f64]) {
         GearboxSystem::sync_branch(self, t, y)
+    }
+
+    fn rhs_difference(&mut self, t: f64, y: &[f64], v: &[f64], h: f64, out: &mut [f64]) -> bool {
+        GearboxSystem::rhs_difference(self, t, y, v, h, out);
+        true
     }
 }
 

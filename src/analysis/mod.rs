@@ -96,6 +96,16 @@ pub trait ForcedSystem: System {
         false
     }
 
+    /// `out = (f(t, y + h v) − f(t, y − h v)) / (2h)` on the current branch, the central
+    /// difference the analysis uses without [`ForcedSystem::jvp`], where the system can form
+    /// it cheaper than two full right-hand sides (by its structure: exact linear parts,
+    /// differenced nonlinear laws on their own few coordinates). Return `false` (the
+    /// default) to have the analysis evaluate the two right-hand sides.
+    fn rhs_difference(&mut self, t: f64, y: &[f64], v: &[f64], h: f64, out: &mut [f64]) -> bool {
+        let _ = (t, y, v, h, out);
+        false
+    }
+
     /// The gradient `∂hᵢ/∂y` of switching function `index` into `grad`, and `∂hᵢ/∂t` as the
     /// return value; `None` (the default) to have the analysis difference the switching
     /// functions (which must be the same continuous functions on all branches).
@@ -117,6 +127,9 @@ impl<S: ForcedSystem + ?Sized> ForcedSystem for &mut S {
     }
     fn jvp(&mut self, t: f64, y: &[f64], v: &[f64], out: &mut [f64]) -> bool {
         (**self).jvp(t, y, v, out)
+    }
+    fn rhs_difference(&mut self, t: f64, y: &[f64], v: &[f64], h: f64, out: &mut [f64]) -> bool {
+        (**self).rhs_difference(t, y, v, h, out)
     }
     fn switching_gradient(&mut self, t: f64, y: &[f64], index: usize, grad: &mut [f64]) -> Option<f64> {
         (**self).switching_gradient(t, y, index, grad)

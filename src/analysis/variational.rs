@@ -87,6 +87,9 @@ fn fd_jvp<S: ForcedSystem + ?Sized>(sys: &mut S, t: f64, x: &[f64], v: &[f64], o
         out.fill(0.0);
         return;
     };
+    if sys.rhs_difference(t, x, v, h, out) {
+        return;
+    }
     for i in 0..x.len() {
         s.xp[i] = x[i] + h * v[i];
     }

@@ -867,6 +867,59 @@ impl Gearbox {
         }
     }
 
+    /// The central difference `(f(y + h w) − f(y − h w)) / (2h)` of [`Gearbox::rhs_on_branch`]
+    /// along a tangent `w = [w_x; w_v]`, by structure: the linear part `[w_v; −K_s w_x −
+    /// D_s w_v]` and the bearings' damping are applied exactly (they are linear), and only the
+    /// coupling laws are differenced, on their few coordinates — a mesh's approaches `d ± h
+    /// c·w`, a bearing's relative translation `Δ ± h R w` (both linear in the state). The
+    /// same difference as two full right-hand sides, up to rounding (the linear part even
+    /// without its cancellation), at about the cost of one: what a variational equation
+    /// needs per tangent and stage.
+    #[allow(clippy::too_many_arguments)]
+    pub fn rhs_difference_on_branch(
+        &self,
+        t: f64,
+        y: &[f64],
+        w: &[f64],
+        h: f64,
+        branch: &[(Contact, PairSet)],
+        loaded: &[bool],
+        out: &mut [f64],
+    ) {
+        let m = self.size();
+        let (x, v) = y.split_at(m);
+        let (wx, wv) = w.split_at(m);
+        let (dx, acc) = out.split_at_mut(m);
+        dx.copy_from_slice(wv);
+        acc.fill(0.0);
+        self.structured.subtract(wx, wv, acc);
+        let scale = 0.5 / h;
+        for (mc, &(contact, pairs)) in self.meshes.iter().zip(branch) {
+            let (d, dd, db, ddb) = mc.approaches(x, v);
+            let (wd, wdd, wdb, wddb) = mc.approaches(wx, wv);
+            let plus = mc.mesh.evaluate_flanks_on(contact, pairs, t, d + h * wd, dd + h * wdd, db + h * wdb, ddb + h * wddb);
+            let minus =
+                mc.mesh.evaluate_flanks_on(contact, pairs, t, d - h * wd, dd - h * wdd, db - h * wdb, ddb - h * wddb);
+            add_row(&mc.row, -(plus.force - minus.force) * scale, acc);
+            let back = plus.back_force - minus.back_force;
+            if back != 0.0 {
+                add_row(&mc.back_row, -back * scale, acc);
+            }
+        }
+        let mut at = 0;
+        for b in &self.bearings {
+            let n = b.bearing.contact_count();
+            let (delta, _) = b.relative_pair(x, v);
+            let (dw, rate_w) = b.relative_pair(wx, wv);
+            let shifted = |sign: f64| -> [f64; 3] { std::array::from_fn(|c| delta[c] + sign * h * dw[c]) };
+            let fp = b.bearing.force_on_branch(t, &shifted(1.0), &loaded[at..at + n]);
+            let fm = b.bearing.force_on_branch(t, &shifted(-1.0), &loaded[at..at + n]);
+            let diff: [f64; 3] = std::array::from_fn(|c| (fp[c] - fm[c]) * scale);
+            b.add_force(b.add_damping(diff, &rate_w), acc);
+            at += n;
+        }
+    }
+
     /// `dy = [ẋ; Vᵀf_E(t) − K_s x − D_s ẋ]` by structure; returns x, ẋ and the acceleration
     /// part of `dy` for the couplings to add to.
     fn structured_part<'a>(&self, t: f64, y: &'a [f64], dy: &'a mut [f64]) -> (&'a [f64], &'a [f64], &'a mut [f64]) {
