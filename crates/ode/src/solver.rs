@@ -19,10 +19,6 @@ const PROBE_FACTOR: f64 = 1000.0;
 /// Smallest step reduction factor for a rejection right after a restart.
 const RESTART_FAC_MIN: f64 = 0.01;
 
-/// Lowest local-error order the restart controller trusts from two rejections: a jump of
-/// `f` at the start point gives `err ∝ h` (the lowest order a consistent method can have).
-const MIN_MEASURED_ORDER: f64 = 1.0;
-
 /// Counters of one solver (cumulative over all `integrate` calls).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -90,10 +86,6 @@ struct Control {
     expo: f64,
     err_old: f64,
     last_rejected: bool,
-    /// `(h, err)` of the previous rejected attempt from the same start point after a
-    /// restart (`None` once a step is accepted): with the current one it measures the
-    /// order the error actually has there.
-    restart_rejection: Option<(f64, f64)>,
 }
 
 impl Control {
@@ -103,7 +95,7 @@ impl Control {
             Method::Dop853 => 1.0 / 8.0 - 0.2 * c.beta,
             Method::Dopri5 => 0.2 - 0.75 * c.beta,
         };
-        Control { c, expo, err_old: 1e-4, last_rejected: false, restart_rejection: None }
+        Control { c, expo, err_old: 1e-4, last_rejected: false }
     }
 
     fn accept(&mut self, h: f64, err: f64) -> f64 {
@@ -117,7 +109,6 @@ impl Control {
             hnew = hnew.min(h);
         }
         self.last_rejected = false;
-        self.restart_rejection = None;
         hnew
     }
 
@@ -132,27 +123,8 @@ impl Control {
     /// error model `err ∝ h^q` is trusted down to a factor [`RESTART_FAC_MIN`] instead of
     /// `fac_min`. On the backlash oscillator this halves the rejections at contact entry
     /// and saves 11 % of the right-hand-side evaluations.
-    ///
-    /// From the second rejection on, the error model uses the order measured by the last
-    /// two attempts, `q = ln(err₁/err₂) / ln(h₁/h₂)`, where that is lower than the method's:
-    /// a restart where a rolling element enters contact puts the start of the step on the
-    /// singular point of the Hertz law (`δ^(10/9)` for a roller, every derivative from
-    /// the second unbounded at δ = 0), and there the local error of the reference gearbox
-    /// behaves like `h^2.8`, not `h^8`; with the method's exponent the controller needed
-    /// five or six rejections to get down to an acceptable step, with the measured one
-    /// one or two. Acceptance (`err ≤ 1`) is unchanged, so is the accuracy.
     fn reject_after_restart(&mut self, h: f64, err: f64) -> f64 {
-        let mut expo = self.expo;
-        if let Some((h0, e0)) = self.restart_rejection {
-            if h < h0 && err < e0 {
-                let q = (e0 / err).ln() / (h0 / h).ln();
-                if q.is_finite() && 1.0 / q > expo {
-                    expo = 1.0 / q.max(MIN_MEASURED_ORDER);
-                }
-            }
-        }
-        self.restart_rejection = Some((h, err));
-        let fac11 = err.powf(expo);
+        let fac11 = err.powf(self.expo);
         self.last_rejected = true;
         let lim = (1.0 / self.c.fac_min).max(1.0 / RESTART_FAC_MIN);
         h / lim.min(fac11 / self.c.safety)
@@ -405,7 +377,6 @@ impl Solver {
         }
         self.ctrl.err_old = state.err_old;
         self.ctrl.last_rejected = state.last_rejected;
-        self.ctrl.restart_rejection = None;
         self.tstop_cursor = 0;
         self.probe_next = false;
         self.restart_pending = true;
