@@ -897,7 +897,8 @@ impl Gearbox {
         for (mc, &(contact, pairs)) in self.meshes.iter().zip(branch) {
             let (d, dd, db, ddb) = mc.approaches(x, v);
             let (wd, wdd, wdb, wddb) = mc.approaches(wx, wv);
-            let plus = mc.mesh.evaluate_flanks_on(contact, pairs, t, d + h * wd, dd + h * wdd, db + h * wdb, ddb + h * wddb);
+            let plus =
+                mc.mesh.evaluate_flanks_on(contact, pairs, t, d + h * wd, dd + h * wdd, db + h * wdb, ddb + h * wddb);
             let minus =
                 mc.mesh.evaluate_flanks_on(contact, pairs, t, d - h * wd, dd - h * wdd, db - h * wdb, ddb - h * wddb);
             add_row(&mc.row, -(plus.force - minus.force) * scale, acc);
