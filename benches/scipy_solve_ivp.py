@@ -199,9 +199,12 @@ def main():
         args.t_end, args.rtol, args.atol = st["t_end"], st["rtol"], st["atol"]
     omega = TWO_PI * st["speed_rpm"] / 60.0
     same_speed = math.isclose(omega, abs(g.index["driving_speed_rad_s"]), rel_tol=1e-9)
-    if not same_speed or summary["model"] != g.index["model"]:
+    # summary.json's `model` is the model file's path since the one summary layout; the name is
+    # `model_name` (what the export's index calls `model`).
+    name = summary.get("model_name", summary["model"])
+    if not same_speed or name != g.index["model"]:
         sys.exit(f"the export ({g.index['model']}, {g.index['driving_speed_rad_s']:.6g} rad/s) and the gearvib run "
-                 f"({summary['model']}, {omega:.6g} rad/s) are not the same model and speed")
+                 f"({name}, {omega:.6g} rad/s) are not the same model and speed")
     if not res["completed"]:
         print("warning: the gearvib run stopped early:", res["error"])
 
