@@ -288,6 +288,11 @@ fn every_command_writes_one_summary_layout() {
             if !dir.join(file).is_file() {
                 problems.push(format!("{at}: lists {file}, which is not in the folder"));
             }
+            // An NPY file says what it holds: named columns, or the layout of its rows and
+            // columns (issue 10: "NPY files with a documented column list").
+            if file.ends_with(".npy") && entry.get("columns").is_none() && entry.get("layout").is_none() {
+                problems.push(format!("{at}: {file} has neither columns nor a layout"));
+            }
             if let (Some(c), Some(u)) = (entry["columns"].as_array(), entry["units"].as_array()) {
                 for (c, u) in c.iter().zip(u) {
                     if u.is_null() {

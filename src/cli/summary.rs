@@ -362,6 +362,9 @@ fn files(dir: &Path) -> Result<Value, CliError> {
             let columns = match twin_header {
                 Some(h) if shape.len() == 2 && shape[1] == h.len() as u64 => Some(h),
                 Some(h) if shape.len() == 1 && h.len() == 1 => Some(h),
+                Some(h) if shape.len() == 2 => {
+                    Some(numeric_columns(&twin, &h).map_err(io)?).filter(|c| c.len() as u64 == shape[1])
+                }
                 _ => None,
             };
             entry.insert("shape".into(), shape.into());
@@ -373,10 +376,55 @@ fn files(dir: &Path) -> Result<Value, CliError> {
             let units: Vec<Option<&str>> = columns.iter().map(|c| column_unit(name, c)).collect();
             entry.insert("columns".into(), columns.into());
             entry.insert("units".into(), serde_json::to_value(units).unwrap_or_default());
+        } else if let Some(layout) = name.ends_with(".npy").then(|| npy_layout(name)).flatten() {
+            entry.insert("layout".into(), layout.into());
         }
         out.insert(name.clone(), Value::Object(entry));
     }
     Ok(Value::Object(out))
+}
+
+/// What the rows and columns of an NPY vector or matrix without named columns hold (`layout`
+/// in the `files` entry), so that a folder explains itself without the `--help` text; m is the
+/// number of condensed coordinates.
+fn npy_layout(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "modal_coordinates.npy" => {
+            "m × count: row i is condensed coordinate i, column j is mode j in the order of modes.csv (mass-normalised shapes)"
+        }
+        "final_state.npy" => {
+            "2m: the condensed coordinates x, then their rates ẋ, at the end time (what --continue starts from)"
+        }
+        "static_state.npy" => "m: the condensed coordinates x of the static state (eq. 16)",
+        "static_load.npy" => "m: Vᵀ f_E, the couplings' static torques in the condensed coordinates",
+        "stiffness.npy" => "m × m: the condensed stiffness K = Λ + Vᵀ(K_B + K_G)V (index.json)",
+        "damping.npy" => "m × m: the condensed damping D = B + Vᵀ(B_B + B_G)V, without gyroscopics (index.json)",
+        "gyroscopic.npy" => "m × m: the gyroscopic matrix G per unit ω₀ (eq. 15; index.json)",
+        n if n.starts_with("mesh_") && n.ends_with("_back_row.npy") => {
+            "m: the back flanks' coupling row (their approach is this row times x; index.json)"
+        }
+        n if n.starts_with("mesh_") && n.ends_with("_row.npy") => {
+            "m: the mesh's coupling row c (the approach d_z = c·x; index.json)"
+        }
+        n if n.starts_with("excitation_") && n.ends_with("_row.npy") => {
+            "m: the excitation's force row in the condensed coordinates (index.json)"
+        }
+        _ => return None,
+    })
+}
+
+/// The numeric columns of a CSV table: the header's names whose field in the first data row
+/// parses as a number (an NPY twin leaves the text columns out, e.g. campbell's `whirl`).
+fn numeric_columns(path: &Path, header: &[String]) -> std::io::Result<Vec<String>> {
+    use std::io::BufRead;
+    let reader = std::io::BufReader::new(std::fs::File::open(path)?);
+    let first = reader.lines().map_while(Result::ok).filter(|l| !l.starts_with('#')).nth(1).unwrap_or_default();
+    Ok(header
+        .iter()
+        .zip(first.split(','))
+        .filter(|(_, f)| f.trim().parse::<f64>().is_ok())
+        .map(|(h, _)| h.clone())
+        .collect())
 }
 
 /// The column names of a CSV file's header line (RFC 4180 quotes undone).
