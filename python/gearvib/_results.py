@@ -76,9 +76,9 @@ def _read_csv(path: Path) -> Dict[str, np.ndarray]:
 
 
 def read_tables(directory: Path, summary: Optional[Dict[str, Any]] = None) -> tuple[Dict[str, Table], Dict[str, np.ndarray]]:
-    """Every table of a command's output folder: ``X.npy`` named by its columns in
-    ``summary["files"]`` (else by the header of ``X.csv``) where they match its width, else
-    ``X.csv`` alone; NPY files without columns (a final state, modal coordinates) come back as
+    """Every table of a command's output folder: ``X.npy`` named by the header of ``X.csv``
+    (else by its columns in ``summary["files"]``) where they match its width, else ``X.csv``
+    alone; NPY files without columns (a final state, modal coordinates) come back as
     plain arrays."""
     tables: Dict[str, Table] = {}
     arrays: Dict[str, np.ndarray] = {}
@@ -86,7 +86,10 @@ def read_tables(directory: Path, summary: Optional[Dict[str, Any]] = None) -> tu
     for npy in sorted(directory.glob("*.npy")):
         data = np.load(npy, allow_pickle=False)
         twin = npy.with_suffix(".csv")
-        header = files.get(npy.name, {}).get("columns") or (_csv_header(twin) if twin.exists() else [])
+        # The CSV twin's header first: a twin with text columns (campbell's whirl) is wider
+        # than its NPY, whose numeric columns summary["files"] names; such a table is read
+        # whole from the CSV below, and the NPY stays an array.
+        header = _csv_header(twin) if twin.exists() else files.get(npy.name, {}).get("columns") or []
         if data.ndim == 2 and header and len(header) == data.shape[1]:
             tables[npy.stem] = Table(npy.stem, {name: data[:, j].copy() for j, name in enumerate(header)})
         elif data.ndim == 1 and len(header) == 1:
