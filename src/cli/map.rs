@@ -345,6 +345,29 @@ fn map_figure(
     figure
 }
 
+/// The cluster periods (docs/sweeps.md, "Cluster period") of points without a strict period,
+/// in warm colours apart from the strict periods' greens: on a drive whose Poincaré points are
+/// all blurred (the reference gearbox's rollers) the strict map is one grey, and these are
+/// what a reader of the paper's bifurcation diagrams sees as period 1, 2, 4.
+const CLUSTER_PERIODS: [(&str, Color); 5] = [
+    ("≈1 (clusters)", Color::Rgb(254, 224, 144)),
+    ("≈2 (clusters)", Color::Rgb(253, 174, 97)),
+    ("≈4 (clusters)", Color::Rgb(244, 109, 67)),
+    ("≈8 (clusters)", Color::Rgb(215, 48, 39)),
+    ("≈other (clusters)", Color::Rgb(171, 217, 233)),
+];
+
+/// The index in the period map's categories (strict [`PERIODS`] without "aperiodic", then
+/// [`CLUSTER_PERIODS`], then "aperiodic") of a point's strict and cluster period (0 = none).
+fn period_or_cluster_category(period: usize, cluster: usize) -> usize {
+    let strict = PERIODS.len() - 1;
+    match (period, cluster) {
+        (0, 0) => strict + CLUSTER_PERIODS.len(),
+        (0, c) => strict + period_category(c),
+        (p, _) => period_category(p),
+    }
+}
+
 /// Per mesh the regime map and the period map; with --lyapunov the motion map.
 fn figures(
     points: &[(usize, f64, StoredPoint)],
@@ -355,15 +378,18 @@ fn figures(
 ) -> Vec<(String, Figure)> {
     let over = format!("over {} and {}", x.parameter.label(model), y.parameter.label(model));
     let regimes: Vec<(&str, Color)> = REGIMES.iter().map(|&(_, label, c)| (label, c)).collect();
-    let periods: Vec<(&str, Color)> = PERIODS.iter().map(|&(label, c)| (label, c)).collect();
+    // The strict periods, then the cluster periods of points without one, then aperiodic.
+    let strict = &PERIODS[..PERIODS.len() - 1];
+    let periods: Vec<(&str, Color)> =
+        strict.iter().chain(&CLUSTER_PERIODS).chain(&PERIODS[PERIODS.len() - 1..]).map(|&(l, c)| (l, c)).collect();
     let plane = Plane { points, x, y, model };
     let mut out = Vec::new();
     for (k, mesh) in model.meshes.iter().enumerate() {
         let regime = |p: &StoredPoint| p.meshes.get(k).and_then(|m| regime_category(&m.regime));
         let title = format!("Mesh regime of {} {over}", mesh.name);
         out.push((format!("regime_{}", mesh.name), map_figure(title, &plane, &regimes, &regime, false)));
-        let period = |p: &StoredPoint| p.meshes.get(k).map(|m| period_category(m.period));
-        let title = format!("Period of {} in mesh periods (distinct Poincaré points) {over}", mesh.name);
+        let period = |p: &StoredPoint| p.meshes.get(k).map(|m| period_or_cluster_category(m.period, m.cluster_period));
+        let title = format!("Period of {} in mesh periods (strict, or ≈ from clusters) {over}", mesh.name);
         out.push((format!("motion_{}", mesh.name), map_figure(title, &plane, &periods, &period, true)));
     }
     if lyapunov {
@@ -376,7 +402,18 @@ fn figures(
 
 #[cfg(test)]
 mod tests {
-    use super::{edges, motion_category};
+    use super::{edges, motion_category, period_or_cluster_category, CLUSTER_PERIODS, PERIODS};
+
+    #[test]
+    fn a_strict_period_wins_and_a_cluster_period_fills_in() {
+        let strict = PERIODS.len() - 1;
+        assert_eq!(period_or_cluster_category(2, 0), 1);
+        assert_eq!(period_or_cluster_category(2, 4), 1, "the strict period decides where there is one");
+        assert_eq!(period_or_cluster_category(0, 1), strict);
+        assert_eq!(period_or_cluster_category(0, 4), strict + 2);
+        assert_eq!(period_or_cluster_category(0, 3), strict + 4, "other cluster periods");
+        assert_eq!(period_or_cluster_category(0, 0), strict + CLUSTER_PERIODS.len(), "aperiodic last");
+    }
 
     #[test]
     fn cells_tile_the_axis_and_a_single_value_gets_a_strip() {
