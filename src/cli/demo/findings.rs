@@ -121,6 +121,28 @@ pub fn sweep_findings(points: &[StoredPoint], meshes: &[String], unit: &str, gri
         let period_text: Vec<String> =
             periods.iter().map(|r| format!("{} {}", period_words(r.0), span(r.1, r.2, unit))).collect();
         out.push(format!("{mesh} periods ({name}, in excitation periods): {}.", period_text.join("; ")));
+        // Where the strict period finds nothing, what the cluster period reads (blurred
+        // Poincaré points: the reference gearbox's rollers, docs/sweeps.md "Cluster period").
+        let main_points = if u.is_empty() { &down } else { &up };
+        let clusters: Vec<(f64, usize)> = main_points
+            .iter()
+            .filter(|p| p.ok)
+            .filter_map(|p| p.meshes.get(k).filter(|m| m.period == 0).map(|m| (p.value, m.cluster_period)))
+            .collect();
+        if clusters.iter().any(|c| c.1 > 0) {
+            let text: Vec<String> = runs(&clusters)
+                .iter()
+                .map(|r| match r.0 {
+                    0 => format!("none {}", span(r.1, r.2, unit)),
+                    c => format!("≈{c} {}", span(r.1, r.2, unit)),
+                })
+                .collect();
+            out.push(format!(
+                "{mesh} cluster periods where no strict period is found ({name}; Poincaré points blurred, \
+                 docs/sweeps.md): {}.",
+                text.join("; ")
+            ));
+        }
         // Period doubling: a step from period n to 2n between neighbouring points.
         let doublings: Vec<String> = main
             .windows(2)
@@ -198,6 +220,23 @@ mod tests {
             end_state: None,
             lyapunov: None,
         }
+    }
+
+    #[test]
+    fn cluster_periods_are_read_only_where_the_strict_period_is_missing() {
+        let blurred = |value: f64, cluster: usize| {
+            let mut p = point("up", value, "interruption", 0);
+            p.meshes[0].cluster_period = cluster;
+            p
+        };
+        let points = [blurred(2400.0, 0), blurred(2500.0, 2), blurred(2550.0, 2), point("up", 2600.0, "constant", 1)];
+        let f = sweep_findings(&points, &["G1".into()], "rpm", 50.0);
+        let line = f.iter().find(|l| l.contains("cluster periods")).expect("a cluster-period finding");
+        assert!(line.contains("none at 2400 rpm") && line.contains("≈2 2500–2550 rpm"), "{line}");
+        assert!(!line.contains("2600"), "a point with a strict period is read by the strict test: {line}");
+        // Nothing to add where no cluster period is found.
+        let f = sweep_findings(&[blurred(2400.0, 0)], &["G1".into()], "rpm", 50.0);
+        assert!(!f.iter().any(|l| l.contains("cluster periods")), "{f:?}");
     }
 
     #[test]
