@@ -12,7 +12,7 @@
 mod common;
 
 use common::ks_pair::Variant;
-use common::{gearvib, scratch};
+use common::{gearvib, gearvib_ok as run, scratch};
 use std::path::{Path, PathBuf};
 
 const FA: f64 = 0.15;
@@ -40,13 +40,6 @@ fn map_args(model: &str, out: &str, x: &str, y: &str, extra: &[&str]) -> Vec<Str
     let mut a: Vec<String> = ["map", model, "--x", x, "--y", y, "--out", out].iter().map(|s| s.to_string()).collect();
     a.extend(POINT.iter().chain(extra).map(|s| s.to_string()));
     a
-}
-
-fn run(args: &[String]) -> String {
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let o = gearvib(&args);
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).to_string()
 }
 
 /// A CSV as its header and rows of cells.

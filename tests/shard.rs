@@ -11,7 +11,7 @@
 
 mod common;
 
-use common::{gearvib, scratch};
+use common::{gearvib, gearvib_ok as run, scratch};
 use std::path::{Path, PathBuf};
 
 fn model() -> String {
@@ -39,13 +39,6 @@ fn map_args(out: &Path, extra: &[&str]) -> Vec<String> {
     a.extend(["--out", out.to_str().unwrap()].iter().map(|s| s.to_string()));
     a.extend(POINT.iter().chain(extra).map(|s| s.to_string()));
     a
-}
-
-fn run(args: &[String]) -> String {
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let o = gearvib(&args);
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).to_string()
 }
 
 /// Runs `args`, which must fail with exit status 1 (2: refused by the argument parser); its

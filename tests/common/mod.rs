@@ -27,6 +27,14 @@ pub fn gearvib(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_gearvib")).args(args).output().expect("run gearvib")
 }
 
+/// Runs the gearvib binary with `args`, which must succeed; its stdout.
+pub fn gearvib_ok(args: &[String]) -> String {
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = gearvib(&args);
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).to_string()
+}
+
 /// An empty folder `name` in the test target folder (removed first if a run left it).
 pub fn scratch(name: &str) -> std::path::PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
