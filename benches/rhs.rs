@@ -3,7 +3,9 @@
 //! evaluation, beside two bare dense m×m matrix-vector products (the floor of a dense linear
 //! part), the same right-hand side through the dense operator, and simulated seconds per
 //! wall-clock second of a 0.03 s run. Run with
-//! `cargo bench --bench rhs`.
+//! `cargo bench --bench rhs`; `GEARVIB_BENCH_MODEL=FILE` benchmarks another model (e.g.
+//! `benches/reference-gearbox-precalibration.toml`), `GEARVIB_BENCH_SKIP_ACCURACY=1` leaves out
+//! the tight reference run (counts only, while tuning).
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -17,7 +19,11 @@ use std::time::Instant;
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let model = Model::from_path(&root.join("examples/reference-gearbox.toml")).expect("reference gearbox");
+    // GEARVIB_BENCH_MODEL: another model file (relative to the repository root), e.g. the
+    // pre-calibration reference gearbox that issue 13's baseline was measured on.
+    let model_path = std::env::var("GEARVIB_BENCH_MODEL").unwrap_or_else(|_| "examples/reference-gearbox.toml".into());
+    let model = Model::from_path(&root.join(&model_path)).expect("bench model");
+    println!("model: {model_path}");
     let options = GearboxOptions {
         shaft_modes: None,
         housing_modes: None,
@@ -113,11 +119,19 @@ fn main() {
         100.0 * sim.solver_stats.rejected as f64 / attempts.max(1) as f64,
         per_rhs - rhs_us
     );
+    let st = &sim.solver_stats;
+    println!(
+        "events: {} restarts, {} rejected first steps after them; {} retries cut at a predicted switch; {} dense outputs; {} graze searches, {} double sign changes found",
+        st.restarts, st.restart_rejected, st.switch_cuts, st.dense_outputs, st.graze_searches, st.grazes_found
+    );
     println!(
         "simulated s per wall s × dense mat-vec time: {:.2} (machine-independent figure of merit)",
         0.03 / wall * floor_us
     );
 
+    if std::env::var_os("GEARVIB_BENCH_SKIP_ACCURACY").is_some() {
+        return; // quick counts while tuning; the accuracy check is part of every reported run
+    }
     // Accuracy at this tolerance: GD of every mesh on the output grid against a tight run
     // (rtol 1e-12, atol 1e-16), which locates the same switches (same counts checked).
     let tight = simulate(&gearbox, &y0, &SimulationOptions { rtol: 1e-12, atol: 1e-16, ..options });

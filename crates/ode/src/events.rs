@@ -13,15 +13,19 @@
 //! after the switch callback the system starts its new regime consistently (the side of
 //! each switching function is read off its sign there).
 
-/// A switching function with a sign change between samples `k-1` and `k` of a step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// A switching function with a sign change in `(ta, tb]` of a step: between two samples, or
+/// between a sample and a point of the graze search (see `Solver::graze_search`).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Candidate {
     /// Index of the switching function.
     pub index: usize,
-    /// The sign change lies in `(τ_{k-1}, τ_k]`.
-    pub k: usize,
     /// Side (±1) before the sign change.
     pub side: i8,
+    /// Bracket ends and `side · g` there (`fa ≥ 0 > fb`).
+    pub ta: f64,
+    pub fa: f64,
+    pub tb: f64,
+    pub fb: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

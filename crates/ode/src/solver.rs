@@ -19,6 +19,33 @@ const PROBE_FACTOR: f64 = 1000.0;
 /// Smallest step reduction factor for a rejection right after a restart.
 const RESTART_FAC_MIN: f64 = 0.01;
 
+/// Overshoot past the predicted switch of a step cut there, relative to its length (the
+/// prediction on the rejected trial is far better than that).
+const SWITCH_OVERSHOOT: f64 = 0.005;
+
+/// Lowest local-error order the restart controller trusts from two rejections: a jump of
+/// `f` at the start point gives `err ∝ h` (the lowest order a consistent method can have).
+const MIN_MEASURED_ORDER: f64 = 1.0;
+
+/// The near-end sample lies this fraction of the sample spacing before the step end: with
+/// the end value it gives the slope of each `g` there, so that a graze between the last
+/// interior sample and the end (`g` falls, touches zero and rises again before `t₁`) shows
+/// as an interior minimum of the samples, and the next step knows the slope at its start.
+const NEAR_END_FRACTION: f64 = 0.01;
+
+/// A sampled minimum of `side · g` is searched on the dense output when the parabola
+/// through it and its neighbours dips below this fraction of the sampled value: below it,
+/// the curvature seen between samples could carry `g` through zero and back (two sign
+/// changes between samples, which the sign test cannot see).
+const GRAZE_TRIGGER: f64 = 0.5;
+
+/// Evaluations of one graze search (successive parabolic interpolation of the minimum).
+const GRAZE_MAX_EVALS: usize = 8;
+
+/// Growth bound of the remembered restart step per restart (see `Solver::restart_h`): a
+/// step accepted well inside the tolerance is tried this much longer the next time.
+const RESTART_MEMORY_GROWTH: f64 = 6.0;
+
 /// Counters of one solver (cumulative over all `integrate` calls).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
@@ -32,8 +59,19 @@ pub struct Stats {
     pub accepted: u64,
     /// Rejected steps.
     pub rejected: u64,
+    /// Of those, rejected first steps after a restart (a switch, a time event, a resume).
+    pub restart_rejected: u64,
+    /// Restarts (callbacks at a switch or a time event).
+    pub restarts: u64,
+    /// Retries after a rejection cut just after a switch predicted on the rejected trial.
+    pub switch_cuts: u64,
     /// Steps whose dense output was built.
     pub dense_outputs: u64,
+    /// Graze searches: sampled minima of a switching function close enough to zero to be
+    /// searched on the dense output for two sign changes between samples.
+    pub graze_searches: u64,
+    /// Double sign changes the graze search found (each then located as an event).
+    pub grazes_found: u64,
     /// Located switch events (each switching function counted).
     pub switch_events: u64,
     /// Scheduled time events passed.
@@ -70,12 +108,23 @@ pub struct SolverState {
     sides: Vec<i8>,
     err_old: f64,
     last_rejected: bool,
+    /// The remembered restart steps (see `Solver::restart_h`).
+    restart_h: Vec<[f64; 2]>,
 }
 
 impl SolverState {
     /// A fresh state: no step size, no FSAL, no history.
     pub fn new(t: f64, y: Vec<f64>) -> Self {
-        SolverState { t, y, h: 0.0, fsal: None, sides: Vec::new(), err_old: 1e-4, last_rejected: false }
+        SolverState {
+            t,
+            y,
+            h: 0.0,
+            fsal: None,
+            sides: Vec::new(),
+            err_old: 1e-4,
+            last_rejected: false,
+            restart_h: Vec::new(),
+        }
     }
 }
 
@@ -86,6 +135,10 @@ struct Control {
     expo: f64,
     err_old: f64,
     last_rejected: bool,
+    /// `(h, err)` of the previous rejected attempt from the same start point (`None` once a
+    /// step is accepted): with the current one it measures the order the error actually
+    /// has there.
+    prev_rejection: Option<(f64, f64)>,
 }
 
 impl Control {
@@ -95,7 +148,7 @@ impl Control {
             Method::Dop853 => 1.0 / 8.0 - 0.2 * c.beta,
             Method::Dopri5 => 0.2 - 0.75 * c.beta,
         };
-        Control { c, expo, err_old: 1e-4, last_rejected: false }
+        Control { c, expo, err_old: 1e-4, last_rejected: false, prev_rejection: None }
     }
 
     fn accept(&mut self, h: f64, err: f64) -> f64 {
@@ -109,24 +162,45 @@ impl Control {
             hnew = hnew.min(h);
         }
         self.last_rejected = false;
+        self.prev_rejection = None;
         hnew
     }
 
-    fn reject(&mut self, h: f64, err: f64) -> f64 {
-        let fac11 = err.powf(self.expo);
+    /// Rejection: a shorter step from the same point, from the error model `err ∝ h^q`
+    /// with the method's order `q`, by at most `fac_min`.
+    ///
+    /// The first step after a restart (`after_restart`) was proposed in another regime
+    /// (after free flight, with zero local error, it may be far too long), so its error
+    /// model is trusted down to [`RESTART_FAC_MIN`] instead of `fac_min` (on the backlash
+    /// oscillator this halved the rejections at contact entry and saved 11 % of the
+    /// right-hand-side evaluations); and from its second rejection on the model uses the
+    /// order the last two attempts measured, `q = ln(err₁/err₂) / ln(h₁/h₂)`, where that is
+    /// lower than the method's: a restart where a rolling element enters contact puts the
+    /// start of the step on the singular point of the Hertz law (`δ^(10/9)`, every
+    /// derivative from the second unbounded at δ = 0), and there the local error of the
+    /// reference gearbox behaves like `h^2.8`, not `h^8`; with the method's exponent the
+    /// controller needed five or six rejections to get down to an acceptable step, with the
+    /// measured one one or two. (The same measured order on ordinary rejections, tried too,
+    /// cost 5 % more right-hand sides on the reference gearbox: it cut too far.) Acceptance
+    /// (`err ≤ 1`) is unchanged, so is the accuracy.
+    fn reject(&mut self, h: f64, err: f64, after_restart: bool) -> f64 {
+        let mut expo = self.expo;
+        let mut lim = 1.0 / self.c.fac_min;
+        if after_restart {
+            lim = lim.max(1.0 / RESTART_FAC_MIN);
+        }
+        if let (true, Some((h0, e0))) = (after_restart, self.prev_rejection) {
+            if h < h0 && err < e0 {
+                let q = (e0 / err).ln() / (h0 / h).ln();
+                if q.is_finite() && 1.0 / q > expo {
+                    expo = 1.0 / q.max(MIN_MEASURED_ORDER);
+                    lim = lim.max(1.0 / RESTART_FAC_MIN);
+                }
+            }
+        }
+        self.prev_rejection = Some((h, err));
+        let fac11 = err.powf(expo);
         self.last_rejected = true;
-        h / (1.0 / self.c.fac_min).min(fac11 / self.c.safety)
-    }
-
-    /// Rejection of the first step after a restart. Its step size was proposed in another
-    /// regime (after free flight, with zero local error, it may be far too long), so the
-    /// error model `err ∝ h^q` is trusted down to a factor [`RESTART_FAC_MIN`] instead of
-    /// `fac_min`. On the backlash oscillator this halves the rejections at contact entry
-    /// and saves 11 % of the right-hand-side evaluations.
-    fn reject_after_restart(&mut self, h: f64, err: f64) -> f64 {
-        let fac11 = err.powf(self.expo);
-        self.last_rejected = true;
-        let lim = (1.0 / self.c.fac_min).max(1.0 / RESTART_FAC_MIN);
         h / lim.min(fac11 / self.c.safety)
     }
 }
@@ -203,6 +277,27 @@ pub struct Solver {
     restart_pending: bool,
     /// Switching values at `taus` (row k for `taus[k]`; row 0: g at the step start).
     gs: Vec<f64>,
+    /// Row of `taus` that is the near-end sample of the current step, if it has one.
+    near_end: Option<usize>,
+    /// The previous step's near-end sample (time and all `g`), valid while no callback
+    /// has intervened: it gives the slope of each `g` at the current step's start.
+    tprev: f64,
+    gprev: Vec<f64>,
+    prev_valid: bool,
+    /// The first accepted step after the last restart at each switching function and
+    /// direction (`[falling, rising]`; the last entry for time events), grown by the
+    /// error it left: the next restart at the same switch starts from it instead of the
+    /// step proposed in the old regime. A roller that keeps entering and leaving contact at
+    /// the edge of its load zone restarts at the same singular point of the Hertz law
+    /// again and again; remembering the step it allowed replaces the chain of rejections
+    /// that each restart otherwise pays. NaN: not known yet.
+    restart_h: Vec<[f64; 2]>,
+    /// The `restart_h` entry of the current restart, until its first step is accepted.
+    restart_key: Option<(usize, usize)>,
+    /// The controller's proposal that a cut at a predicted switch shortened, until a step
+    /// is accepted: like a step clipped at a stop, a cut step says little about the step
+    /// size the solution allows.
+    cut_from: Option<f64>,
     gtmp: Vec<f64>,
     candidates: Vec<Candidate>,
     events: Vec<SwitchEvent>,
@@ -327,8 +422,15 @@ impl Solver {
             step_h: 0.0,
             step_t1: 0.0,
             sides: vec![0; ng],
-            gs: vec![0.0; (samples + 3) * ng],
-            taus: Vec::with_capacity(samples + 3),
+            gs: vec![0.0; (samples + 4) * ng],
+            taus: Vec::with_capacity(samples + 4),
+            near_end: None,
+            tprev: 0.0,
+            gprev: vec![0.0; ng],
+            prev_valid: false,
+            restart_h: vec![[f64::NAN; 2]; ng + 1],
+            restart_key: None,
+            cut_from: None,
             probe_next: false,
             restart_pending: false,
             gtmp: vec![0.0; ng],
@@ -377,6 +479,15 @@ impl Solver {
         }
         self.ctrl.err_old = state.err_old;
         self.ctrl.last_rejected = state.last_rejected;
+        self.ctrl.prev_rejection = None;
+        if state.restart_h.len() == self.ng + 1 {
+            self.restart_h.copy_from_slice(&state.restart_h);
+        } else {
+            self.restart_h.fill([f64::NAN; 2]);
+        }
+        self.restart_key = None;
+        self.cut_from = None;
+        self.prev_valid = false;
         self.tstop_cursor = 0;
         self.probe_next = false;
         self.restart_pending = true;
@@ -394,6 +505,7 @@ impl Solver {
             sides: if self.sides_valid { self.sides.clone() } else { Vec::new() },
             err_old: self.ctrl.err_old,
             last_rejected: self.ctrl.last_rejected,
+            restart_h: self.restart_h.clone(),
         }
     }
 
@@ -402,6 +514,7 @@ impl Solver {
     pub fn invalidate(&mut self) {
         self.fsal_valid = false;
         self.sides_valid = false;
+        self.prev_valid = false;
     }
 
     /// Current time.
@@ -529,19 +642,30 @@ impl Solver {
             }
             if !fixed && err > 1.0 {
                 self.stats.rejected += 1;
-                self.h = if self.restart_pending {
-                    self.ctrl.reject_after_restart(h, err)
-                } else {
-                    self.ctrl.reject(h, err)
+                self.stats.restart_rejected += u64::from(self.restart_pending);
+                let h_model = self.ctrl.reject(h, err, self.restart_pending);
+                self.h = match self.ng > 0 {
+                    true => self.cut_at_predicted_switch(sys, h_model),
+                    false => h_model,
                 };
                 continue;
             }
             self.restart_pending = false;
+            if let Some((i, d)) = self.restart_key.take() {
+                // Aim the next restart here at err ≈ 1/2, assuming the low order (3) that
+                // steps starting on a contact singularity show, within [h/2, 2h].
+                let grow = (0.5 / err.max(1e-12)).powf(1.0 / 3.0).clamp(0.5, RESTART_MEMORY_GROWTH);
+                self.restart_h[i][d] = h * grow;
+            }
             self.stats.accepted += 1;
             let h_next = if fixed {
                 self.h
             } else {
                 let hn = self.ctrl.accept(h, err);
+                let hn = match self.cut_from.take() {
+                    Some(hc) => hn.max(hc),
+                    None => hn,
+                };
                 if clipped {
                     // A step shortened to hit a stop says little about the step size the
                     // solution allows; keep the longer of the two proposals.
@@ -628,10 +752,21 @@ impl Solver {
                     out.record_step(self.t, &self.y);
                 }
                 // Restart: the law may have changed, so the FSAL stage is stale.
+                self.stats.restarts += 1;
                 self.fsal_valid = false;
                 self.refresh_sides(sys);
                 self.probe_next = self.ng > 0;
+                self.prev_valid = false;
                 self.h = h_next;
+                if !fixed {
+                    self.restart_key = self.restart_slot(event_t.is_some());
+                    if let Some((i, d)) = self.restart_key {
+                        let hm = self.restart_h[i][d];
+                        if hm.is_finite() {
+                            self.h = self.h.min(hm);
+                        }
+                    }
+                }
                 if stopped {
                     return Ok(Outcome::Stopped { t: self.t });
                 }
@@ -643,6 +778,80 @@ impl Solver {
                 self.h = h_next;
             }
         }
+    }
+
+    /// The retry step after a rejection whose trial step ended past a switch: where the
+    /// controller's proposal `h_model` would still straddle the switch, the retry ends just
+    /// after the switch time predicted on the rejected trial (cubic Hermite interpolant, one
+    /// extra right-hand side for its end slope), so that the step that will locate the
+    /// switch straddles it by [`SWITCH_OVERSHOOT`] of its length only. A law that is
+    /// singular at its switch (a roller leaving contact: `δ^(10/9)` and its odd extension
+    /// past δ = 0) makes the error of a straddling step grow steeply with the overshoot; the
+    /// controller's error model, blind to where the trouble sits, shrank such steps by
+    /// rejection after rejection towards the switch.
+    fn cut_at_predicted_switch<S: System + ?Sized>(&mut self, sys: &mut S, h_model: f64) -> f64 {
+        let (t0, t1) = (self.step_t0, self.step_t1);
+        if t0 + h_model >= t1 {
+            return h_model;
+        }
+        sys.switching(t1, &self.y1, &mut self.gtmp);
+        self.stats.switching_evals += 1;
+        let crossed = (0..self.ng).any(|i| {
+            let (s, g) = (self.sides[i], self.gtmp[i]);
+            s != 0 && g * f64::from(s) < 0.0
+        });
+        if !crossed {
+            return h_model;
+        }
+        let n = self.n;
+        if self.tab.e.len() <= self.tab.fsal {
+            let f = self.tab.fsal;
+            let (_, kf) = self.k.split_at_mut(f * n);
+            sys.rhs(t1, &self.y1, &mut kf[..n]);
+            self.stats.rhs_evals += 1;
+        }
+        let ng = self.ng;
+        // g at the trial's start (row 0 of gs) and end, the crossed functions' zeros on the
+        // Hermite interpolant; the earliest one.
+        self.gs[ng..2 * ng].copy_from_slice(&self.gtmp);
+        let tol = 1e-4 * (t1 - t0);
+        let mut t_star = f64::INFINITY;
+        for i in 0..ng {
+            let side = self.sides[i];
+            let sd = side as f64;
+            let (fa, fb) = (sd * self.gs[i], sd * self.gs[ng + i]);
+            if side == 0 || !(fa >= 0.0 && fb < 0.0) {
+                continue;
+            }
+            let dir = if side > 0 { Crossing::Falling } else { Crossing::Rising };
+            if !sys.switching_direction(i).accepts(dir) {
+                continue;
+            }
+            let mut rf = RootFinder::new(t0, fa, t1.min(t_star), fb, tol);
+            if t_star < t1 {
+                self.interp_into_ytmp(t_star, false);
+                sys.switching(t_star, &self.ytmp, &mut self.gtmp);
+                self.stats.switching_evals += 1;
+                if sd * self.gtmp[i] >= 0.0 {
+                    continue;
+                }
+                rf = RootFinder::new(t0, fa, t_star, sd * self.gtmp[i], tol);
+            }
+            while let Some(tc) = rf.next_point() {
+                self.interp_into_ytmp(tc, false);
+                sys.switching(tc, &self.ytmp, &mut self.gtmp);
+                self.stats.switching_evals += 1;
+                rf.update(tc, sd * self.gtmp[i]);
+            }
+            t_star = t_star.min(rf.bracket().1);
+        }
+        // The row was borrowed; the next trial's detection rewrites it.
+        if !(t_star < t0 + h_model && t_star > t0) {
+            return h_model;
+        }
+        self.stats.switch_cuts += 1;
+        self.cut_from = Some(h_model);
+        (t_star - t0) * (1.0 + SWITCH_OVERSHOOT)
     }
 
     /// `k₀ = f(t, y)` if not known.
@@ -904,7 +1113,15 @@ impl Solver {
                 if sg != s {
                     let dir = if sg > 0 { Crossing::Rising } else { Crossing::Falling };
                     if sys.switching_direction(i).accepts(dir) {
-                        self.candidates.push(Candidate { index: i, k, side: s });
+                        let sd = s as f64;
+                        self.candidates.push(Candidate {
+                            index: i,
+                            side: s,
+                            ta: self.taus[k - 1],
+                            fa: sd * self.gs[(k - 1) * ng + i],
+                            tb: self.taus[k],
+                            fb: sd * self.gs[k * ng + i],
+                        });
                         break;
                     }
                     s = sg;
@@ -944,9 +1161,163 @@ impl Solver {
                 *s = sg;
             }
         }
-        // The step end is the next step's start.
+        // The step end is the next step's start, the near-end sample its slope there.
         g0.copy_from_slice(g1);
+        match self.near_end {
+            Some(r) => {
+                self.gprev.copy_from_slice(&self.gs[r * ng..(r + 1) * ng]);
+                self.tprev = self.taus[r];
+                self.prev_valid = true;
+            }
+            None => self.prev_valid = false,
+        }
         self.events.clear();
+    }
+
+    /// The `restart_h` entry of the restart that follows the current callback: a time
+    /// event has its own; of several switches at once, the one with the shortest
+    /// remembered step (the strictest).
+    fn restart_slot(&self, switched: bool) -> Option<(usize, usize)> {
+        if !switched {
+            return Some((self.ng, 0));
+        }
+        let key = |e: &SwitchEvent| (e.index, usize::from(e.direction == Crossing::Rising));
+        self.events.iter().map(key).min_by(|&(i, d), &(j, e)| {
+            let (a, b) = (self.restart_h[i][d], self.restart_h[j][e]);
+            // Known entries before unknown ones (NaN), then the shortest.
+            match (a.is_nan(), b.is_nan()) {
+                (false, true) => std::cmp::Ordering::Less,
+                (true, false) => std::cmp::Ordering::Greater,
+                _ => a.partial_cmp(&b).unwrap_or(std::cmp::Ordering::Equal),
+            }
+        })
+    }
+
+    /// Whether some switching function without a candidate has a sampled minimum that the
+    /// graze search must look at (see [`GRAZE_TRIGGER`]).
+    fn graze_suspected(&self) -> bool {
+        (0..self.ng).any(|i| !self.has_candidate(i) && self.graze_triplet(i).is_some())
+    }
+
+    fn has_candidate(&self, i: usize) -> bool {
+        self.candidates.iter().any(|c| c.index == i)
+    }
+
+    /// Sample `j` of function `i` as `(t, side · g)` for the graze check: the previous
+    /// step's near-end sample first (if valid), then this step's rows.
+    #[inline]
+    fn graze_sample(&self, i: usize, sd: f64, j: usize) -> (f64, f64) {
+        let off = usize::from(self.prev_valid);
+        if j < off {
+            (self.tprev, sd * self.gprev[i])
+        } else {
+            let k = j - off;
+            (self.taus[k], sd * self.gs[k * self.ng + i])
+        }
+    }
+
+    /// The first sampled interior minimum `j` of function `i`'s samples ([`Self::graze_sample`])
+    /// whose parabola through `j − 1, j, j + 1` dips below [`GRAZE_TRIGGER`] times the
+    /// sampled value, with the parabola's vertex inside the step. `None` also when a
+    /// sample is not strictly on the side (a sign change the scan has dealt with, or a
+    /// filtered one). Runs for every function on every step, so it reads the samples in
+    /// place and computes a parabola only at a sampled minimum.
+    fn graze_triplet(&self, i: usize) -> Option<usize> {
+        let side = self.sides[i];
+        if side == 0 {
+            return None;
+        }
+        let sd = side as f64;
+        let len = self.taus.len() + usize::from(self.prev_valid);
+        let (t0, t1) = (self.step_t0, self.step_t1);
+        let mut a = self.graze_sample(i, sd, 0);
+        let mut b = self.graze_sample(i, sd, 1);
+        if !(a.1 > 0.0 && b.1 > 0.0) {
+            return None;
+        }
+        let mut found = None;
+        for j in 1..len - 1 {
+            let c = self.graze_sample(i, sd, j + 1);
+            if c.1 <= 0.0 || c.1.is_nan() {
+                return None;
+            }
+            if found.is_none() && b.1 < a.1 && b.1 <= c.1 {
+                let (tv, pv) = parabola_vertex(a, b, c);
+                if pv < GRAZE_TRIGGER * b.1 && tv > t0 && tv < t1 {
+                    found = Some(j);
+                }
+            }
+            (a, b) = (b, c);
+        }
+        found
+    }
+
+    /// Graze search for every function without a candidate whose samples suggest one
+    /// (dense output ready, samples on it): the minimum of `side · g` between the samples is
+    /// followed by successive parabolic interpolation on the dense output; where it is
+    /// negative, `g` changed sign twice between two samples, and the crossing that passes
+    /// the direction filter becomes a candidate with a bracket from the search's points.
+    fn graze_search<S: System + ?Sized>(&mut self, sys: &mut S) {
+        for i in 0..self.ng {
+            if self.has_candidate(i) {
+                continue;
+            }
+            let Some(j) = self.graze_triplet(i) else { continue };
+            self.stats.graze_searches += 1;
+            let side = self.sides[i];
+            let sd = side as f64;
+            let (t0, t1) = (self.step_t0, self.step_t1);
+            let mut a = self.graze_sample(i, sd, j - 1);
+            let mut b = self.graze_sample(i, sd, j);
+            let mut c = self.graze_sample(i, sd, j + 1);
+            for _ in 0..GRAZE_MAX_EVALS {
+                let (tv, pv) = parabola_vertex(a, b, c);
+                let w = c.0 - a.0;
+                let promising = pv < GRAZE_TRIGGER * b.1 && tv > t0 && tv < t1 && (tv - b.0).abs() > 1e-9 * w;
+                if !promising {
+                    break;
+                }
+                let tv = tv.clamp(a.0 + 1e-3 * w, c.0 - 1e-3 * w);
+                let fv = self.phi(sys, i, side, tv);
+                if fv < 0.0 {
+                    // Two sign changes around tv: the last point before it and the first
+                    // after it with side · g > 0 bracket them (points before t₀ are not
+                    // in this step, but then b or c is t₀ or later and lies before tv).
+                    let left = if b.0 < tv { b } else { a };
+                    let right = if b.0 > tv { b } else { c };
+                    let falling = if side > 0 { Crossing::Falling } else { Crossing::Rising };
+                    let rising = if side > 0 { Crossing::Rising } else { Crossing::Falling };
+                    let filter = sys.switching_direction(i);
+                    if filter.accepts(falling) && left.0 >= t0 {
+                        self.candidates.push(Candidate { index: i, side, ta: left.0, fa: left.1, tb: tv, fb: fv });
+                        self.stats.grazes_found += 1;
+                    } else if filter.accepts(rising) {
+                        self.candidates.push(Candidate {
+                            index: i,
+                            side: -side,
+                            ta: tv,
+                            fa: -fv,
+                            tb: right.0,
+                            fb: -right.1,
+                        });
+                        self.stats.grazes_found += 1;
+                    }
+                    break;
+                }
+                // Keep the three points around the smallest value.
+                if tv < b.0 {
+                    if fv < b.1 {
+                        (b, c) = ((tv, fv), b);
+                    } else {
+                        a = (tv, fv);
+                    }
+                } else if fv < b.1 {
+                    (a, b) = (b, (tv, fv));
+                } else {
+                    c = (tv, fv);
+                }
+            }
+        }
     }
 
     /// Event detection and location for the accepted trial step (Shampine & Thompson 2000):
@@ -975,6 +1346,14 @@ impl Solver {
         for k in 1..=ns {
             self.taus.push(t0 + h * (k as f64) / ((ns + 1) as f64));
         }
+        self.near_end = None;
+        if ns > 0 {
+            let tn = t1 - NEAR_END_FRACTION * h / (ns + 1) as f64;
+            if tn > *self.taus.last().unwrap() && tn < t1 {
+                self.near_end = Some(self.taus.len());
+                self.taus.push(tn);
+            }
+        }
         self.taus.push(t1);
         let last = self.taus.len() - 1;
         sys.switching(t1, &self.y1, &mut self.gs[last * ng..(last + 1) * ng]);
@@ -988,11 +1367,15 @@ impl Solver {
             self.sample_switching(sys, dense_samples);
         }
         self.scan(sys);
-        if !self.candidates.is_empty() && !dense_samples && interior {
+        if !dense_samples && interior && (!self.candidates.is_empty() || self.graze_suspected()) {
             // Confirm the Hermite samples' verdict on the accurate interpolant.
             self.ensure_dense(sys);
             self.sample_switching(sys, true);
             self.scan(sys);
+        }
+        if interior && self.graze_suspected() {
+            self.ensure_dense(sys);
+            self.graze_search(sys);
         }
         if self.candidates.is_empty() {
             self.sides_from_end();
@@ -1002,14 +1385,9 @@ impl Solver {
         // Locate: the earliest zero over all candidates.
         let mut best: Option<(f64, f64)> = None;
         for c in 0..self.candidates.len() {
-            let Candidate { index, k, side } = self.candidates[c];
-            let ta = self.sample_time(k - 1);
-            let mut tb = self.sample_time(k);
-            // The samples hold g on the same interpolant (row 0: g(t₀, y₀) exactly, the
-            // last row g(t₁, y₁), rows between confirmed on the dense output).
-            let sd = side as f64;
-            let fa = sd * self.gs[(k - 1) * ng + index];
-            let mut fb = sd * self.gs[k * ng + index];
+            // The brackets hold g on the same interpolant (row 0: g(t₀, y₀) exactly, the
+            // last row g(t₁, y₁), rows between and graze points on the dense output).
+            let Candidate { index, side, ta, fa, mut tb, mut fb } = self.candidates[c];
             if let Some((_, bb)) = best {
                 if ta >= bb {
                     continue;
@@ -1048,8 +1426,8 @@ impl Solver {
         self.stats.switching_evals += 1;
         self.events.clear();
         for c in 0..self.candidates.len() {
-            let Candidate { index, k, side } = self.candidates[c];
-            if self.sample_time(k - 1) < tb && side as f64 * self.gtmp[index] < 0.0 {
+            let Candidate { index, side, ta, .. } = self.candidates[c];
+            if ta < tb && side as f64 * self.gtmp[index] < 0.0 {
                 self.events.push(SwitchEvent {
                     t: tb,
                     index,
@@ -1069,6 +1447,19 @@ impl Solver {
         }
         Some(tb)
     }
+}
+
+/// Vertex `(t, p(t))` of the parabola through three points with `t₀ < t₁ < t₂` (its
+/// minimum when `f₁` lies below the chord, as at a sampled minimum).
+fn parabola_vertex((x0, f0): (f64, f64), (x1, f1): (f64, f64), (x2, f2): (f64, f64)) -> (f64, f64) {
+    let d1 = (f1 - f0) / (x1 - x0);
+    let d2 = (f2 - f1) / (x2 - x1);
+    let a = (d2 - d1) / (x2 - x0);
+    if a <= 0.0 || a.is_nan() {
+        return (x1, f1);
+    }
+    let tv = 0.5 * (x0 + x1) - d1 / (2.0 * a);
+    (tv, f0 + d1 * (tv - x0) + a * (tv - x0) * (tv - x1))
 }
 
 /// Outcome of [`solve`]: the output (complete, or partial up to an error), the end state,

@@ -348,6 +348,63 @@ fn double_crossing_within_one_step() {
     }
 }
 
+/// Two sign changes between two samples: x' = 1 in one step of length 1, g = (x − c)² − w²
+/// with a dip of width 2w = 0.04, once between the samples at ¼ and ½ (c = 0.375) and once
+/// between the last interior sample and the step end (c = 0.9: only the near-end sample
+/// shows the minimum). No sample has g < 0, so the sign test alone misses both; the graze
+/// check sees a sampled minimum whose parabola dips below zero (here exactly: g is
+/// quadratic in t), searches it on the dense output and locates both zeros of each dip. A
+/// minimum that stays positive (g = (x − c)² + 10⁻⁴) is searched and gives no event.
+#[test]
+fn double_crossing_between_samples_is_found_by_the_graze_check() {
+    struct Narrow {
+        c: f64,
+        w2: f64,
+    }
+    impl System for Narrow {
+        fn dim(&self) -> usize {
+            1
+        }
+        fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+            dy[0] = 1.0;
+        }
+        fn switching_count(&self) -> usize {
+            1
+        }
+        fn switching(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+            g[0] = (y[0] - self.c).powi(2) - self.w2;
+        }
+    }
+    for sampling in [Sampling::Hermite, Sampling::Dense] {
+        for (c, w2) in [(0.375, 4e-4), (0.9, 4e-4), (0.375, -1e-4)] {
+            let mut sys = Narrow { c, w2 };
+            let opts = Options {
+                h0: Some(1.0),
+                events: EventOptions { samples: 3, sampling, ..EventOptions::default() },
+                ..Options::default()
+            };
+            let mut s = Solver::new(&sys, opts).unwrap();
+            s.init(0.0, &[0.0]).unwrap();
+            let mut out = Output::none();
+            s.integrate(&mut sys, 1.0, &mut out).unwrap();
+            let st = s.stats();
+            assert!(st.graze_searches >= 1, "{sampling:?} c = {c}: no graze search");
+            if w2 < 0.0 {
+                assert!(out.events.is_empty(), "{sampling:?}: {:?}", out.events);
+                assert_eq!(st.grazes_found, 0);
+                continue;
+            }
+            assert_eq!(out.events.len(), 2, "{sampling:?} c = {c}: {:?}", out.events);
+            assert_eq!(st.grazes_found, 1, "the second zero is a plain sign change after the restart");
+            assert_eq!(out.events[0].direction, Crossing::Falling);
+            assert_eq!(out.events[1].direction, Crossing::Rising);
+            let w = w2.sqrt();
+            assert!((out.events[0].t - (c - w)).abs() <= 2e-14, "{:?}", out.events[0]);
+            assert!((out.events[1].t - (c + w)).abs() <= 2e-14, "{:?}", out.events[1]);
+        }
+    }
+}
+
 /// The direction filter: only rising crossings of g = (x − ½)² − 0.01 count.
 #[test]
 fn direction_filter_and_simultaneous_events() {
