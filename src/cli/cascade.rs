@@ -302,7 +302,7 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         eprintln!(
             "  {:9} {label} = {}: period {}{}",
             e.kind.name(),
-            e.value,
+            readable(e.value),
             e.period().map_or("aperiodic".to_string(), |p| p.to_string()),
             match (&e.result.error, mesh) {
                 (Some(err), _) => format!(" (failed: {})", err.chars().take(120).collect::<String>()),
@@ -599,4 +599,28 @@ fn middle(values: &[f64]) -> f64 {
 /// +1 when the follow goes upwards, −1 downwards.
 fn dir_sign(args: &CascadeArgs) -> f64 {
     (args.to - args.from).signum()
+}
+
+/// A chain value for the progress line, rounded to 12 significant digits: the chain adds
+/// its step again and again, so 0.05 − 3 · 0.0025 prints as 0.042499999999999996 in full.
+fn readable(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::readable;
+
+    #[test]
+    fn chain_values_print_without_the_sums_rounding() {
+        let mut v = 0.05;
+        for _ in 0..3 {
+            v -= 0.0025;
+        }
+        assert_ne!(v.to_string(), "0.0425");
+        assert_eq!(readable(v).to_string(), "0.0425");
+        // Bisection midpoints keep their digits.
+        assert_eq!(readable(2315.3125).to_string(), "2315.3125");
+        assert_eq!(readable(1.0e-7 + 2.0e-19).to_string(), "0.0000001");
+    }
 }

@@ -44,11 +44,21 @@
 //! the switch surface — so an immediate return, or a bouncing ball's whole flight inside
 //! one long step, is not missed. Caught, therefore: sign changes at the step end; double
 //! crossings inside one step (a short tooth separation) when a sample falls between them.
-//! Not caught: an excursion to the other side shorter than the sample spacing
-//! `h/(samples+1)` lying entirely between two samples; a tangential touch (`g` reaching 0
-//! without changing sign); sign changes smaller than the interpolation error. A value
-//! exactly 0 counts as "no side" and keeps the previous side; a function whose side is not
-//! yet known (exactly 0 at the start) takes its first non-zero sign without an event.
+//!
+//! Double crossings between two samples are caught by the **graze check**: every step also
+//! samples `g` a hundredth of the sample spacing before its end (so the slope at the end is
+//! known there, and at the next step's start), and wherever the samples of `side · g` have
+//! an interior minimum whose parabola through it and its neighbours dips below half the
+//! sampled value, that minimum is followed on the dense output by successive parabolic
+//! interpolation; a negative value found there brackets the first crossing (or the
+//! second, where the direction filter takes only that one). On the reference gearbox this
+//! found a 1.7 µs grazing contact of a roller that the samples straddled once the steps
+//! grew. Not caught: an excursion so narrow against the sample spacing that `g` is far
+//! from a parabola around it (several extrema between two samples); a tangential touch
+//! (`g` reaching 0 without changing sign); sign changes smaller than the interpolation
+//! error. A value exactly 0 counts as "no side" and keeps the previous side; a function
+//! whose side is not yet known (exactly 0 at the start) takes its first non-zero sign
+//! without an event.
 //!
 //! Each zero is located to `max(tol, 1e-15·|t|)` on the dense output, and the step ends at
 //! the right end of the final bracket, so the state there lies strictly on the new side and
@@ -57,9 +67,18 @@
 //!
 //! # Step size after a restart, non-finite values
 //!
-//! After a switch the step size proposed in the old regime is tried first; if it is
-//! rejected, the reduction may go down to 1/100 (instead of the controller's `fac_min`),
-//! since a step size carried over from free flight can be far too long. A trial step with a
+//! After a switch the step size proposed in the old regime is tried first, but no longer
+//! than the step the last restart at the same switching function and direction allowed
+//! (remembered per function and direction, grown by the error it left): a roller at the
+//! edge of its load zone restarts on the same singular point of the Hertz law again and
+//! again. If the first step is rejected, the reduction may go down to 1/100 (instead of
+//! the controller's `fac_min`), since a step size carried over from free flight can be far
+//! too long, and a second rejection uses the error order the two attempts measured
+//! (`h^2.8` where a roller enters contact, not `h^8`). A rejected trial step that ended
+//! past a switch is retried just after the switch predicted on its Hermite interpolant,
+//! where the controller would have straddled it again: the error of a step across a
+//! singular switch (a roller leaving contact) grows steeply with how far it overshoots.
+//! None of this changes the acceptance test (`err ≤ 1`). A trial step with a
 //! non-finite value is rejected with a ten times smaller step; only when the step size has
 //! shrunk to the time resolution is [`SolveError::NonFinite`] returned, so the time reached
 //! is where the solution really breaks down.
