@@ -796,11 +796,18 @@ impl Solver {
         }
         sys.switching(t1, &self.y1, &mut self.gtmp);
         self.stats.switching_evals += 1;
-        let crossed = (0..self.ng).any(|i| {
-            let (s, g) = (self.sides[i], self.gtmp[i]);
-            s != 0 && g * f64::from(s) < 0.0
-        });
-        if !crossed {
+        let ng = self.ng;
+        // g at the trial's start (row 0 of gs) and end (row 1, borrowed: the next trial's
+        // detection rewrites it), as side · g, for a function whose crossing counts.
+        self.gs[ng..2 * ng].copy_from_slice(&self.gtmp);
+        let crossing = |s: &Self, sys: &S, i: usize| {
+            let side = s.sides[i];
+            let sd = side as f64;
+            let (fa, fb) = (sd * s.gs[i], sd * s.gs[ng + i]);
+            (side != 0 && fa >= 0.0 && fb < 0.0 && sys.switching_direction(i).accepts(crossing_from(side)))
+                .then_some((side, fa, fb))
+        };
+        if !(0..ng).any(|i| crossing(self, sys, i).is_some()) {
             return h_model;
         }
         let n = self.n;
@@ -810,42 +817,26 @@ impl Solver {
             sys.rhs(t1, &self.y1, &mut kf[..n]);
             self.stats.rhs_evals += 1;
         }
-        let ng = self.ng;
-        // g at the trial's start (row 0 of gs) and end, the crossed functions' zeros on the
-        // Hermite interpolant; the earliest one.
-        self.gs[ng..2 * ng].copy_from_slice(&self.gtmp);
+        // The crossing functions' zeros on the Hermite interpolant; the earliest one.
         let tol = 1e-4 * (t1 - t0);
         let mut t_star = f64::INFINITY;
         for i in 0..ng {
-            let side = self.sides[i];
-            let sd = side as f64;
-            let (fa, fb) = (sd * self.gs[i], sd * self.gs[ng + i]);
-            if side == 0 || !(fa >= 0.0 && fb < 0.0) {
-                continue;
-            }
-            let dir = if side > 0 { Crossing::Falling } else { Crossing::Rising };
-            if !sys.switching_direction(i).accepts(dir) {
-                continue;
-            }
-            let mut rf = RootFinder::new(t0, fa, t1.min(t_star), fb, tol);
+            let Some((side, fa, mut fb)) = crossing(self, sys, i) else { continue };
+            let mut tb = t1;
             if t_star < t1 {
-                self.interp_into_ytmp(t_star, false);
-                sys.switching(t_star, &self.ytmp, &mut self.gtmp);
-                self.stats.switching_evals += 1;
-                if sd * self.gtmp[i] >= 0.0 {
+                fb = self.phi_on(sys, i, side, t_star, false);
+                if fb >= 0.0 {
                     continue;
                 }
-                rf = RootFinder::new(t0, fa, t_star, sd * self.gtmp[i], tol);
+                tb = t_star;
             }
+            let mut rf = RootFinder::new(t0, fa, tb, fb, tol);
             while let Some(tc) = rf.next_point() {
-                self.interp_into_ytmp(tc, false);
-                sys.switching(tc, &self.ytmp, &mut self.gtmp);
-                self.stats.switching_evals += 1;
-                rf.update(tc, sd * self.gtmp[i]);
+                let fc = self.phi_on(sys, i, side, tc, false);
+                rf.update(tc, fc);
             }
             t_star = t_star.min(rf.bracket().1);
         }
-        // The row was borrowed; the next trial's detection rewrites it.
         if !(t_star < t0 + h_model && t_star > t0) {
             return h_model;
         }
@@ -1143,7 +1134,12 @@ impl Solver {
 
     /// `side · g_index(t)` on the dense output; also leaves all `g(t)` in `gtmp`.
     fn phi<S: System + ?Sized>(&mut self, sys: &mut S, index: usize, side: i8, t: f64) -> f64 {
-        self.interp_into_ytmp(t, true);
+        self.phi_on(sys, index, side, t, true)
+    }
+
+    /// [`Self::phi`] on the dense output (`dense`) or on the cubic Hermite interpolant.
+    fn phi_on<S: System + ?Sized>(&mut self, sys: &mut S, index: usize, side: i8, t: f64, dense: bool) -> f64 {
+        self.interp_into_ytmp(t, dense);
         sys.switching(t, &self.ytmp, &mut self.gtmp);
         self.stats.switching_evals += 1;
         side as f64 * self.gtmp[index]
@@ -1285,13 +1281,11 @@ impl Solver {
                     // in this step, but then b or c is t₀ or later and lies before tv).
                     let left = if b.0 < tv { b } else { a };
                     let right = if b.0 > tv { b } else { c };
-                    let falling = if side > 0 { Crossing::Falling } else { Crossing::Rising };
-                    let rising = if side > 0 { Crossing::Rising } else { Crossing::Falling };
                     let filter = sys.switching_direction(i);
-                    if filter.accepts(falling) && left.0 >= t0 {
+                    if filter.accepts(crossing_from(side)) && left.0 >= t0 {
                         self.candidates.push(Candidate { index: i, side, ta: left.0, fa: left.1, tb: tv, fb: fv });
                         self.stats.grazes_found += 1;
-                    } else if filter.accepts(rising) {
+                    } else if filter.accepts(crossing_from(-side)) {
                         self.candidates.push(Candidate {
                             index: i,
                             side: -side,
@@ -1367,13 +1361,15 @@ impl Solver {
             self.sample_switching(sys, dense_samples);
         }
         self.scan(sys);
-        if !dense_samples && interior && (!self.candidates.is_empty() || self.graze_suspected()) {
+        let mut graze = interior && self.graze_suspected();
+        if !dense_samples && interior && (graze || !self.candidates.is_empty()) {
             // Confirm the Hermite samples' verdict on the accurate interpolant.
             self.ensure_dense(sys);
             self.sample_switching(sys, true);
             self.scan(sys);
+            graze = self.graze_suspected();
         }
-        if interior && self.graze_suspected() {
+        if graze {
             self.ensure_dense(sys);
             self.graze_search(sys);
         }
@@ -1428,11 +1424,7 @@ impl Solver {
         for c in 0..self.candidates.len() {
             let Candidate { index, side, ta, .. } = self.candidates[c];
             if ta < tb && side as f64 * self.gtmp[index] < 0.0 {
-                self.events.push(SwitchEvent {
-                    t: tb,
-                    index,
-                    direction: if side > 0 { Crossing::Falling } else { Crossing::Rising },
-                });
+                self.events.push(SwitchEvent { t: tb, index, direction: crossing_from(side) });
             }
         }
         if self.events.is_empty() {
@@ -1446,6 +1438,15 @@ impl Solver {
             }
         }
         Some(tb)
+    }
+}
+
+/// The crossing a switching function on `side` makes when it changes sign.
+fn crossing_from(side: i8) -> Crossing {
+    if side > 0 {
+        Crossing::Falling
+    } else {
+        Crossing::Rising
     }
 }
 
