@@ -301,6 +301,28 @@ fn backlash_oscillator_is_piecewise_exact() {
     }
 }
 
+/// x' = 1 with the switching function g = (x − c)² − w2: a dip to the other side on
+/// (c − √w2, c + √w2) when w2 > 0, a minimum that stays positive when w2 < 0.
+struct Dip {
+    c: f64,
+    w2: f64,
+}
+
+impl System for Dip {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+        dy[0] = 1.0;
+    }
+    fn switching_count(&self) -> usize {
+        1
+    }
+    fn switching(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
+        g[0] = (y[0] - self.c).powi(2) - self.w2;
+    }
+}
+
 /// A sign change that starts and ends inside one step: x' = 1, g = (x − ½)² − 0.01 < 0 on
 /// (0.4, 0.6), integrated with one step of length 1 (the solution is linear, so the error
 /// estimate is zero and the step is accepted). Both ends have g > 0; the interior samples
@@ -308,21 +330,7 @@ fn backlash_oscillator_is_piecewise_exact() {
 /// the documented limitation.
 #[test]
 fn double_crossing_within_one_step() {
-    struct Dip;
-    impl System for Dip {
-        fn dim(&self) -> usize {
-            1
-        }
-        fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
-            dy[0] = 1.0;
-        }
-        fn switching_count(&self) -> usize {
-            1
-        }
-        fn switching(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
-            g[0] = (y[0] - 0.5).powi(2) - 0.01;
-        }
-    }
+    const DIP: Dip = Dip { c: 0.5, w2: 0.01 };
     for sampling in [Sampling::Hermite, Sampling::Dense] {
         for samples in [0, 3] {
             let opts = Options {
@@ -330,10 +338,10 @@ fn double_crossing_within_one_step() {
                 events: EventOptions { samples, sampling, ..EventOptions::default() },
                 ..Options::default()
             };
-            let mut s = Solver::new(&Dip, opts).unwrap();
+            let mut s = Solver::new(&DIP, opts).unwrap();
             s.init(0.0, &[0.0]).unwrap();
             let mut out = Output::none();
-            s.integrate(&mut Dip, 1.0, &mut out).unwrap();
+            s.integrate(&mut { DIP }, 1.0, &mut out).unwrap();
             if samples == 0 {
                 assert!(out.events.is_empty());
                 continue;
@@ -357,27 +365,9 @@ fn double_crossing_within_one_step() {
 /// minimum that stays positive (g = (x − c)² + 10⁻⁴) is searched and gives no event.
 #[test]
 fn double_crossing_between_samples_is_found_by_the_graze_check() {
-    struct Narrow {
-        c: f64,
-        w2: f64,
-    }
-    impl System for Narrow {
-        fn dim(&self) -> usize {
-            1
-        }
-        fn rhs(&mut self, _t: f64, _y: &[f64], dy: &mut [f64]) {
-            dy[0] = 1.0;
-        }
-        fn switching_count(&self) -> usize {
-            1
-        }
-        fn switching(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
-            g[0] = (y[0] - self.c).powi(2) - self.w2;
-        }
-    }
     for sampling in [Sampling::Hermite, Sampling::Dense] {
         for (c, w2) in [(0.375, 4e-4), (0.9, 4e-4), (0.375, -1e-4)] {
-            let mut sys = Narrow { c, w2 };
+            let mut sys = Dip { c, w2 };
             let opts = Options {
                 h0: Some(1.0),
                 events: EventOptions { samples: 3, sampling, ..EventOptions::default() },
