@@ -263,3 +263,68 @@ fn the_flag_adds_columns_changes_nothing_else_and_resumes() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("another model or other settings"));
 }
+
+/// `simulate --analysis --lyapunov` (issue 14, item 5: the single-point views): the same
+/// estimate for one run, from its end state. At the period-1 point (Ω̄ = 0.5) after 500
+/// mesh periods, λ₁T must match ln|μ₁| of the Floquet multiplier found by shooting from the
+/// run's final state, to the estimate's 2/N, with K = 0 on the window's 250 Poincaré
+/// samples and the motion periodic-1; at the chaotic point (Ω̄ = 0.57) λ₁T > 0.1 and K > 0.8
+/// as for the sweep's point above.
+#[test]
+fn simulate_reports_the_exponent_of_one_operating_point() {
+    let run = |name: &str, omega_bar: f64| {
+        let dir = scratch(name);
+        let (text, _) = model_text(omega_bar, FA);
+        let model = dir.join("pair.toml");
+        std::fs::write(&model, text).unwrap();
+        let t = gearbox(omega_bar, FA).meshes[0].mesh.period();
+        let out = dir.join("out");
+        let t_end = format!("{}", 500.0 * t);
+        let o = gearvib(&[
+            "simulate",
+            model.to_str().unwrap(),
+            "--t-end",
+            &t_end,
+            "--points-per-period",
+            "20",
+            "--analysis",
+            "--lyapunov",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+        assert!(stdout.contains("Lyapunov exponent over 200 mesh periods"), "{stdout}");
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+        (out, summary["results"]["analysis"]["lyapunov"].clone(), t)
+    };
+
+    let (out, l, t) = run("simulate-period-one", 0.5);
+    assert_eq!(l["periods"], 200);
+    assert_eq!(l["motion"], "periodic-1", "{l}");
+    assert_eq!(l["chaos_01"].as_f64(), Some(0.0), "{l}");
+    let l1 = l["lyapunov_1"].as_f64().unwrap();
+    assert!((l["lyapunov_1_per_mesh_period"].as_f64().unwrap() - l1 * t).abs() < 1e-12 * l1.abs());
+    let g = gearbox(0.5, FA);
+    let y0 = gearvib_output::read_npy_vector(out.join("final_state.npy")).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let t0 = summary["results"]["t_reached"].as_f64().unwrap();
+    let mut sys = GearboxSystem::new(&g, t0, &y0);
+    let o = gearvib_ode::Options::default().with_tol(1e-11, 1e-17);
+    let orbit = shoot(&mut sys, t0, &y0, 1, &ShootingOptions::new(o)).unwrap();
+    let (re, im) = orbit.multipliers[0];
+    let floquet = (re * re + im * im).sqrt().ln();
+    eprintln!("simulate: λ₁T = {}, ln|μ₁| = {floquet}", l1 * t);
+    assert!(floquet < -0.05, "ln|μ₁| = {floquet}");
+    assert!((l1 * t - floquet).abs() < 2.0 / N, "λ₁T = {} vs ln|μ₁| = {floquet}", l1 * t);
+
+    let (_, l, t) = run("simulate-chaotic", 0.57);
+    let l1 = l["lyapunov_1"].as_f64().unwrap();
+    let k = l["chaos_01"].as_f64().unwrap();
+    eprintln!("simulate, chaotic: λ₁T = {}, K = {k}, {}", l1 * t, l["motion"]);
+    assert!(l1 * t > 0.1, "λ₁T = {}", l1 * t);
+    assert!(k > 0.8, "K = {k}");
+    assert_eq!(l["motion"], "chaotic", "{l}");
+}

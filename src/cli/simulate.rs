@@ -88,6 +88,19 @@ pub struct SimulateArgs {
     /// time goes on from the earlier run's end) [default: half-way through the run].
     #[arg(long, value_name = "T", requires = "analysis")]
     pub analysis_from: Option<f64>,
+    /// With --analysis: also the largest Lyapunov exponent λ₁ (1/s) of the operating point,
+    /// from the run's end state over --lyapunov-periods more mesh periods of the first mesh
+    /// (after a quarter as many in which the tangent vector aligns; variational equations with
+    /// the saltation matrix at every located switch, as `sweep --lyapunov`), the 0–1 test for
+    /// chaos on the first mesh's Poincaré GD samples of the window (null with fewer than 100)
+    /// and the motion type (periodic-N, noisy-periodic-N, banded-N, periodic-long,
+    /// quasi-periodic, chaotic, unknown; docs/sweeps.md): results.analysis.lyapunov in
+    /// summary.json. Costs about four times the run's integration per mesh period.
+    #[arg(long, requires = "analysis")]
+    pub lyapunov: bool,
+    /// Mesh periods λ₁ is averaged over; its error in λ₁·T is of order 1/this.
+    #[arg(long, default_value_t = gearvib::sweep::point::DEFAULT_LYAPUNOV_PERIODS, requires = "lyapunov")]
+    pub lyapunov_periods: u64,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
     #[command(flatten)]
@@ -453,6 +466,8 @@ pub struct Request<'a> {
     pub max_steps: Option<u64>,
     /// `--analysis`: write the single-point views, from this time (`Some(None)`: the second half).
     pub analysis: Option<Option<f64>>,
+    /// `--lyapunov` (with `analysis`): the mesh periods λ₁ is averaged over.
+    pub lyapunov: Option<u64>,
 }
 
 /// A request checked before any work: the model at its operating point, the integration
@@ -732,10 +747,13 @@ pub fn run_model(
     // rising or falling), not from the output samples; the end states are always there, even
     // when no output sample falls into a short run.
     let half = 0.5 * (t_start + reached);
-    let analysis = match request.analysis {
+    let mut analysis = match request.analysis {
         Some(from) => super::views::write_views(out, model, &gearbox, &sim, from.unwrap_or(half), reached, points)?,
         None => None,
     };
+    if let (Some(periods), Some(views)) = (request.lyapunov, analysis.as_mut()) {
+        views.lyapunov = Some(point_lyapunov(&gearbox, &sim, views.from_s, rtol, atol, max_steps, periods));
+    }
     let meshes: Vec<MeshResult> = gearbox
         .meshes
         .iter()
@@ -845,6 +863,56 @@ pub fn run_model(
         None if sim.interrupted => Outcome::Interrupted { reached },
         None => Outcome::Completed,
     })
+}
+
+/// `--lyapunov`: λ₁, the 0–1 test and the motion type of the run's operating point, from its
+/// end state (not for a run that stopped early: its state is not the operating point's).
+fn point_lyapunov(
+    gearbox: &Gearbox,
+    sim: &Simulation,
+    from: f64,
+    rtol: f64,
+    atol: f64,
+    max_steps: Option<u64>,
+    periods: u64,
+) -> super::views::LyapunovView {
+    use gearvib::sweep::point::{window_lyapunov, LyapunovSettings, PointSettings};
+    let align_periods = periods.div_ceil(4);
+    let period = gearbox.meshes[0].mesh.period();
+    let mut view = super::views::LyapunovView {
+        periods,
+        align_periods,
+        lyapunov_1: None,
+        lyapunov_1_per_mesh_period: None,
+        chaos_01: None,
+        motion: "unknown".into(),
+        error: None,
+    };
+    if sim.error.is_some() || sim.interrupted {
+        view.error = Some("the run did not reach its end: no exponent computed".into());
+        say!("Lyapunov exponent: not computed (the run did not reach its end)");
+        return view;
+    }
+    let settings = PointSettings { max_steps, ..PointSettings::defaults(rtol, atol) };
+    let stage = super::progress::Stage::start("Lyapunov exponent");
+    let l = window_lyapunov(gearbox, sim, from, &settings, &LyapunovSettings { periods, align_periods });
+    stage.finish();
+    view.lyapunov_1 = l.lyapunov_1;
+    view.lyapunov_1_per_mesh_period = l.lyapunov_1.map(|x| x * period);
+    view.chaos_01 = l.chaos_01;
+    view.motion = l.motion;
+    view.error = l.error;
+    match (view.lyapunov_1, &view.error) {
+        (Some(x), _) => say!(
+            "Lyapunov exponent over {periods} mesh periods of {}: λ₁ = {x:.4} 1/s (λ₁T = {:.4}); 0–1 test K = {}; motion: {}",
+            gearbox.meshes[0].name,
+            x * period,
+            view.chaos_01.map_or("not computed (fewer than 100 Poincaré samples)".to_string(), |k| format!("{k:.3}")),
+            view.motion
+        ),
+        (None, e) => say!("Lyapunov exponent: not computed ({})", e.as_deref().unwrap_or("no value")),
+    }
+    view
 }
 
 /// What summary.json says of a run stopped by Ctrl-C at `reached`: what it kept.
@@ -1009,6 +1077,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
         force: args.force,
         max_steps: args.max_steps,
         analysis: args.analysis.then_some(args.analysis_from),
+        lyapunov: args.lyapunov.then_some(args.lyapunov_periods),
     };
     let plan = plan(&model, &request)?;
     let dir = super::output_dir(&args.out)?;

@@ -31,6 +31,27 @@ pub struct AnalysisResult {
     /// "hann": amplitude-corrected (×2), exact on a bin, at most −15.1 % half-way between bins.
     pub window: &'static str,
     pub meshes: Vec<MeshAnalysis>,
+    /// `--lyapunov`: the chaos indicators of the operating point.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lyapunov: Option<LyapunovView>,
+}
+
+/// λ₁ and the 0–1 test of one operating point (`simulate --analysis --lyapunov`).
+#[derive(Debug, Serialize)]
+pub struct LyapunovView {
+    /// Mesh periods of the first mesh averaged over, after `align_periods` of alignment.
+    pub periods: u64,
+    pub align_periods: u64,
+    /// Largest Lyapunov exponent, 1/s (null if its run failed: see `error`).
+    pub lyapunov_1: Option<f64>,
+    /// λ₁·T with T the first mesh's period (chaotic above 0.01: docs/sweeps.md).
+    pub lyapunov_1_per_mesh_period: Option<f64>,
+    /// K of the 0–1 test on the first mesh's Poincaré GD samples of the window (null with
+    /// fewer than 100).
+    pub chaos_01: Option<f64>,
+    /// periodic-N, noisy-periodic-N, banded-N, periodic-long, quasi-periodic, chaotic, unknown.
+    pub motion: String,
+    pub error: Option<String>,
 }
 
 #[derive(Debug, Serialize)]
@@ -267,5 +288,6 @@ pub fn write_views(
         resolution_hz: spectra[0].resolution,
         window: "hann",
         meshes: results,
+        lyapunov: None,
     }))
 }

@@ -327,7 +327,8 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
         let settled = settled_by != SettledBy::None;
         if settled || transient_periods + settings.record_periods > settings.max_transient_periods {
             let end = ChainState { periods: at, state: record.final_state };
-            let lyapunov = settings.lyapunov.map(|l| point_lyapunov(gearbox, &end, &meshes, settings, &l));
+            let t_end = end.periods as f64 * period;
+            let lyapunov = settings.lyapunov.map(|l| point_lyapunov(gearbox, t_end, &end.state, &meshes, settings, &l));
             return PointResult {
                 error: None,
                 meshes,
@@ -358,23 +359,25 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
 /// and the 0–1 test on the first mesh's stroboscopic GD samples of the record window. The
 /// chain continues from the record window's end, not from here: the flag adds columns and
 /// changes no other number of the sweep.
+///
+/// `t0` and `state` are where the record window ended, `meshes` its summary.
 pub fn point_lyapunov(
     gearbox: &Gearbox,
-    end: &ChainState,
+    t0: f64,
+    state: &[f64],
     meshes: &[MeshPoint],
     settings: &PointSettings,
     lyapunov: &LyapunovSettings,
 ) -> PointLyapunov {
     use crate::analysis::{lyapunov_spectrum, zero_one_test, LyapunovOptions};
     let period = gearbox.meshes[0].mesh.period();
-    let t0 = end.periods as f64 * period;
     // Per-component tolerances (the same values as the sweep's), so that the propagator
     // controls the tangent vector's entry (i, j) with atol/(atol/rtol) = rtol: a unit
     // direction to rtol. With the scalar atol applied to the tangent as it is, its small
     // entries were held to 1e-16 absolute, and the step control chased the rounding of the
     // differenced Jacobian — 17 times the steps on the Kahraman–Singh pair for λ₁ equal to 7
     // digits.
-    let n = end.state.len();
+    let n = state.len();
     let integration = gearvib_ode::Options {
         rtol: gearvib_ode::Tolerance::Vector(vec![settings.rtol; n]),
         atol: gearvib_ode::Tolerance::Vector(vec![settings.atol; n]),
@@ -385,8 +388,8 @@ pub fn point_lyapunov(
         interval: Some(period),
         ..LyapunovOptions::new(integration, lyapunov.align_periods as f64 * period, lyapunov.periods as f64 * period)
     };
-    let mut sys = crate::simulate::GearboxSystem::new(gearbox, t0, &end.state);
-    let (lyapunov_1, error) = match lyapunov_spectrum(&mut sys, t0, &end.state, &opts) {
+    let mut sys = crate::simulate::GearboxSystem::new(gearbox, t0, state);
+    let (lyapunov_1, error) = match lyapunov_spectrum(&mut sys, t0, state, &opts) {
         Ok(r) => (r.exponents.first().copied().filter(|x| x.is_finite()), None),
         Err(e) => (None, Some(e.to_string())),
     };
@@ -410,6 +413,20 @@ pub fn point_lyapunov(
         chaos_01,
     );
     PointLyapunov { lyapunov_1, chaos_01, motion, error }
+}
+
+/// [`point_lyapunov`] for a single run (`gearvib simulate --analysis --lyapunov`): the periods
+/// and the 0–1 test read from the run's samples and extrema at `t ≥ from` (its steady part),
+/// the exponent from the run's end state on. Needs a run that reached its end.
+pub fn window_lyapunov(
+    gearbox: &Gearbox,
+    sim: &Simulation,
+    from: f64,
+    settings: &PointSettings,
+    lyapunov: &LyapunovSettings,
+) -> PointLyapunov {
+    let meshes = summarise_from(gearbox, sim, settings, from);
+    point_lyapunov(gearbox, sim.final_time, &sim.final_state, &meshes, settings, lyapunov)
 }
 
 /// The motion type from the first mesh's detected period, its cluster period, `λ₁T` (per
@@ -479,13 +496,20 @@ fn settled_by(now: &[MeshPoint], before: Option<&[MeshPoint]>) -> SettledBy {
 
 /// The diagram's quantities per mesh from a record window.
 fn summarise(gearbox: &Gearbox, sim: &Simulation, settings: &PointSettings) -> Vec<MeshPoint> {
+    summarise_from(gearbox, sim, settings, f64::NEG_INFINITY)
+}
+
+/// [`summarise`] over the extrema and samples at `t ≥ from` (the regime is the whole
+/// recorded run's).
+fn summarise_from(gearbox: &Gearbox, sim: &Simulation, settings: &PointSettings, from: f64) -> Vec<MeshPoint> {
     gearbox
         .meshes
         .iter()
         .enumerate()
         .map(|(k, mc)| {
-            let extrema = sim.extrema[k].clone();
-            let poincare = sim.stroboscopic[k].clone();
+            let extrema: Vec<Extremum> = sim.extrema[k].iter().filter(|e| e.t >= from).cloned().collect();
+            let poincare: Vec<StroboscopicSample> =
+                sim.stroboscopic[k].iter().filter(|s| s.t >= from).copied().collect();
             let of_kind = |kind| extrema.iter().filter(move |e| e.kind == kind).map(|e| e.value);
             // A motion without extrema (GD constant or monotone) still has its samples.
             let samples = poincare.iter().map(|s| s.gd);

@@ -228,6 +228,7 @@ fn point_request(plan: &Plan, p: &Point) -> super::simulate::Request<'static> {
         force: false,
         max_steps: None,
         analysis: Some(None),
+        lyapunov: plan.lyapunov_periods,
     }
 }
 
@@ -264,8 +265,18 @@ impl Stage for TimeCourses {
              regimes, GD ranges, spectra, phase portraits and Poincaré points are taken over the second half of \
              the run, after the start-up transient. The spectrum marks the mesh harmonics, Cai's stiffness jumps \
              and the bearing frequencies; the phase portrait plots dGD/dt against GD with the Poincaré points \
-             (one per mesh period).",
-            cx.plan.t_end
+             (one per mesh period). {}",
+            cx.plan.t_end,
+            match cx.plan.lyapunov_periods {
+                Some(n) => format!(
+                    "From each run's end state the largest Lyapunov exponent λ₁ is averaged over {n} more mesh \
+                     periods of G1 (after {} to align the tangent vector; variational equations with saltation at \
+                     every located switch): λ₁T above 0.01 per mesh period T is chaotic, below −0.01 contracting \
+                     (a periodic motion, here blurred by the rollers' passing), with an error of order 1/{n} in λ₁T.",
+                    n.div_ceil(4)
+                ),
+                None => "(--quick: no Lyapunov exponents.)".to_string(),
+            }
         ));
         for (k, p) in cx.plan.points.iter().enumerate() {
             say!("  point {}/{}: {} rpm, Δφ = {} rad — {}", k + 1, cx.plan.points.len(), p.rpm, p.load, p.what);
@@ -335,6 +346,31 @@ fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
         }
         sentence.push('.');
         out.push(sentence);
+    }
+    let l = &r["analysis"]["lyapunov"];
+    if !l.is_null() {
+        out.push(match l["lyapunov_1"].as_f64() {
+            Some(l1) => format!(
+                "{} rpm, Δφ = {} rad: largest Lyapunov exponent λ₁ = {l1:.1} 1/s over {} mesh periods, λ₁T = {:.3} \
+                 per mesh period of G1: {}.",
+                p.rpm,
+                p.load,
+                l["periods"],
+                number(&l["lyapunov_1_per_mesh_period"]),
+                match l["motion"].as_str().unwrap_or("unknown") {
+                    "chaotic" => "chaotic".to_string(),
+                    "periodic-long" => "contracting (a periodic motion, not chaos)".to_string(),
+                    "quasi-periodic" => "neither contracting nor stretching (quasi-periodic)".to_string(),
+                    other => format!("motion type {other}"),
+                }
+            ),
+            None => format!(
+                "{} rpm, Δφ = {} rad: no Lyapunov exponent ({}).",
+                p.rpm,
+                p.load,
+                l["error"].as_str().unwrap_or("its run failed")
+            ),
+        });
     }
     Ok(out)
 }

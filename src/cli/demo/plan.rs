@@ -104,6 +104,9 @@ pub struct Plan {
     pub cascade: CascadePlan,
     /// Speeds of the rotor's Campbell diagram: from, to (rpm), count.
     pub rotor_rpm: (f64, f64, usize),
+    /// Mesh periods the largest Lyapunov exponent of each operating point is averaged over
+    /// (`simulate --lyapunov`); `None`: not computed.
+    pub lyapunov_periods: Option<u64>,
 }
 
 /// The operating points, one per regime of G1 that the paper's Fig. 6 shows versus load (docs/reference-gearbox.md, "Recommended demo points", read from the
@@ -218,12 +221,16 @@ impl Plan {
             // The example's cascade (docs/sweeps.md): 2 → 4 → … → 64 at 2855–2860 rpm.
             cascade: CascadePlan { from: 2800.0, to: 2870.0 },
             rotor_rpm: (0.0, 10_000.0, 101),
+            // 100 periods (+25 to align): λ₁T to about ±0.01, the chaos threshold, at about
+            // 15 s per point on the reference gearbox — enough to tell the chaotic points
+            // (λ₁T ≈ 0.05–0.1 on this drive) from the contracting ones.
+            lyapunov_periods: Some(100),
         }
     }
 
     /// `--quick`: the same figures on coarse grids and short runs (under a minute on two
     /// cores): periods up to 8 only, transients of 20 periods, so "aperiodic" there often means
-    /// "not settled yet".
+    /// "not settled yet"; no Lyapunov exponents at the operating points.
     pub fn quick() -> Self {
         let full = Plan::full();
         Plan {
@@ -233,6 +240,7 @@ impl Plan {
             damping: DampingStudy { t_end: 0.01, ..full.damping },
             map: MapPlan { rpm: (2000.0, 2600.0, 3), load: (0.005, 0.12, 3) },
             rotor_rpm: (0.0, 10_000.0, 21),
+            lyapunov_periods: None,
             ..full
         }
     }
