@@ -882,3 +882,40 @@ fn damping_study(
     }
     Ok(findings)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{point_findings, Point};
+
+    /// The operating point's λ₁ becomes a sentence that names the motion in words.
+    #[test]
+    fn point_findings_read_the_lyapunov_exponent() {
+        let dir = std::env::temp_dir().join(format!("gearvib-demo-findings-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = Point { folder: "", rpm: 2300.0, load: 0.03, what: "" };
+        let write = |lyapunov: &str| {
+            let text =
+                format!(r#"{{"results": {{"meshes": [], "analysis": {{"meshes": [], "lyapunov": {lyapunov}}}}}}}"#);
+            std::fs::write(dir.join("summary.json"), text).unwrap();
+            point_findings(&dir.join("summary.json"), &p).unwrap()
+        };
+        let chaotic = write(
+            r#"{"periods": 100, "lyapunov_1": 64.1, "lyapunov_1_per_mesh_period": 0.076, "chaos_01": null, "motion": "chaotic", "error": null}"#,
+        );
+        assert_eq!(chaotic.len(), 1, "{chaotic:?}");
+        assert!(chaotic[0].contains("λ₁ = 64.1 1/s over 100 mesh periods, λ₁T = 0.076"), "{chaotic:?}");
+        assert!(chaotic[0].ends_with("chaotic."), "{chaotic:?}");
+        let periodic = write(
+            r#"{"periods": 100, "lyapunov_1": -14.2, "lyapunov_1_per_mesh_period": -0.016, "chaos_01": null, "motion": "periodic-long", "error": null}"#,
+        );
+        assert!(periodic[0].contains("contracting (a periodic motion, not chaos)"), "{periodic:?}");
+        let failed = write(
+            r#"{"periods": 100, "lyapunov_1": null, "lyapunov_1_per_mesh_period": null, "chaos_01": null, "motion": "unknown", "error": "step size underflow"}"#,
+        );
+        assert!(failed[0].contains("no Lyapunov exponent (step size underflow)"), "{failed:?}");
+        // Without --lyapunov there is no such sentence.
+        std::fs::write(dir.join("summary.json"), r#"{"results": {"meshes": [], "analysis": {"meshes": []}}}"#).unwrap();
+        assert!(point_findings(&dir.join("summary.json"), &p).unwrap().is_empty());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
