@@ -651,7 +651,11 @@ impl Solver {
                 continue;
             }
             self.restart_pending = false;
-            if let Some((i, d)) = self.restart_key.take() {
+            // A step clipped to a stop (the end of an integrate call, a time event, a tstop)
+            // measured the stop's distance, not what the restart allows: learning from it
+            // shrank every later restart of the same kind, one ulp at a time, to a step-size
+            // underflow (a Lyapunov interval ending one ulp after a Cai stiffness jump).
+            if let Some((i, d)) = self.restart_key.take().filter(|_| !clipped) {
                 // Aim the next restart here at err ≈ 1/2, assuming the low order (3) that
                 // steps starting on a contact singularity show, within [h/2, 2h].
                 let grow = (0.5 / err.max(1e-12)).powf(1.0 / 3.0).clamp(0.5, RESTART_MEMORY_GROWTH);

@@ -442,6 +442,38 @@ fn direction_filter_and_simultaneous_events() {
     assert!((out.events[2].t - 0.6).abs() <= 2e-14);
 }
 
+/// x'' + k(t) x = 0 with k alternating between k[0] and k[1] at the multiples of τ (time events
+/// from `next_time_event` when `use_next`, else none: the caller lists them as `tstops`).
+struct Mesh {
+    k: [f64; 2],
+    tau: f64,
+    phase: usize,
+    use_next: bool,
+}
+
+impl System for Mesh {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = y[1];
+        dy[1] = -self.k[self.phase % 2] * y[0];
+    }
+    fn next_time_event(&self, t: f64) -> Option<f64> {
+        if !self.use_next {
+            return None;
+        }
+        // Multiples of τ strictly after t.
+        let m = (t / self.tau).floor() + 1.0;
+        let te = m * self.tau;
+        Some(if te > t { te } else { te + self.tau })
+    }
+    fn on_time_event(&mut self, _t: f64, _y: &mut [f64]) -> SwitchAction {
+        self.phase += 1;
+        SwitchAction::Continue
+    }
+}
+
 /// x'' + k(t) x = 0 with the stiffness alternating between k₁ and k₂ every half period τ
 /// (a mesh stiffness jumping when a tooth pair enters or leaves mesh), given as time events
 /// by `next_time_event` and, in a second run, as `tstops`. Steps end exactly on the jumps
@@ -451,34 +483,6 @@ fn direction_filter_and_simultaneous_events() {
 /// (the parameters are chosen outside parametric resonance, so |y| stays O(1)).
 #[test]
 fn time_events_on_a_jumping_stiffness() {
-    struct Mesh {
-        k: [f64; 2],
-        tau: f64,
-        phase: usize,
-        use_next: bool,
-    }
-    impl System for Mesh {
-        fn dim(&self) -> usize {
-            2
-        }
-        fn rhs(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) {
-            dy[0] = y[1];
-            dy[1] = -self.k[self.phase % 2] * y[0];
-        }
-        fn next_time_event(&self, t: f64) -> Option<f64> {
-            if !self.use_next {
-                return None;
-            }
-            // Multiples of τ strictly after t.
-            let m = (t / self.tau).floor() + 1.0;
-            let te = m * self.tau;
-            Some(if te > t { te } else { te + self.tau })
-        }
-        fn on_time_event(&mut self, _t: f64, _y: &mut [f64]) -> SwitchAction {
-            self.phase += 1;
-            SwitchAction::Continue
-        }
-    }
     let (k1, k2, tau) = (1.0f64, 2.25f64, 0.7f64);
     let pieces = 200;
     // Exact propagation.
@@ -516,4 +520,29 @@ fn time_events_on_a_jumping_stiffness() {
         );
         assert!(err <= bound);
     }
+}
+
+/// The same jumping stiffness integrated in segments that each end one rounding unit after a
+/// jump, as the Lyapunov driver's renormalisation times fall next to a mesh's stiffness jumps
+/// (both multiples of the mesh period). The step that ends such a segment is clipped to a
+/// length of one ulp right after the restart at the jump; the restart memory must not learn
+/// that length as the step the jump allows, or every later restart at a jump starts ever
+/// shorter, down to a step-size underflow (it did, on the reference gearbox with Cai's law).
+#[test]
+fn a_segment_end_just_after_a_time_event_does_not_shrink_later_restarts() {
+    let (k1, k2, tau) = (1.0f64, 2.25f64, 0.7f64);
+    let mut sys = Mesh { k: [k1, k2], tau, phase: 0, use_next: true };
+    let mut s = Solver::new(&sys, Options::default().with_tol(1e-11, 1e-11)).unwrap();
+    s.init(0.0, &[1.0, 0.0]).unwrap();
+    let pieces = 60;
+    for m in 1..=pieces {
+        let jump = m as f64 * tau;
+        let end = f64::from_bits(jump.to_bits() + 1); // the next float after the jump
+        s.integrate(&mut sys, end, &mut Output::none()).unwrap_or_else(|e| panic!("segment {m}: {e}"));
+    }
+    assert_eq!(sys.phase, pieces);
+    // Steps per piece as for one run (about 30 at this tolerance), not growing with the jumps.
+    let per_piece = s.stats().accepted as f64 / pieces as f64;
+    eprintln!("{per_piece:.1} accepted steps per piece");
+    assert!(per_piece < 60.0, "{per_piece} steps per piece");
 }
