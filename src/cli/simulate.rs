@@ -752,7 +752,7 @@ pub fn run_model(
         None => None,
     };
     if let (Some(periods), Some(views)) = (request.lyapunov, analysis.as_mut()) {
-        views.lyapunov = Some(point_lyapunov(&gearbox, &sim, views.from_s, rtol, atol, max_steps, periods));
+        views.lyapunov = Some(operating_point_lyapunov(&gearbox, &sim, views.from_s, rtol, atol, max_steps, periods));
     }
     let meshes: Vec<MeshResult> = gearbox
         .meshes
@@ -867,7 +867,7 @@ pub fn run_model(
 
 /// `--lyapunov`: λ₁, the 0–1 test and the motion type of the run's operating point, from its
 /// end state (not for a run that stopped early: its state is not the operating point's).
-fn point_lyapunov(
+fn operating_point_lyapunov(
     gearbox: &Gearbox,
     sim: &Simulation,
     from: f64,
