@@ -271,8 +271,10 @@ impl Stage for TimeCourses {
                 Some(n) => format!(
                     "From each run's end state the largest Lyapunov exponent λ₁ is averaged over {n} more mesh \
                      periods of G1 (after {} to align the tangent vector; variational equations with saltation at \
-                     every located switch): λ₁T above 0.01 per mesh period T is chaotic, below −0.01 contracting \
-                     (a periodic motion, here blurred by the rollers' passing), with an error of order 1/{n} in λ₁T.",
+                     every located switch): λ₁T above 0.01 per mesh period T is chaotic, with an error of order \
+                     1/{n}; a negative λ₁ says the motion is not chaotic, but not how fast it contracts: the \
+                     drive's slow torsion on its flexible couplings is nearly neutral and the tangent vector turns \
+                     into it slowly (docs/reference-gearbox.md).",
                     n.div_ceil(4)
                 ),
                 None => "(--quick: no Lyapunov exponents.)".to_string(),
@@ -359,7 +361,7 @@ fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
                 number(&l["lyapunov_1_per_mesh_period"]),
                 match l["motion"].as_str().unwrap_or("unknown") {
                     "chaotic" => "chaotic".to_string(),
-                    "periodic-long" => "contracting (a periodic motion, not chaos)".to_string(),
+                    "periodic-long" => "not chaotic (λ₁ < 0: a periodic motion)".to_string(),
                     "quasi-periodic" => "neither contracting nor stretching (quasi-periodic)".to_string(),
                     other => format!("motion type {other}"),
                 }
@@ -908,7 +910,7 @@ mod tests {
         let periodic = write(
             r#"{"periods": 100, "lyapunov_1": -14.2, "lyapunov_1_per_mesh_period": -0.016, "chaos_01": null, "motion": "periodic-long", "error": null}"#,
         );
-        assert!(periodic[0].contains("contracting (a periodic motion, not chaos)"), "{periodic:?}");
+        assert!(periodic[0].contains("not chaotic (λ₁ < 0: a periodic motion)"), "{periodic:?}");
         let failed = write(
             r#"{"periods": 100, "lyapunov_1": null, "lyapunov_1_per_mesh_period": null, "chaos_01": null, "motion": "unknown", "error": "step size underflow"}"#,
         );

@@ -223,7 +223,8 @@ impl Plan {
             rotor_rpm: (0.0, 10_000.0, 101),
             // 100 periods (+25 to align): λ₁T to about ±0.01, the chaos threshold, at about
             // 15 s per point on the reference gearbox — enough to tell the chaotic points
-            // (λ₁T ≈ 0.05–0.1 on this drive) from the contracting ones.
+            // (λ₁T ≈ 0.05–0.5 on this drive) from the others (λ₁ < 0; its size there is not
+            // converged: docs/reference-gearbox.md, "What a negative λ₁ means here").
             lyapunov_periods: Some(100),
         }
     }
