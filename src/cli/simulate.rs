@@ -877,11 +877,11 @@ fn operating_point_lyapunov(
     periods: u64,
 ) -> super::views::LyapunovView {
     use gearvib::sweep::point::{window_lyapunov, LyapunovSettings, PointSettings};
-    let align_periods = periods.div_ceil(4);
+    let lyapunov = LyapunovSettings::for_periods(periods);
     let period = gearbox.meshes[0].mesh.period();
     let mut view = super::views::LyapunovView {
         periods,
-        align_periods,
+        align_periods: lyapunov.align_periods,
         lyapunov_1: None,
         lyapunov_1_per_mesh_period: None,
         chaos_01: None,
@@ -895,7 +895,7 @@ fn operating_point_lyapunov(
     }
     let settings = PointSettings { max_steps, ..PointSettings::defaults(rtol, atol) };
     let stage = super::progress::Stage::start("Lyapunov exponent");
-    let l = window_lyapunov(gearbox, sim, from, &settings, &LyapunovSettings { periods, align_periods });
+    let l = window_lyapunov(gearbox, sim, from, &settings, &lyapunov);
     stage.finish();
     view.lyapunov_1 = l.lyapunov_1;
     view.lyapunov_1_per_mesh_period = l.lyapunov_1.map(|x| x * period);

@@ -193,10 +193,7 @@ impl PointArgs {
         };
         let mut point = lengths.settings(rtol, atol)?;
         self.threads()?;
-        point.lyapunov = self.lyapunov.then_some(sweep::LyapunovSettings {
-            periods: self.lyapunov_periods,
-            align_periods: self.lyapunov_periods.div_ceil(4),
-        });
+        point.lyapunov = self.lyapunov.then(|| sweep::LyapunovSettings::for_periods(self.lyapunov_periods));
         Ok(point)
     }
 

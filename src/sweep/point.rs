@@ -138,6 +138,14 @@ pub struct LyapunovSettings {
     pub align_periods: u64,
 }
 
+impl LyapunovSettings {
+    /// Averaging over `periods` after a quarter as many (rounded up) of alignment: the rule
+    /// of `--lyapunov-periods` everywhere (sweep, map, simulate, demo).
+    pub fn for_periods(periods: u64) -> Self {
+        LyapunovSettings { periods, align_periods: periods.div_ceil(4) }
+    }
+}
+
 /// Fewest stroboscopic samples the 0–1 test accepts ([`crate::analysis::chaos01`]): with
 /// fewer `chaos_01` is not computed (NaN in sweep.csv). Gottwald & Melbourne use `M(n)` for `n`
 /// up to a tenth of the samples, so 100 samples give only 10 lags; a clear answer needs

@@ -275,7 +275,7 @@ impl Stage for TimeCourses {
                      1/{n}; a negative λ₁ says the motion is not chaotic, but not how fast it contracts: the \
                      drive's slow torsion on its flexible couplings is nearly neutral and the tangent vector turns \
                      into it slowly (docs/reference-gearbox.md).",
-                    n.div_ceil(4)
+                    gearvib::sweep::LyapunovSettings::for_periods(n).align_periods
                 ),
                 None => "(--quick: no Lyapunov exponents.)".to_string(),
             }
