@@ -413,6 +413,38 @@ fn lyapunov_spectrum_of_lorenz() {
     assert!((two.variational / 0.9056 - 1.0).abs() < 0.02, "{two:?}");
 }
 
+/// The standard error of λ₁ ([`gearvib::analysis::LyapunovResult::stderr`]) says how far a
+/// finite average may be from the exponent: on Lorenz, 40 consecutive estimates over 100
+/// time units each scatter with a sample σ (itself uncertain by about 11 % with 40 values)
+/// that the median of the runs' own standard errors matches within a factor of 1.5 (on 100
+/// chunks of a 20 000-unit run the estimator's median was 0.99 of the scatter at 200
+/// intervals, 0.8 at 800; batch means over ten blocks gave 2.5 times it), and the published
+/// 0.9056 lies within three standard errors of their mean.
+#[test]
+fn lyapunov_standard_error_matches_the_scatter_of_independent_estimates() {
+    let mut sys = Lorenz;
+    let (mut t, mut y) = sys.start();
+    let mut lo = LyapunovOptions::new(opts(1e-10), 50.0, 100.0);
+    lo.interval = Some(0.5);
+    let mut estimates = Vec::new();
+    let mut errors = Vec::new();
+    for _ in 0..40 {
+        let l = lyapunov_spectrum(&mut sys, t, &y, &lo).unwrap();
+        estimates.push(l.exponents[0]);
+        errors.push(l.stderr.unwrap());
+        (t, y) = l.end.clone();
+        lo.transient = 0.0;
+    }
+    let n = estimates.len() as f64;
+    let mean = estimates.iter().sum::<f64>() / n;
+    let scatter = (estimates.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    errors.sort_by(f64::total_cmp);
+    let median = errors[errors.len() / 2];
+    println!("Lorenz, 40 × 100 time units: mean λ₁ {mean}, scatter {scatter}, median standard error {median}");
+    assert!(median > scatter / 1.5 && median < 1.5 * scatter, "median standard error {median}, scatter {scatter}");
+    assert!((mean - 0.9056).abs() < 3.0 * scatter / n.sqrt(), "mean {mean}, scatter {scatter}");
+}
+
 /// The pendulum with 20 % more gravity where |θ mod 2π| > π/2 (the torque jumps by 0.2 at
 /// the zone's edge, a force discontinuity like a contact's): at A = 1.2 chaotic, at
 /// A = 1.15 periodic. On the same reference trajectory the variational estimate with

@@ -241,13 +241,15 @@ fn the_flag_adds_columns_changes_nothing_else_and_resumes() {
     let (hw, rw) = csv(&with);
     assert!(!hp.iter().any(|h| h == "lyapunov_1" || h == "chaos_01" || h == "motion"), "{hp:?}");
     let extra: Vec<&String> = hw.iter().filter(|h| !hp.contains(h)).collect();
-    assert_eq!(extra, ["lyapunov_1", "chaos_01", "motion"]);
+    assert_eq!(extra, ["lyapunov_1", "lyapunov_1_stderr", "lyapunov_1_drift", "chaos_01", "motion"]);
     for (a, b) in rp.iter().zip(&rw) {
         for (name, value) in hp.iter().zip(a) {
             assert_eq!(cell(&hw, b, name), value, "column {name}");
         }
         // 100 samples: enough for the 0–1 test; every point gets an exponent.
         assert!(cell(&hw, b, "lyapunov_1").parse::<f64>().unwrap().is_finite());
+        assert!(cell(&hw, b, "lyapunov_1_stderr").parse::<f64>().unwrap() >= 0.0);
+        assert!(cell(&hw, b, "lyapunov_1_drift").parse::<f64>().unwrap().is_finite());
         assert!(cell(&hw, b, "chaos_01").parse::<f64>().unwrap().is_finite());
     }
     let point_file = std::fs::read_to_string(plain.join("points/row-000000.json")).unwrap();
@@ -316,14 +318,16 @@ fn simulate_reports_the_exponent_of_one_operating_point() {
     let orbit = shoot(&mut sys, t0, &y0, 1, &ShootingOptions::new(o)).unwrap();
     let (re, im) = orbit.multipliers[0];
     let floquet = (re * re + im * im).sqrt().ln();
-    eprintln!("simulate: λ₁T = {}, ln|μ₁| = {floquet}", l1 * t);
+    let se = l["lyapunov_1_stderr"].as_f64().unwrap();
+    eprintln!("simulate: λ₁T = {} ± {} (2σ), ln|μ₁| = {floquet}", l1 * t, 2.0 * se * t);
     assert!(floquet < -0.05, "ln|μ₁| = {floquet}");
     assert!((l1 * t - floquet).abs() < 2.0 / N, "λ₁T = {} vs ln|μ₁| = {floquet}", l1 * t);
 
     let (_, l, t) = run("simulate-chaotic", 0.57);
     let l1 = l["lyapunov_1"].as_f64().unwrap();
     let k = l["chaos_01"].as_f64().unwrap();
-    eprintln!("simulate, chaotic: λ₁T = {}, K = {k}, {}", l1 * t, l["motion"]);
+    let se = l["lyapunov_1_stderr"].as_f64().unwrap();
+    eprintln!("simulate, chaotic: λ₁T = {} ± {} (2σ), K = {k}, {}", l1 * t, 2.0 * se * t, l["motion"]);
     assert!(l1 * t > 0.1, "λ₁T = {}", l1 * t);
     assert!(k > 0.8, "K = {k}");
     assert_eq!(l["motion"], "chaotic", "{l}");

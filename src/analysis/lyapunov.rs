@@ -45,9 +45,65 @@ pub struct LyapunovResult {
     /// The running estimate of the largest exponent at the end of each tenth of the
     /// averaging time `(t, λ₁)`: how well it has settled.
     pub running: Vec<(f64, f64)>,
+    /// Standard error of `exponents[0]` in 1/s, from how the log growth of the first tangent
+    /// vector spreads over sub-windows of the average ([`growth_stderr`]); `None` with fewer
+    /// than eight intervals. The local growth rate of a motion with impacts swings from one
+    /// impact to the next, so a finite average has a spread of its own; a tangent vector
+    /// still turning into its direction widens it too.
+    pub stderr: Option<f64>,
+    /// The largest exponent averaged over the first and over the second half of the
+    /// averaging time, 1/s (`None` with fewer than two intervals): a difference well beyond
+    /// the standard error is a tangent vector still turning into its direction.
+    pub halves: Option<(f64, f64)>,
     /// Where the trajectory ended.
     pub end: (f64, Vec<f64>),
     pub saltation: SaltationStats,
+}
+
+/// Standard error of `S(n)/(n τ)` where `S` is the cumulative sum of `logs` (the log growth
+/// of the first tangent vector per renormalisation interval τ).
+///
+/// `S(t) = λt + W(t) + φ(t)`: a diffusive part (variance `D t`, the central limit of the local
+/// growth rates) and a bounded one (φ, how the tangent vector's norm swings with its direction
+/// and the state — impacts, near-passages — and the alignment still going on). Batch means
+/// would count φ once per batch, although it telescopes in the total: on the Lorenz system
+/// they overestimate the error four-fold. So the increments of `S` over lags `L` from a
+/// fortieth to a quarter of the window (all overlapping windows) give `V(L) = D L + C` with
+/// `C = 2 var φ`, fitted by least squares, and the error of the average over `T` is
+/// `√(D T + C) / T`. `None` with fewer than eight intervals.
+fn growth_stderr(logs: &[f64], tau: f64) -> Option<f64> {
+    let n = logs.len();
+    if n < 8 {
+        return None;
+    }
+    let mut s = Vec::with_capacity(n + 1);
+    s.push(0.0);
+    for x in logs {
+        s.push(s.last().copied().unwrap_or(0.0) + x);
+    }
+    let rate = s[n] / n as f64;
+    let (lo, hi) = ((n / 40).max(1), (n / 4).max(2));
+    let lags: Vec<usize> = (1..=10).map(|j| lo + (hi - lo) * (j - 1) / 9).collect();
+    let points: Vec<(f64, f64)> = lags
+        .iter()
+        .map(|&l| {
+            let v = (0..=n - l).map(|i| (s[i + l] - s[i] - rate * l as f64).powi(2)).sum::<f64>() / (n - l + 1) as f64;
+            (l as f64, v)
+        })
+        .collect();
+    let m = points.len() as f64;
+    let (sx, sy) = points.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+    let (sxx, sxy) = points.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0 * p.0, b + p.0 * p.1));
+    let det = m * sxx - sx * sx;
+    let (mut d, mut c) =
+        if det > 0.0 { ((m * sxy - sx * sy) / det, (sxx * sy - sx * sxy) / det) } else { (0.0, sy / m) };
+    if c < 0.0 {
+        (d, c) = (sxy / sxx, 0.0);
+    }
+    if d < 0.0 {
+        (d, c) = (0.0, sy / m);
+    }
+    Some((d * n as f64 + c).max(0.0).sqrt() / (n as f64 * tau))
 }
 
 /// A fixed pseudo-random sequence (SplitMix64) for start directions: reproducible, and
@@ -114,6 +170,7 @@ pub fn lyapunov_spectrum<S: ForcedSystem + ?Sized>(
     let intervals = (opts.duration / tau).round().max(1.0) as usize;
     let mut sums = vec![0.0; k];
     let mut running = Vec::new();
+    let mut logs = Vec::with_capacity(intervals);
     for i in 1..=intervals {
         t += tau;
         prop.advance(sys, t)?;
@@ -127,6 +184,7 @@ pub fn lyapunov_spectrum<S: ForcedSystem + ?Sized>(
         for (s, x) in sums.iter_mut().zip(&r) {
             *s += x.ln();
         }
+        logs.push(r[0].ln());
         prop.set_tangent(&v)?;
         if (10 * i) % intervals < 10 {
             running.push((t, sums[0] / (i as f64 * tau)));
@@ -138,6 +196,12 @@ pub fn lyapunov_spectrum<S: ForcedSystem + ?Sized>(
         time,
         intervals,
         running,
+        stderr: growth_stderr(&logs, tau),
+        halves: (intervals >= 2).then(|| {
+            let h = intervals / 2;
+            let first = logs[..h].iter().sum::<f64>() / (h as f64 * tau);
+            (first, logs[h..].iter().sum::<f64>() / ((intervals - h) as f64 * tau))
+        }),
         end: (prop.t(), prop.state().to_vec()),
         saltation: prop.stats,
     })

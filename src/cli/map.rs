@@ -243,7 +243,7 @@ fn edges(values: &[f64]) -> Vec<(f64, f64)> {
 }
 
 /// The motion classes of `--lyapunov` (the `motion` column), with their colours.
-const MOTIONS: [(&str, Color); 11] = [
+const MOTIONS: [(&str, Color); 12] = [
     ("periodic-1", Color::Rgb(199, 233, 192)),
     ("periodic-2", Color::Rgb(116, 196, 118)),
     ("periodic-4", Color::Rgb(35, 139, 69)),
@@ -256,6 +256,8 @@ const MOTIONS: [(&str, Color); 11] = [
     ("noisy-periodic", Color::Rgb(186, 228, 179)),
     ("banded", Color::Rgb(244, 109, 67)),
     ("unknown", Color::Rgb(120, 120, 120)),
+    // λ₁'s interval below the chaos threshold but across −0.01 (docs/sweeps.md).
+    ("not-chaotic", Color::Rgb(218, 218, 235)),
 ];
 
 fn motion_category(motion: &str) -> Option<usize> {
@@ -433,6 +435,7 @@ mod tests {
         assert_eq!(motion_category("noisy-periodic-2"), Some(8));
         assert_eq!(motion_category("banded-4"), Some(9));
         assert_eq!(motion_category("unknown"), Some(10));
+        assert_eq!(motion_category("not-chaotic"), Some(11));
         assert_eq!(motion_category(""), None);
     }
 }

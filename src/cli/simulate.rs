@@ -94,8 +94,8 @@ pub struct SimulateArgs {
     /// the saltation matrix at every located switch, as `sweep --lyapunov`), the 0–1 test for
     /// chaos on the first mesh's Poincaré GD samples of the window (null with fewer than 100)
     /// and the motion type (periodic-N, noisy-periodic-N, banded-N, periodic-long,
-    /// quasi-periodic, chaotic, unknown; docs/sweeps.md): results.analysis.lyapunov in
-    /// summary.json. Costs about four times the run's integration per mesh period.
+    /// quasi-periodic, not-chaotic, chaotic, unknown; docs/sweeps.md): results.analysis.lyapunov
+    /// in summary.json, with λ₁'s standard error and its drift between the window's halves. Costs about four times the run's integration per mesh period.
     #[arg(long, requires = "analysis")]
     pub lyapunov: bool,
     /// Mesh periods λ₁ is averaged over; its error in λ₁·T is of order 1/this.
@@ -883,6 +883,8 @@ fn operating_point_lyapunov(
         periods,
         align_periods: lyapunov.align_periods,
         lyapunov_1: None,
+        lyapunov_1_stderr: None,
+        lyapunov_1_drift: None,
         lyapunov_1_per_mesh_period: None,
         chaos_01: None,
         motion: "unknown".into(),
@@ -898,14 +900,21 @@ fn operating_point_lyapunov(
     let l = window_lyapunov(gearbox, sim, from, &settings, &lyapunov);
     stage.finish();
     view.lyapunov_1 = l.lyapunov_1;
+    view.lyapunov_1_stderr = l.lyapunov_1_stderr;
+    view.lyapunov_1_drift = l.lyapunov_1_drift;
     view.lyapunov_1_per_mesh_period = l.lyapunov_1.map(|x| x * period);
     view.chaos_01 = l.chaos_01;
     view.motion = l.motion;
     view.error = l.error;
     match (view.lyapunov_1, &view.error) {
         (Some(x), _) => say!(
-            "Lyapunov exponent over {periods} mesh periods of {}: λ₁ = {x:.4} 1/s (λ₁T = {:.4}); 0–1 test K = {}; motion: {}",
+            "Lyapunov exponent over {periods} mesh periods of {}: λ₁ = {x:.4}{} 1/s (λ₁T = {:.4}); 0–1 test K = {}; motion: {}",
             gearbox.meshes[0].name,
+            view.lyapunov_1_stderr.map_or(String::new(), |s| format!(
+                " ± {:.4}{}",
+                2.0 * s,
+                view.lyapunov_1_drift.map_or(String::new(), |d| format!(", drift {d:+.4} between the halves"))
+            )),
             x * period,
             view.chaos_01.map_or("not computed (fewer than 100 Poincaré samples)".to_string(), |k| format!("{k:.3}")),
             view.motion

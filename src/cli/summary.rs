@@ -233,6 +233,8 @@ pub const KEY_UNITS: &[(&str, &str)] = &[
     ("direction", "text"),
     ("error", "text"),
     ("lyapunov_1", "1/s"),
+    ("lyapunov_1_stderr", "1/s"),
+    ("lyapunov_1_drift", "1/s"),
     ("lyapunov_1_per_mesh_period", "1 (λ₁·T, T the first mesh's period)"),
     ("align_periods", "1 (mesh periods)"),
     ("chaos_01", "1 (0 regular, 1 chaotic)"),

@@ -122,8 +122,11 @@ pub struct PointArgs {
     /// every mesh period, over --lyapunov-periods), the 0–1 test for chaos on the first
     /// mesh's stroboscopic GD samples of the record window (needs --record ≥ 100; a few
     /// hundred for a clear answer; with fewer `chaos_01` is NaN), and the motion type
-    /// (periodic-N, noisy-periodic-N, banded-N, periodic-long, quasi-periodic, chaotic, unknown; see
-    /// docs/sweeps.md): columns lyapunov_1, chaos_01 and motion in the table. The chain still
+    /// (periodic-N, noisy-periodic-N, banded-N, periodic-long, quasi-periodic, not-chaotic,
+    /// chaotic, unknown, decided only where λ₁ ± its uncertainty is clear of the thresholds;
+    /// see docs/sweeps.md): columns lyapunov_1, lyapunov_1_stderr (its standard error),
+    /// lyapunov_1_drift (second half of the window minus first), chaos_01 and motion in the
+    /// table. The chain still
     /// continues from the record window's end, so every other column is as without it.
     #[arg(long)]
     pub lyapunov: bool,

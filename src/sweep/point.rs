@@ -159,11 +159,17 @@ pub const ZERO_ONE_MIN_SAMPLES: usize = 100;
 /// transient and the spread of the local growth rates), ≈ 0.005 at the default 200
 /// periods; 0.01 keeps a neutral direction (an undamped support mode, the rigid rotation,
 /// a torus: `λ₁ = 0`) out of "chaotic" while a chaotic gear pair with impacts has `λ₁T` of
-/// order 0.1 (the Kahraman–Singh case in tests/sweep_lyapunov.rs).
+/// order 0.1 (the Kahraman–Singh case in tests/sweep_lyapunov.rs). Each point also gets the
+/// estimate's own standard error, and [`classify_motion`] decides only outside `±2σ`.
 pub const CHAOS_EXPONENT_PER_PERIOD: f64 = 0.01;
 /// `K` above this (and `λ₁T` above [`CHAOS_EXPONENT_PER_PERIOD`]) is chaotic; the 0–1 test
 /// gives `K` near 0 or near 1 with few values between for long series, so the midpoint.
 pub const CHAOS_K: f64 = 0.5;
+/// Standard errors on either side of λ₁ that the motion type requires to lie on one side of
+/// a threshold ([`classify_motion`]): two, about 95 % where the estimate's error is normal
+/// (on the Lorenz system the standard error matches the scatter of independent estimates:
+/// tests/analysis.rs).
+pub const UNCERTAINTY_SIGMAS: f64 = 2.0;
 
 impl PointSettings {
     /// The CLI's defaults (`--max-transient` = 2 × `--transient`) at the given tolerances.
@@ -239,11 +245,19 @@ pub struct PointResult {
 pub struct PointLyapunov {
     /// Largest Lyapunov exponent, 1/s (`None` if its run failed; see `error`).
     pub lyapunov_1: Option<f64>,
+    /// Its standard error, 1/s (from the spread of the tangent vector's growth over
+    /// sub-windows, [`crate::analysis::LyapunovResult::stderr`]); the motion type counts λ₁ only where
+    /// `λ₁ ± 2σ` lies on one side of a threshold.
+    pub lyapunov_1_stderr: Option<f64>,
+    /// λ₁ over the second half of the window minus λ₁ over the first, 1/s: a drift beyond the
+    /// standard error is an estimate still converging (a slow mode's alignment), and the
+    /// motion type widens its interval to it.
+    pub lyapunov_1_drift: Option<f64>,
     /// K of the 0–1 test on the first mesh's stroboscopic GD samples of the record window
     /// (`None` with fewer than [`ZERO_ONE_MIN_SAMPLES`]).
     pub chaos_01: Option<f64>,
-    /// `periodic-N`, `periodic-long`, `quasi-periodic`, `chaotic` or `unknown`
-    /// ([`motion_type`]).
+    /// `periodic-N`, `noisy-periodic-C`, `banded-C`, `periodic-long`, `quasi-periodic`,
+    /// `not-chaotic`, `chaotic` or `unknown` ([`classify_motion`]).
     pub motion: String,
     /// Why the exponent is missing, if it is.
     pub error: Option<String>,
@@ -397,9 +411,14 @@ pub fn point_lyapunov(
         ..LyapunovOptions::new(integration, lyapunov.align_periods as f64 * period, lyapunov.periods as f64 * period)
     };
     let mut sys = crate::simulate::GearboxSystem::new(gearbox, t0, state);
-    let (lyapunov_1, error) = match lyapunov_spectrum(&mut sys, t0, state, &opts) {
-        Ok(r) => (r.exponents.first().copied().filter(|x| x.is_finite()), None),
-        Err(e) => (None, Some(e.to_string())),
+    let (lyapunov_1, lyapunov_1_stderr, lyapunov_1_drift, error) = match lyapunov_spectrum(&mut sys, t0, state, &opts) {
+        Ok(r) => (
+            r.exponents.first().copied().filter(|x| x.is_finite()),
+            r.stderr.filter(|x| x.is_finite()),
+            r.halves.map(|(a, b)| b - a).filter(|x| x.is_finite()),
+            None,
+        ),
+        Err(e) => (None, None, None, Some(e.to_string())),
     };
     // The test is scale-free: on a periodic orbit whose samples still creep by less than the
     // period tolerance (a slow mode's decay, the integration error) K measures that creep
@@ -414,13 +433,14 @@ pub fn point_lyapunov(
     });
     let chaos_01 = if samples.len() >= ZERO_ONE_MIN_SAMPLES { zero_one_test(&samples).ok() } else { None };
     let first = meshes.first();
-    let motion = motion_type(
+    let motion = classify_motion(
         first.and_then(|m| m.period),
         first.and_then(|m| m.cluster_period),
         lyapunov_1.map(|l| l * period),
+        uncertainty(lyapunov_1_stderr, lyapunov_1_drift) * period,
         chaos_01,
     );
-    PointLyapunov { lyapunov_1, chaos_01, motion, error }
+    PointLyapunov { lyapunov_1, lyapunov_1_stderr, lyapunov_1_drift, chaos_01, motion, error }
 }
 
 /// [`point_lyapunov`] for a single run (`gearvib simulate --analysis --lyapunov`): the periods
@@ -455,27 +475,69 @@ pub fn window_lyapunov(
 /// * no period and `λ₁T < −CHAOS_EXPONENT_PER_PERIOD`: `periodic-long`, a contracting
 ///   motion that is a cycle longer than `--max-period` or has not settled in the window;
 /// * no exponent (its run failed): `unknown`.
+///
+/// This is the rule for an exact `λ₁T`; [`classify_motion`] applies it to an estimate with
+/// its uncertainty.
 pub fn motion_type(
     period: Option<usize>,
     cluster: Option<usize>,
     lyapunov_per_period: Option<f64>,
     k: Option<f64>,
 ) -> String {
+    classify_motion(period, cluster, lyapunov_per_period, 0.0, k)
+}
+
+/// The half-width in 1/s of the interval [`classify_motion`] gives λ₁: two standard errors
+/// (`UNCERTAINTY_SIGMAS`), or the drift between the window's halves where that is
+/// significant. Each half's estimate has about √2 σ of spread, so without a trend the
+/// drift scatters with 2σ; beyond twice that (4σ) it is taken as a trend, an estimate still
+/// converging, and the interval widened to it. Without a standard error (fewer than eight
+/// intervals) the exponent is taken as it is.
+pub fn uncertainty(stderr: Option<f64>, drift: Option<f64>) -> f64 {
+    let Some(sigma) = stderr else { return 0.0 };
+    let band = UNCERTAINTY_SIGMAS * sigma;
+    let drift = drift.unwrap_or(0.0).abs();
+    if drift > 2.0 * band {
+        drift
+    } else {
+        band
+    }
+}
+
+/// [`motion_type`]'s thresholds applied to `λ₁T ± half_width` (both per mesh period): an
+/// exponent counts as above, within or below `±CHAOS_EXPONENT_PER_PERIOD` only if the whole
+/// interval is. Without a strict period, an interval across `−CHAOS_EXPONENT_PER_PERIOD`
+/// but below `+CHAOS_EXPONENT_PER_PERIOD` is `not-chaotic` (neither chaotic nor decided
+/// between `periodic-long` and `quasi-periodic`), one across `+CHAOS_EXPONENT_PER_PERIOD` is
+/// `unknown`; with a cluster period it is `noisy-periodic-C`, not `banded-C`.
+pub fn classify_motion(
+    period: Option<usize>,
+    cluster: Option<usize>,
+    lyapunov_per_period: Option<f64>,
+    half_width: f64,
+    k: Option<f64>,
+) -> String {
     if let Some(n) = period {
         return format!("periodic-{n}");
     }
+    let u = half_width.max(0.0);
     let k_chaotic = k.map(|k| k > CHAOS_K);
     if let Some(c) = cluster {
-        let chaotic = lyapunov_per_period.is_some_and(|l| l > CHAOS_EXPONENT_PER_PERIOD) && k_chaotic != Some(false);
+        let chaotic =
+            lyapunov_per_period.is_some_and(|l| l - u > CHAOS_EXPONENT_PER_PERIOD) && k_chaotic != Some(false);
         return if chaotic { format!("banded-{c}") } else { format!("noisy-periodic-{c}") };
     }
     let Some(l) = lyapunov_per_period else { return "unknown".into() };
-    if l > CHAOS_EXPONENT_PER_PERIOD {
+    if l - u > CHAOS_EXPONENT_PER_PERIOD {
         if k_chaotic == Some(false) { "unknown" } else { "chaotic" }.into()
-    } else if l >= -CHAOS_EXPONENT_PER_PERIOD {
+    } else if l - u >= -CHAOS_EXPONENT_PER_PERIOD && l + u <= CHAOS_EXPONENT_PER_PERIOD {
         if k_chaotic == Some(true) { "unknown" } else { "quasi-periodic" }.into()
-    } else {
+    } else if l + u < -CHAOS_EXPONENT_PER_PERIOD {
         "periodic-long".into()
+    } else if l + u <= CHAOS_EXPONENT_PER_PERIOD {
+        if k_chaotic == Some(true) { "unknown" } else { "not-chaotic" }.into()
+    } else {
+        "unknown".into()
     }
 }
 
@@ -549,7 +611,7 @@ fn summarise_from(gearbox: &Gearbox, sim: &Simulation, settings: &PointSettings,
 
 #[cfg(test)]
 mod tests {
-    use super::motion_type;
+    use super::{classify_motion, motion_type};
 
     #[test]
     fn motion_types_follow_the_documented_thresholds() {
@@ -573,5 +635,30 @@ mod tests {
         assert_eq!(motion_type(None, Some(1), Some(-0.05), None), "noisy-periodic-1");
         assert_eq!(motion_type(None, Some(2), None, None), "noisy-periodic-2");
         assert_eq!(motion_type(Some(2), Some(2), Some(0.3), None), "periodic-2");
+    }
+
+    #[test]
+    fn an_uncertain_exponent_decides_only_where_its_interval_is_on_one_side() {
+        // Clear of the thresholds: as the exact rule.
+        assert_eq!(classify_motion(None, None, Some(0.2), 0.05, None), "chaotic");
+        assert_eq!(classify_motion(None, None, Some(-0.05), 0.02, None), "periodic-long");
+        assert_eq!(classify_motion(None, None, Some(0.002), 0.005, None), "quasi-periodic");
+        // Straddling +0.01 or −0.01: undecided.
+        assert_eq!(classify_motion(None, None, Some(0.02), 0.015, None), "unknown");
+        assert_eq!(classify_motion(None, None, Some(0.005), 0.01, Some(0.0)), "unknown");
+        // Across −0.01 only: not chaotic, but not decided between contracting and neutral
+        // (unless K says chaotic).
+        assert_eq!(classify_motion(None, None, Some(-0.019), 0.012, None), "not-chaotic");
+        assert_eq!(classify_motion(None, None, Some(-0.019), 0.012, Some(0.9)), "unknown");
+        // The half-width: two standard errors or the drift, whichever is larger.
+        assert_eq!(super::uncertainty(Some(0.01), Some(-0.05)), 0.05);
+        assert_eq!(super::uncertainty(Some(0.01), Some(0.005)), 0.02);
+        assert_eq!(super::uncertainty(Some(0.01), Some(0.03)), 0.02);
+        assert_eq!(super::uncertainty(None, Some(0.3)), 0.0);
+        // A cluster period with an uncertain exponent is not banded.
+        assert_eq!(classify_motion(None, Some(2), Some(0.02), 0.015, Some(0.9)), "noisy-periodic-2");
+        assert_eq!(classify_motion(None, Some(2), Some(0.05), 0.015, Some(0.9)), "banded-2");
+        // The strict period still wins.
+        assert_eq!(classify_motion(Some(1), None, Some(0.02), 0.015, None), "periodic-1");
     }
 }

@@ -55,6 +55,12 @@ pub struct StoredPoint {
 pub struct StoredLyapunov {
     /// 1/s; `None` if its run failed.
     pub lyapunov_1: Option<f64>,
+    /// 1/s; `None` in files written before it was stored.
+    #[serde(default)]
+    pub lyapunov_1_stderr: Option<f64>,
+    /// 1/s; `None` in files written before it was stored.
+    #[serde(default)]
+    pub lyapunov_1_drift: Option<f64>,
     /// `None` with too few stroboscopic samples.
     pub chaos_01: Option<f64>,
     pub motion: String,
@@ -130,6 +136,8 @@ impl StoredPoint {
             end_state: r.end.as_ref().map(|e| e.state.clone()),
             lyapunov: r.lyapunov.as_ref().map(|l| StoredLyapunov {
                 lyapunov_1: l.lyapunov_1,
+                lyapunov_1_stderr: l.lyapunov_1_stderr,
+                lyapunov_1_drift: l.lyapunov_1_drift,
                 chaos_01: l.chaos_01,
                 motion: l.motion.clone(),
                 error: l.error.clone(),
@@ -174,7 +182,8 @@ pub struct Request {
     pub meshes: Vec<String>,
     pub bearings: Vec<String>,
     pub parameter: String,
-    /// Whether `sweep.csv` has the `lyapunov_1`, `chaos_01` and `motion` columns
+    /// Whether `sweep.csv` has the `lyapunov_1`, `lyapunov_1_stderr`, `lyapunov_1_drift`, `chaos_01` and `motion`
+    /// columns
     /// (`--lyapunov`; absent from `sweep.json` when off).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub lyapunov: bool,
@@ -406,6 +415,8 @@ pub fn with_point_columns(mut t: Table, request: &Request, points: &[StoredPoint
     if request.lyapunov {
         let l = |p: &StoredPoint| p.lyapunov.clone();
         t.push_column("lyapunov_1", col(&|p| l(p).and_then(|l| l.lyapunov_1).unwrap_or(f64::NAN)));
+        t.push_column("lyapunov_1_stderr", col(&|p| l(p).and_then(|l| l.lyapunov_1_stderr).unwrap_or(f64::NAN)));
+        t.push_column("lyapunov_1_drift", col(&|p| l(p).and_then(|l| l.lyapunov_1_drift).unwrap_or(f64::NAN)));
         t.push_column("chaos_01", col(&|p| l(p).and_then(|l| l.chaos_01).unwrap_or(f64::NAN)));
         t.push_text_column("motion", points.iter().map(|p| l(p).map_or(String::new(), |l| l.motion)).collect());
     }

@@ -271,8 +271,9 @@ impl Stage for TimeCourses {
                 Some(n) => format!(
                     "From each run's end state the largest Lyapunov exponent λ₁ is averaged over {n} more mesh \
                      periods of G1 (after {} to align the tangent vector; variational equations with saltation at \
-                     every located switch): λ₁T above 0.01 per mesh period T is chaotic, with an error of order \
-                     1/{n}; a negative λ₁ says the motion is not chaotic, but not how fast it contracts: the \
+                     every located switch), with ± two standard errors from the spread of the growth within the window \
+                     (or the drift between its halves where larger): λ₁T above 0.01 per mesh period T with its \
+                     whole interval is chaotic, an interval across 0.01 undecided; a negative λ₁ says the motion is not chaotic, but not how fast it contracts: the \
                      drive's slow torsion on its flexible couplings is nearly neutral and the tangent vector turns \
                      into it slowly (docs/reference-gearbox.md).",
                     gearvib::sweep::LyapunovSettings::for_periods(n).align_periods
@@ -353,16 +354,22 @@ fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
     if !l.is_null() {
         out.push(match l["lyapunov_1"].as_f64() {
             Some(l1) => format!(
-                "{} rpm, Δφ = {} rad: largest Lyapunov exponent λ₁ = {l1:.1} 1/s over {} mesh periods, λ₁T = {:.3} \
+                "{} rpm, Δφ = {} rad: largest Lyapunov exponent λ₁ = {l1:.1}{} 1/s over {} mesh periods, λ₁T = {:.3} \
                  per mesh period of G1: {}.",
                 p.rpm,
                 p.load,
+                l["lyapunov_1_stderr"].as_f64().map_or(String::new(), |s| format!(" ± {:.1}", 2.0 * s)),
                 l["periods"],
                 number(&l["lyapunov_1_per_mesh_period"]),
                 match l["motion"].as_str().unwrap_or("unknown") {
                     "chaotic" => "chaotic".to_string(),
                     "periodic-long" => "not chaotic (λ₁ < 0: a periodic motion)".to_string(),
-                    "quasi-periodic" => "neither contracting nor stretching (quasi-periodic)".to_string(),
+                    // On this drive a slow, lightly damped torsion keeps λ₁ of a periodic
+                    // motion near zero too (docs/reference-gearbox.md): not a claim of a torus.
+                    "quasi-periodic" => "not chaotic (λ₁ ≈ 0: periodic or quasi-periodic)".to_string(),
+                    "not-chaotic" => "not chaotic (λ₁ < 0 within its uncertainty, still converging)".to_string(),
+                    "unknown" => "undecided (λ₁'s uncertainty reaches the chaos threshold, or the 0–1 test disagrees)"
+                        .to_string(),
                     other => format!("motion type {other}"),
                 }
             ),
@@ -911,6 +918,11 @@ mod tests {
             r#"{"periods": 100, "lyapunov_1": -14.2, "lyapunov_1_per_mesh_period": -0.016, "chaos_01": null, "motion": "periodic-long", "error": null}"#,
         );
         assert!(periodic[0].contains("not chaotic (λ₁ < 0: a periodic motion)"), "{periodic:?}");
+        let undecided = write(
+            r#"{"periods": 100, "lyapunov_1": 15.0, "lyapunov_1_stderr": 6.0, "lyapunov_1_per_mesh_period": 0.017, "chaos_01": null, "motion": "unknown", "error": null}"#,
+        );
+        assert!(undecided[0].contains("λ₁ = 15.0 ± 12.0 1/s"), "{undecided:?}");
+        assert!(undecided[0].contains("undecided"), "{undecided:?}");
         let failed = write(
             r#"{"periods": 100, "lyapunov_1": null, "lyapunov_1_per_mesh_period": null, "chaos_01": null, "motion": "unknown", "error": "step size underflow"}"#,
         );
