@@ -445,6 +445,66 @@ fn lyapunov_standard_error_matches_the_scatter_of_independent_estimates() {
     assert!((mean - 0.9056).abs() < 3.0 * scatter / n.sqrt(), "mean {mean}, scatter {scatter}");
 }
 
+/// Two forced linear oscillators with close decay rates, in coordinates (x, v/ω) where free
+/// motion turns without changing the norm: λ₁ = −ζ₁ω₁ = −0.010 and λ₂ = −ζ₂ω₂ = −0.012
+/// exactly, so a random tangent vector aligns with the first only as e^{−0.002 t}.
+#[derive(Debug, Clone)]
+struct TwoModes;
+
+const TWO_MODES: [(f64, f64); 2] = [(1.3, 0.010), (2.1, 0.012)];
+
+impl System for TwoModes {
+    fn dim(&self) -> usize {
+        4
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dy: &mut [f64]) {
+        for (i, &(w, rate)) in TWO_MODES.iter().enumerate() {
+            let (x, u) = (y[2 * i], y[2 * i + 1]);
+            dy[2 * i] = w * u;
+            dy[2 * i + 1] = -w * x - 2.0 * rate * u + t.cos() / w;
+        }
+    }
+}
+
+impl ForcedSystem for TwoModes {
+    fn period(&self) -> Option<f64> {
+        Some(2.0 * PI)
+    }
+    fn start(&self) -> (f64, Vec<f64>) {
+        (0.0, vec![0.0; 4])
+    }
+    fn sync_branch(&mut self, _t: f64, _y: &[f64]) {}
+}
+
+/// A start vector carried over from a neighbouring run ([`LyapunovOptions::start`], what a
+/// sweep's chain passes from point to point) removes the alignment bias that a random start
+/// leaves where the two leading exponents are close: 50 periods of alignment and 200 of
+/// averaging on [`TwoModes`] from a random start, then the same lengths again from where
+/// that run ended, once with its final tangent and once with a random start.
+#[test]
+fn a_carried_tangent_vector_removes_the_alignment_bias() {
+    let mut sys = TwoModes;
+    let (t0, y0) = sys.start();
+    let period = 2.0 * PI;
+    let lo = LyapunovOptions::new(opts(1e-10), 50.0 * period, 200.0 * period);
+    let first = lyapunov_spectrum(&mut sys, t0, &y0, &lo).unwrap();
+    let (t1, y1) = first.end.clone();
+    let random = lyapunov_spectrum(&mut sys, t1, &y1, &lo).unwrap();
+    let carried =
+        lyapunov_spectrum(&mut sys, t1, &y1, &LyapunovOptions { start: Some(first.tangent.clone()), ..lo.clone() })
+            .unwrap();
+    let exact = -TWO_MODES[0].1;
+    let (e_random, e_carried) = (random.exponents[0] - exact, carried.exponents[0] - exact);
+    println!(
+        "two modes: λ₁ random start {} (error {e_random}), carried {} (error {e_carried})",
+        random.exponents[0], carried.exponents[0]
+    );
+    assert!(e_carried.abs() < 0.2 * e_random.abs(), "carried {e_carried}, random {e_random}");
+    // A start vector of the wrong length is ignored (pseudo-random start instead).
+    let wrong = lyapunov_spectrum(&mut sys, t1, &y1, &LyapunovOptions { start: Some(vec![1.0; 3]), ..lo }).unwrap();
+    assert_eq!(wrong.exponents, random.exponents);
+}
+
 /// The pendulum with 20 % more gravity where |θ mod 2π| > π/2 (the torque jumps by 0.2 at
 /// the zone's edge, a force discontinuity like a contact's): at A = 1.2 chaotic, at
 /// A = 1.15 periodic. On the same reference trajectory the variational estimate with

@@ -25,11 +25,18 @@ pub struct LyapunovOptions {
     pub duration: f64,
     /// Apply saltation matrices at switches (default true; false only to show their effect).
     pub saltation: bool,
+    /// Start vectors (`exponents` columns of the state's length, one after the other), e.g.
+    /// the aligned vectors of a neighbouring run ([`LyapunovResult::tangent`]); `None` or a
+    /// wrong length: pseudo-random ones. A tenth of a pseudo-random vector is added to each,
+    /// so that a start inside an invariant subspace still finds the directions outside it.
+    /// Where a nearly neutral direction leads and the gap to the next exponent is small, an
+    /// aligned start saves the hundreds of periods the alignment would need.
+    pub start: Option<Vec<f64>>,
 }
 
 impl LyapunovOptions {
     pub fn new(integration: Options, transient: f64, duration: f64) -> Self {
-        LyapunovOptions { integration, exponents: 1, interval: None, transient, duration, saltation: true }
+        LyapunovOptions { integration, exponents: 1, interval: None, transient, duration, saltation: true, start: None }
     }
 }
 
@@ -55,6 +62,9 @@ pub struct LyapunovResult {
     /// averaging time, 1/s (`None` with fewer than two intervals): a difference well beyond
     /// the standard error is a tangent vector still turning into its direction.
     pub halves: Option<(f64, f64)>,
+    /// The tangent vectors at the end, orthonormal (`exponents` columns of the state's
+    /// length): a start for a neighbouring run ([`LyapunovOptions::start`]).
+    pub tangent: Vec<f64>,
     /// Where the trajectory ended.
     pub end: (f64, Vec<f64>),
     pub saltation: SaltationStats,
@@ -155,6 +165,18 @@ pub fn lyapunov_spectrum<S: ForcedSystem + ?Sized>(
     let mut v: Vec<f64> = (0..n * k).map(|_| rng.next_f64() - 0.5).collect();
     let mut r = vec![0.0; k];
     gram_schmidt(&mut v, n, &mut r);
+    if let Some(start) = opts.start.as_deref().filter(|s| s.len() == n * k && s.iter().all(|x| x.is_finite())) {
+        // Each start column at unit length plus a tenth of the unit random one.
+        for (col, s) in v.chunks_mut(n).zip(start.chunks(n)) {
+            let norm = s.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if norm > 0.0 {
+                for (c, x) in col.iter_mut().zip(s) {
+                    *c = x / norm + 0.1 * *c;
+                }
+            }
+        }
+        gram_schmidt(&mut v, n, &mut r);
+    }
     let mut prop = Propagator::new(sys, k, opts.integration.clone())?;
     prop.saltation = opts.saltation;
     prop.start(sys, t0, y0, &v)?;
@@ -202,6 +224,7 @@ pub fn lyapunov_spectrum<S: ForcedSystem + ?Sized>(
             let first = logs[..h].iter().sum::<f64>() / (h as f64 * tau);
             (first, logs[h..].iter().sum::<f64>() / ((intervals - h) as f64 * tau))
         }),
+        tangent: v,
         end: (prop.t(), prop.state().to_vec()),
         saltation: prop.stats,
     })

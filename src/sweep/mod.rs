@@ -272,7 +272,7 @@ pub fn point_on(drive: Result<Gearbox, String>, start: Option<ChainState>, setti
         Ok(g) => {
             let start = match start {
                 Some(s) if s.state.len() == 2 * g.size() => Ok(s),
-                _ => g.static_state().map(|s| ChainState { periods: 0, state: at_rest(&s.x) }),
+                _ => g.static_state().map(|s| ChainState::at(0, at_rest(&s.x))),
             };
             match start {
                 Ok(start) => run_point(&g, &start, settings),

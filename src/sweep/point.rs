@@ -15,6 +15,17 @@ use super::period::{cluster_period, stroboscopic_period, CLUSTER_MAX_SPREAD, CLU
 pub struct ChainState {
     pub periods: u64,
     pub state: Vec<f64>,
+    /// With `--lyapunov`: the previous point's aligned tangent vector, the next point's
+    /// start ([`crate::analysis::LyapunovOptions::start`]): along a chain the alignment then
+    /// accumulates over the points instead of starting afresh at each.
+    pub tangent: Option<Vec<f64>>,
+}
+
+impl ChainState {
+    /// `state` after `periods` mesh periods, with no tangent vector.
+    pub fn at(periods: u64, state: Vec<f64>) -> Self {
+        ChainState { periods, state, tangent: None }
+    }
 }
 
 /// The sweep's default lengths and period test, shared by the CLI and the benchmark so that
@@ -348,9 +359,14 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
         let settled_by = settled_by(&meshes, before.as_deref());
         let settled = settled_by != SettledBy::None;
         if settled || transient_periods + settings.record_periods > settings.max_transient_periods {
-            let end = ChainState { periods: at, state: record.final_state };
+            let mut end = ChainState::at(at, record.final_state);
             let t_end = end.periods as f64 * period;
-            let lyapunov = settings.lyapunov.map(|l| point_lyapunov(gearbox, t_end, &end.state, &meshes, settings, &l));
+            let lyapunov = settings.lyapunov.map(|l| {
+                let (l, tangent) =
+                    point_lyapunov(gearbox, t_end, &end.state, &meshes, settings, &l, start.tangent.as_deref());
+                end.tangent = tangent;
+                l
+            });
             return PointResult {
                 error: None,
                 meshes,
@@ -390,7 +406,8 @@ pub fn point_lyapunov(
     meshes: &[MeshPoint],
     settings: &PointSettings,
     lyapunov: &LyapunovSettings,
-) -> PointLyapunov {
+    start_tangent: Option<&[f64]>,
+) -> (PointLyapunov, Option<Vec<f64>>) {
     use crate::analysis::{lyapunov_spectrum, zero_one_test, LyapunovOptions};
     let period = gearbox.meshes[0].mesh.period();
     // Per-component tolerances (the same values as the sweep's), so that the propagator
@@ -408,18 +425,21 @@ pub fn point_lyapunov(
     };
     let opts = LyapunovOptions {
         interval: Some(period),
+        start: start_tangent.map(<[f64]>::to_vec),
         ..LyapunovOptions::new(integration, lyapunov.align_periods as f64 * period, lyapunov.periods as f64 * period)
     };
     let mut sys = crate::simulate::GearboxSystem::new(gearbox, t0, state);
-    let (lyapunov_1, lyapunov_1_stderr, lyapunov_1_drift, error) = match lyapunov_spectrum(&mut sys, t0, state, &opts) {
-        Ok(r) => (
-            r.exponents.first().copied().filter(|x| x.is_finite()),
-            r.stderr.filter(|x| x.is_finite()),
-            r.halves.map(|(a, b)| b - a).filter(|x| x.is_finite()),
-            None,
-        ),
-        Err(e) => (None, None, None, Some(e.to_string())),
-    };
+    let (lyapunov_1, lyapunov_1_stderr, lyapunov_1_drift, tangent, error) =
+        match lyapunov_spectrum(&mut sys, t0, state, &opts) {
+            Ok(r) => (
+                r.exponents.first().copied().filter(|x| x.is_finite()),
+                r.stderr.filter(|x| x.is_finite()),
+                r.halves.map(|(a, b)| b - a).filter(|x| x.is_finite()),
+                Some(r.tangent),
+                None,
+            ),
+            Err(e) => (None, None, None, None, Some(e.to_string())),
+        };
     // The test is scale-free: on a periodic orbit whose samples still creep by less than the
     // period tolerance (a slow mode's decay, the integration error) K measures that creep
     // and can come out anywhere in [−1, 1]. The samples are therefore read at the resolution
@@ -440,7 +460,7 @@ pub fn point_lyapunov(
         uncertainty(lyapunov_1_stderr, lyapunov_1_drift) * period,
         chaos_01,
     );
-    PointLyapunov { lyapunov_1, lyapunov_1_stderr, lyapunov_1_drift, chaos_01, motion, error }
+    (PointLyapunov { lyapunov_1, lyapunov_1_stderr, lyapunov_1_drift, chaos_01, motion, error }, tangent)
 }
 
 /// [`point_lyapunov`] for a single run (`gearvib simulate --analysis --lyapunov`): the periods
@@ -454,7 +474,7 @@ pub fn window_lyapunov(
     lyapunov: &LyapunovSettings,
 ) -> PointLyapunov {
     let meshes = summarise_from(gearbox, sim, settings, from);
-    point_lyapunov(gearbox, sim.final_time, &sim.final_state, &meshes, settings, lyapunov)
+    point_lyapunov(gearbox, sim.final_time, &sim.final_state, &meshes, settings, lyapunov, None).0
 }
 
 /// The motion type from the first mesh's detected period, its cluster period, `λ₁T` (per

@@ -44,6 +44,10 @@ pub struct StoredPoint {
     /// Mesh periods elapsed and state at the end (absent after a failure).
     pub end_periods: Option<u64>,
     pub end_state: Option<Vec<f64>>,
+    /// With `--lyapunov`: the aligned tangent vector at the end of the point's Lyapunov run,
+    /// the next point's start, so that a resumed chain computes what an uninterrupted one does.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_tangent: Option<Vec<f64>>,
     /// With `--lyapunov`: the chaos indicators (absent otherwise, so that files without the
     /// flag are as before).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -134,6 +138,7 @@ impl StoredPoint {
             wall_seconds: r.wall_seconds,
             end_periods: r.end.as_ref().map(|e| e.periods),
             end_state: r.end.as_ref().map(|e| e.state.clone()),
+            end_tangent: r.end.as_ref().and_then(|e| e.tangent.clone()),
             lyapunov: r.lyapunov.as_ref().map(|l| StoredLyapunov {
                 lyapunov_1: l.lyapunov_1,
                 lyapunov_1_stderr: l.lyapunov_1_stderr,
@@ -146,7 +151,11 @@ impl StoredPoint {
     }
 
     pub fn end(&self) -> Option<ChainState> {
-        Some(ChainState { periods: self.end_periods?, state: self.end_state.clone()? })
+        Some(ChainState {
+            periods: self.end_periods?,
+            state: self.end_state.clone()?,
+            tangent: self.end_tangent.clone(),
+        })
     }
 }
 

@@ -218,6 +218,7 @@ mod tests {
             wall_seconds: 0.0,
             end_periods: None,
             end_state: None,
+            end_tangent: None,
             lyapunov: None,
         }
     }

@@ -367,7 +367,10 @@ fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
                     // On this drive a slow, lightly damped torsion keeps λ₁ of a periodic
                     // motion near zero too (docs/reference-gearbox.md): not a claim of a torus.
                     "quasi-periodic" => "not chaotic (λ₁ ≈ 0: periodic or quasi-periodic)".to_string(),
-                    "not-chaotic" => "not chaotic (λ₁ < 0 within its uncertainty, still converging)".to_string(),
+                    "not-chaotic" => {
+                        "not chaotic (λ₁ below the chaos threshold within its uncertainty, but not clearly contracting)"
+                            .to_string()
+                    }
                     "unknown" => "undecided (λ₁'s uncertainty reaches the chaos threshold, or the 0–1 test disagrees)"
                         .to_string(),
                     other => format!("motion type {other}"),
