@@ -261,8 +261,8 @@ pub struct PointLyapunov {
     /// `λ₁ ± 2σ` lies on one side of a threshold.
     pub lyapunov_1_stderr: Option<f64>,
     /// λ₁ over the second half of the window minus λ₁ over the first, 1/s: a drift beyond the
-    /// standard error is an estimate still converging (a slow mode's alignment), and the
-    /// motion type widens its interval to it.
+    /// standard error is an estimate still converging, and the motion type widens its
+    /// interval to it.
     pub lyapunov_1_drift: Option<f64>,
     /// K of the 0–1 test on the first mesh's stroboscopic GD samples of the record window
     /// (`None` with fewer than [`ZERO_ONE_MIN_SAMPLES`]).

@@ -273,9 +273,9 @@ impl Stage for TimeCourses {
                      periods of G1 (after {} to align the tangent vector; variational equations with saltation at \
                      every located switch), with ± two standard errors from the spread of the growth within the window \
                      (or the drift between its halves where larger): λ₁T above 0.01 per mesh period T with its \
-                     whole interval is chaotic, an interval across 0.01 undecided; a negative λ₁ says the motion is not chaotic, but not how fast it contracts: the \
-                     drive's slow torsion on its flexible couplings is nearly neutral and the tangent vector turns \
-                     into it slowly (docs/reference-gearbox.md).",
+                     whole interval is chaotic, an interval across 0.01 undecided; a negative λ₁ says the motion is not chaotic, but not how fast it contracts: on this \
+                     drive λ₁ of a non-chaotic motion creeps towards zero over hundreds of periods \
+                     (docs/reference-gearbox.md).",
                     gearvib::sweep::LyapunovSettings::for_periods(n).align_periods
                 ),
                 None => "(--quick: no Lyapunov exponents.)".to_string(),
@@ -364,8 +364,8 @@ fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
                 match l["motion"].as_str().unwrap_or("unknown") {
                     "chaotic" => "chaotic".to_string(),
                     "periodic-long" => "not chaotic (λ₁ < 0: a periodic motion)".to_string(),
-                    // On this drive a slow, lightly damped torsion keeps λ₁ of a periodic
-                    // motion near zero too (docs/reference-gearbox.md): not a claim of a torus.
+                    // On this drive λ₁ of a periodic motion creeps towards zero in long runs
+                    // too (docs/reference-gearbox.md): not a claim of a torus.
                     "quasi-periodic" => "not chaotic (λ₁ ≈ 0: periodic or quasi-periodic)".to_string(),
                     "not-chaotic" => {
                         "not chaotic (λ₁ below the chaos threshold within its uncertainty, but not clearly contracting)"
