@@ -257,7 +257,7 @@ const MOTIONS: [(&str, Color); 12] = [
     ("banded", Color::Rgb(244, 109, 67)),
     ("unknown", Color::Rgb(120, 120, 120)),
     // λ₁'s interval below the chaos threshold but across −0.01 (docs/sweeps.md).
-    ("not-chaotic", Color::Rgb(218, 218, 235)),
+    ("not-chaotic", Color::Rgb(255, 237, 160)),
 ];
 
 fn motion_category(motion: &str) -> Option<usize> {
