@@ -76,8 +76,8 @@ pub struct LyapunovResult {
 /// `S(t) = λt + W(t) + φ(t)`: a diffusive part (variance `D t`, the central limit of the local
 /// growth rates) and a bounded one (φ, how the tangent vector's norm swings with its direction
 /// and the state — impacts, near-passages — and the alignment still going on). Batch means
-/// would count φ once per batch, although it telescopes in the total: on the Lorenz system
-/// they overestimate the error four-fold. So the increments of `S` over lags `L` from a
+/// would count φ once per batch, although it telescopes in the total: on 100 chunks of a long
+/// Lorenz run they overestimated the error 2.5-fold (this estimate: 0.99× at 200 intervals). So the increments of `S` over lags `L` from a
 /// fortieth to a quarter of the window (all overlapping windows) give `V(L) = D L + C` with
 /// `C = 2 var φ`, fitted by least squares, and the error of the average over `T` is
 /// `√(D T + C) / T`. `None` with fewer than eight intervals.

@@ -95,7 +95,8 @@ pub struct SimulateArgs {
     /// chaos on the first mesh's Poincaré GD samples of the window (null with fewer than 100)
     /// and the motion type (periodic-N, noisy-periodic-N, banded-N, periodic-long,
     /// quasi-periodic, not-chaotic, chaotic, unknown; docs/sweeps.md): results.analysis.lyapunov
-    /// in summary.json, with λ₁'s standard error and its drift between the window's halves. Costs about four times the run's integration per mesh period.
+    /// in summary.json, with λ₁'s standard error and its drift between the window's halves.
+    /// Costs about four times the run's integration per mesh period.
     #[arg(long, requires = "analysis")]
     pub lyapunov: bool,
     /// Mesh periods λ₁ is averaged over; its error in λ₁·T is of order 1/this.
@@ -912,7 +913,7 @@ fn operating_point_lyapunov(
             gearbox.meshes[0].name,
             view.lyapunov_1_stderr.map_or(String::new(), |s| format!(
                 " ± {:.4}{}",
-                2.0 * s,
+                gearvib::sweep::point::UNCERTAINTY_SIGMAS * s,
                 view.lyapunov_1_drift.map_or(String::new(), |d| format!(", drift {d:+.4} between the halves"))
             )),
             x * period,

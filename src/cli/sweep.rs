@@ -126,8 +126,8 @@ pub struct PointArgs {
     /// chaotic, unknown, decided only where λ₁ ± its uncertainty is clear of the thresholds;
     /// see docs/sweeps.md): columns lyapunov_1, lyapunov_1_stderr (its standard error),
     /// lyapunov_1_drift (second half of the window minus first), chaos_01 and motion in the
-    /// table. The chain still
-    /// continues from the record window's end, so every other column is as without it.
+    /// table. The chain still continues from the record window's end, so every other column
+    /// is as without it.
     #[arg(long)]
     pub lyapunov: bool,
     /// Mesh periods the Lyapunov exponent is averaged over (after a quarter as many more in

@@ -44,10 +44,11 @@ pub struct LyapunovView {
     pub align_periods: u64,
     /// Largest Lyapunov exponent, 1/s (null if its run failed: see `error`).
     pub lyapunov_1: Option<f64>,
-    /// Standard error of λ₁, 1/s (from the spread of the growth over sub-windows of the average; null where λ₁ is).
+    /// Standard error of λ₁, 1/s (from the spread of the growth over sub-windows of the
+    /// average; null where λ₁ is).
     pub lyapunov_1_stderr: Option<f64>,
-    /// λ₁ over the window's second half minus over its first, 1/s: beyond the standard error,
-    /// an estimate still converging.
+    /// λ₁ over the window's second half minus over its first, 1/s: beyond 4σ, an estimate
+    /// still converging.
     pub lyapunov_1_drift: Option<f64>,
     /// λ₁·T with T the first mesh's period (chaotic above 0.01: docs/sweeps.md).
     pub lyapunov_1_per_mesh_period: Option<f64>,

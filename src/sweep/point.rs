@@ -260,9 +260,9 @@ pub struct PointLyapunov {
     /// sub-windows, [`crate::analysis::LyapunovResult::stderr`]); the motion type counts λ₁ only where
     /// `λ₁ ± 2σ` lies on one side of a threshold.
     pub lyapunov_1_stderr: Option<f64>,
-    /// λ₁ over the second half of the window minus λ₁ over the first, 1/s: a drift beyond the
-    /// standard error is an estimate still converging, and the motion type widens its
-    /// interval to it.
+    /// λ₁ over the second half of the window minus λ₁ over the first, 1/s: a drift beyond 4σ
+    /// is an estimate still converging, and the motion type widens its interval to it
+    /// ([`uncertainty`]).
     pub lyapunov_1_drift: Option<f64>,
     /// K of the 0–1 test on the first mesh's stroboscopic GD samples of the record window
     /// (`None` with fewer than [`ZERO_ONE_MIN_SAMPLES`]).
@@ -670,7 +670,7 @@ mod tests {
         // (unless K says chaotic).
         assert_eq!(classify_motion(None, None, Some(-0.019), 0.012, None), "not-chaotic");
         assert_eq!(classify_motion(None, None, Some(-0.019), 0.012, Some(0.9)), "unknown");
-        // The half-width: two standard errors or the drift, whichever is larger.
+        // The half-width: two standard errors, or the drift where it is significant (> 4σ).
         assert_eq!(super::uncertainty(Some(0.01), Some(-0.05)), 0.05);
         assert_eq!(super::uncertainty(Some(0.01), Some(0.005)), 0.02);
         assert_eq!(super::uncertainty(Some(0.01), Some(0.03)), 0.02);

@@ -271,10 +271,11 @@ impl Stage for TimeCourses {
                 Some(n) => format!(
                     "From each run's end state the largest Lyapunov exponent λ₁ is averaged over {n} more mesh \
                      periods of G1 (after {} to align the tangent vector; variational equations with saltation at \
-                     every located switch), with ± two standard errors from the spread of the growth within the window \
-                     (or the drift between its halves where larger): λ₁T above 0.01 per mesh period T with its \
-                     whole interval is chaotic, an interval across 0.01 undecided; a negative λ₁ says the motion is not chaotic, but not how fast it contracts: on this \
-                     drive λ₁ of a non-chaotic motion creeps towards zero over hundreds of periods \
+                     every located switch), with ± two standard errors from the spread of the growth within \
+                     the window (or the drift between its halves where that is significant): λ₁T above 0.01 per \
+                     mesh period T with its whole interval is chaotic, an interval across 0.01 undecided; a \
+                     negative λ₁ says the motion is not chaotic, but not how fast it contracts: on this drive λ₁ \
+                     of a non-chaotic motion creeps towards zero over hundreds of periods \
                      (docs/reference-gearbox.md).",
                     gearvib::sweep::LyapunovSettings::for_periods(n).align_periods
                 ),
@@ -358,7 +359,9 @@ fn point_findings(path: &Path, p: &Point) -> Result<Vec<String>, CliError> {
                  per mesh period of G1: {}.",
                 p.rpm,
                 p.load,
-                l["lyapunov_1_stderr"].as_f64().map_or(String::new(), |s| format!(" ± {:.1}", 2.0 * s)),
+                l["lyapunov_1_stderr"]
+                    .as_f64()
+                    .map_or(String::new(), |s| format!(" ± {:.1}", gearvib::sweep::point::UNCERTAINTY_SIGMAS * s)),
                 l["periods"],
                 number(&l["lyapunov_1_per_mesh_period"]),
                 match l["motion"].as_str().unwrap_or("unknown") {
