@@ -203,6 +203,38 @@ fn floquet_refinement_is_refused_where_the_drive_is_not_periodic_with_the_first_
     assert!(!out.join("run").join("cascade.csv").exists(), "refused before any work");
 }
 
+/// `--period drive` on the reference gearbox: one drive period (a revolution of the driving
+/// shaft) is 23 G1 periods, so a record window of 64 cannot show a drive period of 2 twice.
+/// Refused before any work, with the record lengths that would.
+#[test]
+fn a_drive_period_cascade_needs_a_record_of_several_drive_periods() {
+    let out = scratch("cascade-drive-record");
+    let m = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml").display().to_string();
+    let run = out.join("run");
+    let o = gearvib(&[
+        "cascade",
+        &m,
+        "--param",
+        "rpm",
+        "--from",
+        "2200",
+        "--to",
+        "2400",
+        "--period",
+        "drive",
+        "--record",
+        "64",
+        "--max-period",
+        "16",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("23 periods of the first mesh") && t.contains("--record 92 or more"), "{t}");
+    assert!(!run.join("cascade.csv").exists(), "refused before any work");
+}
+
 /// The doubling points and periods of a cascade of the pair with extra options.
 fn cascade_points(name: &str, extra: &[&str]) -> (Vec<f64>, Vec<usize>, serde_json::Value) {
     let out = scratch(name);

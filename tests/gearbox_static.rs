@@ -315,3 +315,32 @@ fn cage_speeds_follow_the_speeds_of_both_races() {
         assert_eq!(inter.bearing.race_speeds(), [wp, ww]);
     }
 }
+
+/// The drive period (docs/sweeps.md, "Drive period"): the driving shaft carries the pinions
+/// of G1 (23 teeth) and G2 (30 teeth), so the gear excitation repeats once per revolution of
+/// that shaft, 23 G1 periods = 30 G2 periods. An unbalance on the driving shaft turns once per
+/// revolution too; one on the driven shaft (23/52 of the speed: a turn every 52 G1 periods)
+/// makes the common period lcm(23, 52) = 1196 G1 periods, beyond the 1000 looked for.
+#[test]
+fn the_drive_period_is_one_revolution_of_the_driving_shaft() {
+    let (gearbox, _) = common::reference_gearbox();
+    assert_eq!(gearbox.drive_period(), Some(23));
+    let revolution = gearbox.meshes[0].mesh.period() * 23.0;
+    assert!((revolution * gearbox.omega0.abs() / (2.0 * std::f64::consts::PI) - 1.0).abs() < 1e-12);
+    let cache =
+        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
+    let with_unbalance = |node: &str| {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml");
+        let text = std::fs::read_to_string(path).unwrap()
+            + &format!("\n[[unbalance]]\nname = \"u\"\nnode = \"{node}\"\nmagnitude = 1e-4\n");
+        let model = gearvib::model::Model::from_toml_str(&text, "reference-unbalance.toml").unwrap();
+        let options = gearvib::condensed::gearbox::GearboxOptions {
+            shaft_modes: None,
+            housing_modes: None,
+            cache: Some(cache.clone()),
+        };
+        gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap().0.drive_period()
+    };
+    assert_eq!(with_unbalance("driving:7"), Some(23));
+    assert_eq!(with_unbalance("driven:7"), None);
+}

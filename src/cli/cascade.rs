@@ -34,7 +34,7 @@ pub enum Refine {
     Floquet,
 }
 
-/// Which period of the first mesh `cascade` follows (`--period`).
+/// Which period `cascade` follows (`--period`): the first mesh's or the drive's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PeriodChoice {
@@ -45,6 +45,10 @@ pub enum PeriodChoice {
     Strict,
     /// Clusters of samples visited in a fixed order (docs/sweeps.md, "Cluster period").
     Cluster,
+    /// The whole drive's period: every mesh sampled once per drive period, the common period
+    /// of all meshes, and their combined state clustered (docs/sweeps.md, "Drive period");
+    /// periods count drive periods, and --record must hold at least 4 of them.
+    Drive,
 }
 
 impl PeriodChoice {
@@ -53,6 +57,7 @@ impl PeriodChoice {
         match self {
             PeriodChoice::Strict => PeriodReading::Strict,
             PeriodChoice::Cluster => PeriodReading::Cluster,
+            PeriodChoice::Drive => PeriodReading::Drive,
             PeriodChoice::Auto if model.meshes.len() > 1 => PeriodReading::Cluster,
             PeriodChoice::Auto => PeriodReading::Strict,
         }
@@ -110,7 +115,8 @@ pub struct CascadeArgs {
     /// Longest transient of the settling test, periods.
     #[arg(long, default_value_t = 2000)]
     pub max_transient: u64,
-    /// Largest period detected (distinct Poincaré points of the first mesh).
+    /// Largest period detected (distinct Poincaré points of the first mesh; with --period
+    /// drive, in drive periods, and at most --record / (2 × the drive period's mesh periods)).
     #[arg(long, default_value_t = 64)]
     pub max_period: usize,
     /// Poincaré points closer than this, relative to the size of the motion, are one point
@@ -119,7 +125,9 @@ pub struct CascadeArgs {
     pub period_tolerance: f64,
     /// The period followed: `strict` (the samples repeat to --period-tolerance), `cluster`
     /// (clusters of samples visited in a fixed order: a period blurred by other excitations,
-    /// docs/sweeps.md) or `auto` (strict with one mesh, cluster with several).
+    /// docs/sweeps.md), `drive` (the whole drive's period, all meshes sampled once per common
+    /// period of the meshes: on a drive with several meshes the true Poincaré section) or
+    /// `auto` (strict with one mesh, cluster with several).
     #[arg(long, value_enum, default_value = "auto")]
     pub period: PeriodChoice,
     /// When a point's transient is long enough (as `sweep --settle`) [default: `strict` when
@@ -177,7 +185,8 @@ struct Results<'a> {
     floquet: Vec<serde_json::Value>,
     /// Final bracket of each p_k (last value of the lower period, first of the doubled one).
     brackets: Vec<(f64, f64)>,
-    /// Period (in mesh periods of the first mesh) on the near side of each p_k.
+    /// Period on the near side of each p_k (in periods of the first mesh, or with --period
+    /// drive in drive periods).
     periods_before: Vec<usize>,
     /// δ_k = (p_k − p_{k−1}) / (p_{k+1} − p_k), k = 2, …
     delta: Vec<f64>,
@@ -242,7 +251,7 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         max_steps: args.max_steps,
         settle: args.settle.unwrap_or(match args.period.reading(&model) {
             PeriodReading::Strict => sweep::point::Settle::Strict,
-            PeriodReading::Cluster => sweep::point::Settle::Stationary,
+            PeriodReading::Cluster | PeriodReading::Drive => sweep::point::Settle::Stationary,
         }),
     }
     .settings(rtol, atol)?;
@@ -267,6 +276,34 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         )
     })
     .map_err(|e| usage(e.to_string()))?;
+    if settings.reading == PeriodReading::Drive {
+        let Some(n) = gearboxes.at(args.from).map_err(usage)?.drive_period() else {
+            return Err(usage(format!(
+                "--period drive: the excitations of {} have no common period within {} periods of the first mesh \
+                 (an excitation at a fixed frequency?); use --period cluster",
+                model.name,
+                gearvib::condensed::gearbox::Gearbox::MAX_DRIVE_PERIOD
+            )));
+        };
+        if args.record < 4 * n as u64 {
+            return Err(usage(format!(
+                "--period drive: one drive period is {n} periods of the first mesh, so --record {} holds {} drive \
+                 periods; a period of P drive periods needs 2·P of them: give --record {} or more (period 2), {} \
+                 (period 4), {} (period 8)",
+                args.record,
+                args.record / n as u64,
+                4 * n,
+                8 * n,
+                16 * n
+            )));
+        }
+        if args.refine == Refine::Floquet && n != 1 {
+            return Err(usage(format!(
+                "--refine floquet with --period drive: the drive period is {n} periods of the first mesh, and the \
+                 shooting follows orbits in periods of the first mesh; use --refine bisection (the default)"
+            )));
+        }
+    }
     if args.refine == Refine::Floquet {
         if parameter.recondenses() {
             return Err(usage(format!(
@@ -328,8 +365,13 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         let shown: Vec<String> =
             run.periods_seen().iter().map(|p| p.map_or("aperiodic".to_string(), |p| p.to_string())).collect();
         return Err(usage(format!(
-            "no period doubling of the first mesh's attractor between {label} = {} and {}: the periods seen were {} \
+            "no period doubling of the followed attractor ({}) between {label} = {} and {}: the periods seen were {} \
              ({}; the table of the {} evaluated points is in {})",
+            match settings.reading {
+                PeriodReading::Strict => "the first mesh's strict period",
+                PeriodReading::Cluster => "the first mesh's cluster period",
+                PeriodReading::Drive => "the drive period, in drive periods",
+            },
             exact(args.from),
             exact(args.to),
             shown.join(" → "),
@@ -383,6 +425,8 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
             (Refine::Bisection, PeriodReading::Cluster) => "bisection on the first mesh's cluster period",
             (Refine::Floquet, PeriodReading::Strict) => "bisection on the first mesh's stroboscopic period, then the Floquet multiplier crossing −1",
             (Refine::Floquet, PeriodReading::Cluster) => "bisection on the first mesh's cluster period, then the Floquet multiplier crossing −1",
+            (Refine::Bisection, PeriodReading::Drive) => "bisection on the drive period's cluster period (all meshes sampled once per drive period)",
+            (Refine::Floquet, PeriodReading::Drive) => "bisection on the drive period's cluster period, then the Floquet multiplier crossing −1",
         },
         "cascade": &settings,
         "damping_reference": damping_reference,

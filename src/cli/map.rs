@@ -394,6 +394,13 @@ fn figures(
         let title = format!("Period of {} in mesh periods (strict, or ≈ from clusters) {over}", mesh.name);
         out.push((format!("motion_{}", mesh.name), map_figure(title, &plane, &periods, &period, true)));
     }
+    if model.meshes.len() > 1 {
+        // The whole drive's period (docs/sweeps.md, "Drive period"): 0 where it has none, as
+        // a cluster period without a strict one.
+        let drive = |p: &StoredPoint| Some(period_or_cluster_category(0, p.drive_period));
+        let title = format!("Period of the drive in drive periods (≈ from clusters of all meshes) {over}");
+        out.push(("motion_drive".to_string(), map_figure(title, &plane, &periods, &drive, true)));
+    }
     if lyapunov {
         let motion = |p: &StoredPoint| p.lyapunov.as_ref().and_then(|l| motion_category(&l.motion));
         let title = format!("Motion type (period, λ₁, 0–1 test) {over}");

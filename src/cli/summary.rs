@@ -238,6 +238,8 @@ pub const KEY_UNITS: &[(&str, &str)] = &[
     ("lyapunov_1_per_mesh_period", "1 (λ₁·T, T the first mesh's period)"),
     ("align_periods", "1 (mesh periods)"),
     ("chaos_01", "1 (0 regular, 1 chaotic)"),
+    ("drive_period", "1 (drive periods: the common period of all meshes; 0 none)"),
+    ("drive_spread", "1 (cluster diameter / (GD range + backlash), over all meshes)"),
 ];
 
 /// Units by name beginning, for columns named after a mesh or subsystem (`period_G1`).

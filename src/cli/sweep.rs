@@ -619,6 +619,9 @@ impl Progress {
                             x.gd_max * 1e6
                         )
                     })
+                    .chain((r.drive.samples > 0 && r.meshes.len() > 1).then(|| {
+                        format!("drive period {} (spread {:.3})", r.drive.period.unwrap_or(0), r.drive.spread)
+                    }))
                     .collect()
             };
             let _ = writeln!(

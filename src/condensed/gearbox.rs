@@ -809,6 +809,30 @@ impl Gearbox {
         self.stiffness.nrows()
     }
 
+    /// Longest drive period [`Gearbox::drive_period`] looks for, in first-mesh periods: beyond
+    /// it a record window long enough to see a drive period twice would be thousands of mesh
+    /// periods, and the tooth numbers are effectively incommensurate.
+    pub const MAX_DRIVE_PERIOD: usize = 1000;
+
+    /// The drive period in periods of the first mesh: the smallest n ≤
+    /// [`Gearbox::MAX_DRIVE_PERIOD`] such that n·T₁ is a whole number of periods of every
+    /// mesh, of every harmonic excitation and of every shaft with an unbalance — the period
+    /// after which the gear and load excitation repeats as a whole (23 on the reference
+    /// gearbox: one revolution of the driving shaft, whose pinions have 23 and 30 teeth).
+    /// `None` if there is none up to the limit (an excitation at a fixed frequency, say).
+    /// The rolling bearings' roller passing is not counted: its frequency follows from the
+    /// bearing geometry and is as good as never commensurate with the teeth, so it stays a
+    /// blur on the drive period's samples.
+    pub fn drive_period(&self) -> Option<usize> {
+        let first = 1.0 / self.meshes.first()?.mesh.period();
+        let mut hz: Vec<f64> = self.meshes.iter().map(|m| 1.0 / m.mesh.period()).collect();
+        hz.extend(self.excitations.iter().map(|e| e.frequency_hz()));
+        hz.extend(self.unbalances.iter().map(|u| (u.speed_ratio * self.omega0).abs() / (2.0 * std::f64::consts::PI)));
+        // Frequency ratios of tooth and speed ratios are rational up to round-off.
+        let whole = |x: f64| (x - x.round()).abs() <= 1e-9 * x.abs().max(1.0);
+        (1..=Self::MAX_DRIVE_PERIOD).find(|&n| hz.iter().all(|f| whole(n as f64 * f / first)))
+    }
+
     /// Moves the drive to another speed ω₀ (rad/s, signed like the model's) without condensing
     /// again: the speed enters only through the gyroscopic term ω₀G, the mesh periods (Cai's
     /// stiffness, transmission error), the cage speeds and the frequencies of excitations by

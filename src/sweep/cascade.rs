@@ -3,7 +3,9 @@
 //! The attractor is followed from `from` towards `to` as one warm-started chain of sweep
 //! points ([`super::run_point`]: transient, settling test, record window), and its period is
 //! read off the first mesh's stroboscopic samples ([`super::period::stroboscopic_period`], or
-//! with [`PeriodReading::Cluster`] the cluster period [`super::period::cluster_period`]).
+//! with [`PeriodReading::Cluster`] the cluster period [`super::period::cluster_period`]), or
+//! with [`PeriodReading::Drive`] off all meshes' samples once per drive period
+//! ([`super::period::drive_period`]).
 //! Wherever the period changes from `m` between two chain points, the boundary is bisected:
 //! each evaluation starts from the end state of the bracket's period-`m` end, so that it stays
 //! on the attractor being followed (from a cold start a point may land on a coexisting one),
@@ -31,7 +33,7 @@
 use super::{ChainState, PointGearbox, PointResult, PointSettings};
 use crate::analysis::cascade::{delta_ratios, FEIGENBAUM_DELTA};
 
-/// Which period of the first mesh the cascade follows.
+/// Which period the cascade follows: of the first mesh, or of the whole drive.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum PeriodReading {
@@ -47,6 +49,11 @@ pub enum PeriodReading {
     /// alternation towards the period-m orbit (multiplier near −1) already looks like two
     /// clusters (docs/sweeps.md).
     Cluster,
+    /// The drive period ([`super::period::drive_period`]): every mesh sampled once per common
+    /// period of all meshes (a revolution of the driving shaft on the reference gearbox), the
+    /// combined state clustered. The period counts drive periods; the record window must hold
+    /// two cycles of the highest period to be seen.
+    Drive,
 }
 
 /// Settings of [`follow`].
@@ -108,6 +115,7 @@ impl Evaluation {
         match self.reading {
             PeriodReading::Strict => mesh.period,
             PeriodReading::Cluster => mesh.cluster_period,
+            PeriodReading::Drive => self.result.drive.period,
         }
     }
 }

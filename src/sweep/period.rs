@@ -70,12 +70,28 @@ pub fn cluster_period(
     separation: f64,
     max_spread: f64,
 ) -> ClusterReading {
-    let n = samples.len();
-    if n == 0 || !(scale > 0.0 && omega > 0.0) {
+    if samples.is_empty() || !(scale > 0.0 && omega > 0.0) {
         return ClusterReading { period: None, spread: f64::NAN };
     }
-    let pts: Vec<(f64, f64)> = samples.iter().map(|s| (s.gd / scale, s.gd_rate / (scale * omega))).collect();
-    let dist = |i: usize, j: usize| ((pts[i].0 - pts[j].0).powi(2) + (pts[i].1 - pts[j].1).powi(2)).sqrt();
+    let points: Vec<[f64; 2]> = samples.iter().map(|s| [s.gd / scale, s.gd_rate / (scale * omega)]).collect();
+    cluster_period_of(&points, max_period, separation, max_spread)
+}
+
+/// [`cluster_period`] on points already made dimensionless, of any dimension: the drive
+/// period ([`drive_period`]) clusters the states of all meshes at once.
+pub fn cluster_period_of<P: AsRef<[f64]>>(
+    pts: &[P],
+    max_period: usize,
+    separation: f64,
+    max_spread: f64,
+) -> ClusterReading {
+    let n = pts.len();
+    if n == 0 {
+        return ClusterReading { period: None, spread: f64::NAN };
+    }
+    let dist = |i: usize, j: usize| {
+        pts[i].as_ref().iter().zip(pts[j].as_ref()).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt()
+    };
     // Prim's minimum spanning tree, O(n²): a few hundred to a few thousand samples.
     let mut edges: Vec<(f64, usize, usize)> = Vec::with_capacity(n.saturating_sub(1));
     let mut best: Vec<(f64, usize)> = (0..n).map(|j| (dist(0, j), 0)).collect();
@@ -118,6 +134,77 @@ pub fn cluster_period(
         }
     }
     ClusterReading { period: None, spread: whole }
+}
+
+/// One mesh's stroboscopic samples as [`drive_period`] reads them.
+pub struct MeshSamples<'a> {
+    /// Samples at the multiples t = kT of the mesh's own period T.
+    pub samples: &'a [StroboscopicSample],
+    /// Its period T, s.
+    pub period: f64,
+    /// The size of its motion (GD range plus backlash), m.
+    pub scale: f64,
+    /// Its periods in one drive period.
+    pub per_drive_period: usize,
+}
+
+/// The drive period's cluster reading ([`drive_period`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveReading {
+    /// Period in drive periods (1, 2, 4, …), `None` if none fits.
+    pub period: Option<usize>,
+    /// Largest cluster diameter (or the whole set's, without a period), relative to the
+    /// meshes' scales; NaN without samples.
+    pub spread: f64,
+    /// Drive-period samples in the window (the instants at which every mesh has a sample).
+    pub samples: usize,
+}
+
+impl DriveReading {
+    /// No reading: no drive period, or no samples at it.
+    pub const NONE: DriveReading = DriveReading { period: None, spread: f64::NAN, samples: 0 };
+}
+
+/// The period of the whole drive on its true Poincaré section. With several meshes of
+/// different tooth numbers the stroboscopic samples of one mesh are not a Poincaré map: the
+/// other meshes' excitations are at another phase at every sample, so a periodic motion of the
+/// drive shows up as a set of points that a cluster reading only resolves where it happens to
+/// be compact. The gear excitation as a whole repeats after the drive period, the smallest
+/// whole number of every mesh's period (one revolution of the driving shaft when its pinions
+/// have 23 and 30 teeth). Sampling every mesh at the multiples of that period and clustering
+/// the combined state (GD over its scale and dGD/dt over scale·Ω, per mesh) gives the period
+/// in drive periods, still blurred by what is not periodic with the gears (roller passing of
+/// rolling bearings), as [`cluster_period`] is.
+pub fn drive_period(meshes: &[MeshSamples], max_period: usize, separation: f64, max_spread: f64) -> DriveReading {
+    let none = DriveReading::NONE;
+    if meshes.is_empty() || meshes.iter().any(|m| !(m.scale > 0.0 && m.period > 0.0) || m.per_drive_period == 0) {
+        return none;
+    }
+    // Drive cycle index → the combined dimensionless state, filled mesh by mesh.
+    let dim = 2 * meshes.len();
+    let mut cycles: std::collections::BTreeMap<i64, (usize, Vec<f64>)> = std::collections::BTreeMap::new();
+    for (k, m) in meshes.iter().enumerate() {
+        let omega = 2.0 * std::f64::consts::PI / m.period;
+        let n = m.per_drive_period as i64;
+        for s in m.samples {
+            let j = (s.t / m.period).round() as i64;
+            if j.rem_euclid(n) != 0 {
+                continue;
+            }
+            let entry = cycles.entry(j.div_euclid(n)).or_insert_with(|| (0, vec![0.0; dim]));
+            entry.0 += 1;
+            entry.1[2 * k] = s.gd / m.scale;
+            entry.1[2 * k + 1] = s.gd_rate / (m.scale * omega);
+        }
+    }
+    // Only instants at which every mesh was sampled, in time order (a window's first or last
+    // instant can miss a mesh whose samples start just after it).
+    let points: Vec<Vec<f64>> = cycles.into_values().filter(|(c, _)| *c == meshes.len()).map(|(_, p)| p).collect();
+    if points.is_empty() {
+        return none;
+    }
+    let c = cluster_period_of(&points, max_period, separation, max_spread);
+    DriveReading { period: c.period, spread: c.spread, samples: points.len() }
 }
 
 /// Labels `0..c` of the components of the forest `edges` over `n` vertices, numbered in
@@ -256,5 +343,85 @@ mod tests {
         assert_eq!(read(&samples(order.iter().map(|&k| k as f64 * 0.3)), 32).period, None);
         let empty = read(&[], 32);
         assert!(empty.period.is_none() && empty.spread.is_nan());
+    }
+
+    /// Two meshes with periods 1 and 23/30 (the reference gearbox's 23- and 30-tooth pinions on
+    /// one shaft): one drive period is 23 periods of the first mesh and 30 of the second.
+    /// `motion(t)` gives both meshes' GD; `noise` is added per sample (deterministic).
+    fn two_meshes(motion: impl Fn(f64) -> [f64; 2], cycles: usize, noise: f64) -> [Vec<StroboscopicSample>; 2] {
+        let periods = [1.0, 23.0 / 30.0];
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut uniform = move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        };
+        let mut out = [Vec::new(), Vec::new()];
+        for (k, per) in [23, 30].into_iter().enumerate() {
+            for j in 0..cycles * per {
+                let t = j as f64 * periods[k];
+                let gd = motion(t)[k] + noise * uniform();
+                out[k].push(StroboscopicSample { t, gd, gd_rate: 0.0 });
+            }
+        }
+        out
+    }
+
+    fn read_drive(s: &[Vec<StroboscopicSample>; 2]) -> DriveReading {
+        let meshes = [
+            MeshSamples { samples: &s[0], period: 1.0, scale: 1.0, per_drive_period: 23 },
+            MeshSamples { samples: &s[1], period: 23.0 / 30.0, scale: 1.0, per_drive_period: 30 },
+        ];
+        drive_period(&meshes, 32, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD)
+    }
+
+    #[test]
+    fn the_drive_period_reads_the_whole_drive_once_per_common_period() {
+        use std::f64::consts::PI;
+        // A motion with period 2 drive periods (46 of the first mesh): each mesh responds at its
+        // own mesh frequency, plus a subharmonic of half the drive frequency. One mesh's
+        // samples are 46 distinct points (above the limit of 32), the drive's samples 2.
+        let motion = |t: f64| {
+            let sub = 0.2 * (PI * t / 23.0).cos();
+            [0.3 * (2.0 * PI * t).sin() + sub, 0.3 * (2.0 * PI * t * 30.0 / 23.0).cos() - sub]
+        };
+        let s = two_meshes(motion, 12, 1e-3);
+        let d = read_drive(&s);
+        assert_eq!(d.samples, 12);
+        assert_eq!(d.period, Some(2));
+        assert!(d.spread > 0.0 && d.spread <= 2.0 * 2f64.sqrt() * 1e-3, "spread {}", d.spread);
+        assert_eq!(cluster_period(&s[0], 32, 1.0, 1.0, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD).period, None);
+        // Period 1 and period 4 drive periods.
+        let one = |t: f64| [(2.0 * PI * t).sin(), (2.0 * PI * t * 30.0 / 23.0).sin()];
+        assert_eq!(read_drive(&two_meshes(one, 8, 1e-3)).period, Some(1));
+        let four = |t: f64| {
+            let sub = 0.1 * (PI * t / 46.0 + 0.7).cos() + 0.2 * (PI * t / 23.0 + 0.5).cos();
+            [(2.0 * PI * t).sin() + sub, sub]
+        };
+        assert_eq!(read_drive(&two_meshes(four, 16, 1e-3)).period, Some(4));
+        // A period of 4 needs two cycles of it: eight drive periods, not seven.
+        assert_eq!(read_drive(&two_meshes(four, 8, 1e-3)).period, Some(4));
+        assert_eq!(read_drive(&two_meshes(four, 7, 1e-3)).period, None);
+        // A motion at an incommensurate frequency has no drive period.
+        let drift = |t: f64| [(2.0 * PI * t * 0.1234567).sin(), 0.0];
+        let d = read_drive(&two_meshes(drift, 40, 0.0));
+        assert_eq!(d.period, None);
+        assert!(d.spread > 0.5, "the cloud's size: {}", d.spread);
+    }
+
+    #[test]
+    fn drive_samples_are_the_instants_every_mesh_was_sampled_at() {
+        // The second mesh's samples start a third of a drive period later: its first drive
+        // instant (t = 0) is missing, so the first cycle is dropped, not read half-empty.
+        let one = |t: f64| [(2.0 * std::f64::consts::PI * t).sin(), 0.5];
+        let mut s = two_meshes(one, 6, 0.0);
+        s[1].retain(|x| x.t > 7.0);
+        let d = read_drive(&s);
+        assert_eq!(d.samples, 5);
+        assert_eq!(d.period, Some(1));
+        // Nothing in common, or a mesh without a drive count: no reading.
+        s[1].retain(|x| x.t > 1e9);
+        assert_eq!(read_drive(&s).samples, 0);
+        let meshes = [MeshSamples { samples: &s[0], period: 1.0, scale: 1.0, per_drive_period: 0 }];
+        assert!(drive_period(&meshes, 32, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD).spread.is_nan());
     }
 }

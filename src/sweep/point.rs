@@ -5,7 +5,10 @@ use crate::condensed::gearbox::Gearbox;
 use crate::simulate::{simulate, Extremum, ExtremumKind, Simulation, SimulationOptions, StroboscopicSample};
 use gearvib_coupling::mesh::MeshRegime;
 
-use super::period::{cluster_period, stroboscopic_period, CLUSTER_MAX_SPREAD, CLUSTER_SEPARATION};
+use super::period::{
+    cluster_period, drive_period, stroboscopic_period, DriveReading, MeshSamples, CLUSTER_MAX_SPREAD,
+    CLUSTER_SEPARATION,
+};
 
 /// Where a chain stands between points: `periods` mesh periods of the first mesh have
 /// passed, and `state` is the state there. The time of that instant is `periods·T` at the
@@ -232,6 +235,9 @@ pub struct PointResult {
     /// `None` if it integrated to the end; otherwise why not (the sweep goes on).
     pub error: Option<String>,
     pub meshes: Vec<MeshPoint>,
+    /// The period of the whole drive on its true Poincaré section, every mesh sampled once per
+    /// drive period ([`drive_period`]; [`DriveReading::NONE`] without one).
+    pub drive: DriveReading,
     /// Fewest rolling elements in contact per bearing in the record window.
     pub bearing_min_loaded: Vec<usize>,
     /// Periods of transient actually run (more than asked if the settling test extended it).
@@ -280,6 +286,7 @@ impl PointResult {
         PointResult {
             error: Some(error),
             meshes: Vec::new(),
+            drive: DriveReading::NONE,
             bearing_min_loaded: Vec::new(),
             transient_periods: 0,
             settled: false,
@@ -369,6 +376,7 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
             });
             return PointResult {
                 error: None,
+                drive: read_drive(gearbox, &meshes, settings),
                 meshes,
                 bearing_min_loaded: record.bearing_min_loaded,
                 transient_periods,
@@ -582,6 +590,23 @@ fn settled_by(now: &[MeshPoint], before: Option<&[MeshPoint]>) -> SettledBy {
         by = SettledBy::Statistics;
     }
     by
+}
+
+/// The drive period's reading of a record window ([`drive_period`]).
+fn read_drive(gearbox: &Gearbox, meshes: &[MeshPoint], settings: &PointSettings) -> DriveReading {
+    let Some(n) = gearbox.drive_period() else { return DriveReading::NONE };
+    let first = gearbox.meshes[0].mesh.period();
+    let per_mesh: Vec<MeshSamples> = gearbox
+        .meshes
+        .iter()
+        .zip(meshes)
+        .map(|(mc, m)| {
+            let period = mc.mesh.period();
+            let per_drive_period = (n as f64 * first / period).round() as usize;
+            MeshSamples { samples: &m.poincare, period, scale: m.window[4], per_drive_period }
+        })
+        .collect();
+    drive_period(&per_mesh, settings.max_period, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD)
 }
 
 /// The diagram's quantities per mesh from a record window.

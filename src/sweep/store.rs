@@ -30,6 +30,13 @@ pub struct StoredPoint {
     pub ok: bool,
     pub error: Option<String>,
     pub meshes: Vec<StoredMesh>,
+    /// The drive period's cluster reading ([`crate::sweep::period::drive_period`]): the period
+    /// in drive periods, 0 for none (absent in older files).
+    #[serde(default)]
+    pub drive_period: usize,
+    /// Its largest cluster diameter relative to the meshes' scales (`None`: no reading).
+    #[serde(default)]
+    pub drive_spread: Option<f64>,
     pub bearing_min_loaded: Vec<usize>,
     pub transient_periods: u64,
     pub settled: bool,
@@ -128,6 +135,8 @@ impl StoredPoint {
                     poincare: m.poincare.iter().map(|s| [s.t, s.gd, s.gd_rate]).collect(),
                 })
                 .collect(),
+            drive_period: r.drive.period.unwrap_or(0),
+            drive_spread: Some(r.drive.spread).filter(|s| s.is_finite()),
             bearing_min_loaded: r.bearing_min_loaded.clone(),
             transient_periods: r.transient_periods,
             settled: r.settled,
@@ -409,6 +418,8 @@ pub fn with_point_columns(mut t: Table, request: &Request, points: &[StoredPoint
             col(&|p| mesh(p).and_then(|m| m.cluster_spread).unwrap_or(f64::NAN)),
         );
     }
+    t.push_column("drive_period", col(&|p| p.drive_period as f64));
+    t.push_column("drive_spread", col(&|p| p.drive_spread.unwrap_or(f64::NAN)));
     for (b, name) in request.bearings.iter().enumerate() {
         t.push_column(
             format!("loaded_min_{name}"),

@@ -208,6 +208,8 @@ mod tests {
                 extrema: vec![],
                 poincare: vec![],
             }],
+            drive_period: period,
+            drive_spread: Some(0.0),
             bearing_min_loaded: vec![],
             transient_periods: 0,
             settled: true,
