@@ -115,6 +115,15 @@ fn threads_do_not_change_the_table_and_a_resumed_sweep_equals_an_uninterrupted_o
     for column in ["direction", "param", "ok", "gd_max_G_m", "gd_min_G_m", "regime_G", "period_G", "f_mesh_G_hz"] {
         assert!(header.split(',').any(|c| c == column), "column {column} in {header}");
     }
+    // On a one-mesh drive the drive period is the mesh period, so its reading is the mesh's
+    // cluster period, point by point (docs/sweeps.md, "Drive period").
+    let index = |name: &str| header.split(',').position(|c| c == name).unwrap_or_else(|| panic!("{name}"));
+    let (drive, cluster) = (index("drive_period"), index("cluster_period_G"));
+    for line in table.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells[drive], cells[cluster], "{line}");
+    }
+    assert!(table.lines().skip(1).any(|l| l.split(',').nth(drive) != Some("0")), "some point has a period");
     // The sweep crosses regimes: some points keep contact, some lose it.
     assert!(table.contains(",interruption,") || table.contains(",inverse,"), "{table}");
     for f in ["bifurcation.png", "bifurcation.svg", "summary.json", "poincare.npy", "extrema.csv"] {
