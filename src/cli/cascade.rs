@@ -276,8 +276,13 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         )
     })
     .map_err(|e| usage(e.to_string()))?;
+    // First-mesh periods per drive period, with the drive reading.
+    let every = match settings.reading {
+        PeriodReading::Drive => gearboxes.at(args.from).map_err(usage)?.drive_period(),
+        _ => None,
+    };
     if settings.reading == PeriodReading::Drive {
-        let Some(n) = gearboxes.at(args.from).map_err(usage)?.drive_period() else {
+        let Some(n) = every else {
             return Err(usage(format!(
                 "--period drive: the excitations of {} have no common period within {} periods of the first mesh \
                  (an excitation at a fixed frequency?); use --period cluster",
@@ -351,13 +356,15 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
     let run = follow(&gearboxes, args.from, args.to, &settings, &mut progress).map_err(|e| usage(e.to_string()))?;
     let wall = clock.elapsed().as_secs_f64();
     cascade_table(&run).write_csv(dir.path().join("cascade.csv"))?;
-    cascade_figure(&run, &model, &parameter, None).write_all(dir.path(), "cascade")?;
+    // With the drive period the diagram shows the first mesh at the drive instants only, the
+    // section the period is read on.
+    cascade_figure(&run, &model, &parameter, None, every).write_all(dir.path(), "cascade")?;
     if let [.., a, b] = &run.doublings[..] {
         // The cascade itself, from half the first gap before p₁ to one last gap past the end.
         let first = run.doublings[0].point;
         let before = (run.doublings.get(1).map_or(b.point, |d| d.point) - first).abs() / 2.0;
         let window = (first - before * dir_sign(args), b.point + (b.point - a.point));
-        cascade_figure(&run, &model, &parameter, Some(window)).write_all(dir.path(), "cascade-zoom")?;
+        cascade_figure(&run, &model, &parameter, Some(window), every).write_all(dir.path(), "cascade-zoom")?;
     }
     let seen: Vec<usize> = run.periods_seen().iter().map(|p| p.unwrap_or(0)).collect();
     if run.doublings.is_empty() {
@@ -578,17 +585,23 @@ fn cascade_table(run: &CascadeRun) -> Table {
 }
 
 /// The stroboscopic GD samples of the first mesh at every evaluated point versus the
-/// parameter (the cascade's bifurcation diagram), the doubling points as vertical lines.
+/// parameter (the cascade's bifurcation diagram), the doubling points as vertical lines; with
+/// `every` = n only the samples at the multiples of n mesh periods (the drive period's).
 fn cascade_figure(
     run: &CascadeRun,
     model: &gearvib::model::Model,
     parameter: &Parameter,
     window: Option<(f64, f64)>,
+    every: Option<usize>,
 ) -> Figure {
     let (lo, hi) = window.map_or((f64::NEG_INFINITY, f64::INFINITY), |(a, b)| (a.min(b), a.max(b)));
     let scale = parameter.axis_scale();
     let mesh = &model.meshes[0];
-    let what = if window.is_some() { "(upper branch)" } else { "samples" };
+    let what = match (window.is_some(), every) {
+        (true, _) => "(upper branch)".to_string(),
+        (false, None) => "samples".to_string(),
+        (false, Some(n)) => format!("once per drive period ({n} mesh periods)"),
+    };
     let mut panel = Panel::new(format!("GD {} {what} [µm]", mesh.name)).with_legend(Legend::Outside);
     for (kind, colour, label) in [
         (EvaluationKind::Chain, Color::Black, "chain points"),
@@ -596,8 +609,14 @@ fn cascade_figure(
     ] {
         let (mut x, mut y) = (Vec::new(), Vec::new());
         for e in run.evaluations.iter().filter(|e| e.kind == kind && e.value >= lo && e.value <= hi) {
-            let samples: Vec<f64> =
-                e.result.meshes.first().map_or(Vec::new(), |m| m.poincare.iter().map(|s| s.gd).collect());
+            let at_section = |m: &gearvib::sweep::MeshPoint, t: f64| {
+                every.is_none_or(|n| (t * m.f_mesh_hz).round() as i64 % n as i64 == 0)
+            };
+            let samples: Vec<f64> = e
+                .result
+                .meshes
+                .first()
+                .map_or(Vec::new(), |m| m.poincare.iter().filter(|s| at_section(m, s.t)).map(|s| s.gd).collect());
             // The zoom shows the samples above the middle of each point's range: one branch of
             // the first doubling, whose later splittings are far smaller than the first.
             let cut = if window.is_some() { middle(&samples) } else { f64::NEG_INFINITY };
