@@ -446,6 +446,9 @@ pub(super) fn write_results(
     bifurcation_figure(&points, model, parameter)
         .write_all(store.dir(), "bifurcation")
         .map_err(|e| usage(e.to_string()))?;
+    if let Some(figure) = drive_section_figure(&points, model, parameter) {
+        figure.write_all(store.dir(), "drive_section").map_err(|e| usage(e.to_string()))?;
+    }
     let results = Results::new(&points, model, wall, points.len() - done_before, planned);
     let mut summary_settings = serde_json::json!({
         "model_hash": store.request().hash,
@@ -772,6 +775,81 @@ pub(crate) fn bifurcation_figure(
         }
     }
     figure
+}
+
+/// The samples of `mesh` (stored) that lie on the drive's section: those at the multiples of
+/// the drive period, `drive_mesh_periods` first-mesh periods (`first_hz` the first mesh's
+/// frequency).
+fn on_drive_section<'a>(
+    mesh: &'a gearvib::sweep::store::StoredMesh,
+    first_hz: f64,
+    drive_mesh_periods: usize,
+) -> impl Iterator<Item = &'a [f64; 3]> + 'a {
+    let per = (drive_mesh_periods as f64 * mesh.f_mesh_hz / first_hz).round().max(1.0) as i64;
+    mesh.poincare.iter().filter(move |s| (s[0] * mesh.f_mesh_hz).round() as i64 % per == 0)
+}
+
+/// On a drive with several meshes: every mesh's GD once per drive period (the drive's true
+/// Poincaré section, docs/sweeps.md "Drive period") versus the parameter, up and down chains
+/// in their own colours, and beneath the drive period of each point. `None` on a one-mesh
+/// drive (its section is the bifurcation diagram's) or where no point holds two drive periods.
+fn drive_section_figure(points: &[StoredPoint], model: &Model, parameter: &Parameter) -> Option<Figure> {
+    let usable = |p: &&StoredPoint| p.ok && p.drive_mesh_periods > 0 && !p.meshes.is_empty();
+    if model.meshes.len() < 2
+        || !points.iter().filter(usable).any(|p| p.meshes[0].poincare.len() >= 2 * p.drive_mesh_periods)
+    {
+        return None;
+    }
+    let scale = parameter.axis_scale();
+    let both = points.iter().any(|p| direction_of(p) == Direction::Down)
+        && points.iter().any(|p| direction_of(p) == Direction::Up);
+    let mut panels = Vec::new();
+    for (k, mesh) in model.meshes.iter().enumerate() {
+        let mut panel = Panel::new(format!("GD {} [µm]", mesh.name)).with_legend(Legend::Outside);
+        for (direction, colour, tag, shape) in [
+            (Direction::Up, Color::Black, if both { " (up)" } else { "" }, MarkerShape::TriangleUp),
+            (Direction::Down, Color::Rgb(0xb2, 0x18, 0x2b), " (down)", MarkerShape::TriangleDown),
+        ] {
+            let (mut x, mut y) = (Vec::new(), Vec::new());
+            for p in points.iter().filter(usable).filter(|p| direction_of(p) == direction) {
+                let Some(m) = p.meshes.get(k) else { continue };
+                for s in on_drive_section(m, p.meshes[0].f_mesh_hz, p.drive_mesh_periods) {
+                    x.push(p.value * scale);
+                    y.push(s[1] * 1e6);
+                }
+            }
+            if !x.is_empty() {
+                let shape = if both { shape } else { MarkerShape::Circle };
+                panel = panel.with_series(Series::markers(format!("samples{tag}"), x, y, shape, 2.0, colour));
+            }
+        }
+        let c = mesh.backlash * 1e6;
+        panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue)).with_ref_line(RefLine::new(
+            -c,
+            "GD = −c",
+            Color::Red,
+        ));
+        panels.push(panel);
+    }
+    let n = points.iter().find(usable).map_or(0, |p| p.drive_mesh_periods);
+    let mut figure = Figure::panels(
+        format!("GD once per drive period ({n} periods of {}) over {}", model.meshes[0].name, parameter.label(model)),
+        parameter.axis_label(model),
+        panels,
+    );
+    for direction in [Direction::Up, Direction::Down] {
+        let chain: Vec<&StoredPoint> = points.iter().filter(|p| direction_of(p) == direction && p.ok).collect();
+        if chain.is_empty() {
+            continue;
+        }
+        let x: Vec<f64> = chain.iter().map(|p| p.value * scale).collect();
+        let period: Vec<Option<usize>> = chain.iter().map(|p| Some(period_category(p.drive_period))).collect();
+        let tag = if both { format!(" ({})", direction.name()) } else { String::new() };
+        let band = BandStrip::new(format!("drive period{tag}"));
+        figure = figure
+            .with_band(PERIODS.iter().fold(band, |b, &(label, c)| b.with_category(label, c)).with_samples(&x, &period));
+    }
+    Some(figure)
 }
 
 #[cfg(test)]

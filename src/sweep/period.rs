@@ -158,11 +158,13 @@ pub struct DriveReading {
     pub spread: f64,
     /// Drive-period samples in the window (the instants at which every mesh has a sample).
     pub samples: usize,
+    /// Periods of the first mesh in one drive period (0: no reading).
+    pub mesh_periods: usize,
 }
 
 impl DriveReading {
     /// No reading: no drive period, or no samples at it.
-    pub const NONE: DriveReading = DriveReading { period: None, spread: f64::NAN, samples: 0 };
+    pub const NONE: DriveReading = DriveReading { period: None, spread: f64::NAN, samples: 0, mesh_periods: 0 };
 }
 
 /// The period of the whole drive on its true Poincaré section. With several meshes of
@@ -204,7 +206,7 @@ pub fn drive_period(meshes: &[MeshSamples], max_period: usize, separation: f64, 
         return none;
     }
     let c = cluster_period_of(&points, max_period, separation, max_spread);
-    DriveReading { period: c.period, spread: c.spread, samples: points.len() }
+    DriveReading { period: c.period, spread: c.spread, samples: points.len(), mesh_periods: meshes[0].per_drive_period }
 }
 
 /// Labels `0..c` of the components of the forest `edges` over `n` vertices, numbered in

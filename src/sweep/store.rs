@@ -37,6 +37,10 @@ pub struct StoredPoint {
     /// Its largest cluster diameter relative to the meshes' scales (`None`: no reading).
     #[serde(default)]
     pub drive_spread: Option<f64>,
+    /// Periods of the first mesh in one drive period: which stroboscopic samples lie on the
+    /// drive's section (0: none, or an older file).
+    #[serde(default)]
+    pub drive_mesh_periods: usize,
     pub bearing_min_loaded: Vec<usize>,
     pub transient_periods: u64,
     pub settled: bool,
@@ -137,6 +141,7 @@ impl StoredPoint {
                 .collect(),
             drive_period: r.drive.period.unwrap_or(0),
             drive_spread: Some(r.drive.spread).filter(|s| s.is_finite()),
+            drive_mesh_periods: r.drive.mesh_periods,
             bearing_min_loaded: r.bearing_min_loaded.clone(),
             transient_periods: r.transient_periods,
             settled: r.settled,

@@ -210,6 +210,7 @@ mod tests {
             }],
             drive_period: period,
             drive_spread: Some(0.0),
+            drive_mesh_periods: 1,
             bearing_min_loaded: vec![],
             transient_periods: 0,
             settled: true,
