@@ -153,8 +153,9 @@ pub enum Command {
     /// are taken, the mesh regime (constant / interruption / inverse) comes from the located
     /// contact switches and the period from the samples. Writes sweep.csv row by row as points
     /// finish (an interrupted sweep loses nothing finished; --resume continues it with the same
-    /// table), extrema.npy, poincare.npy, bifurcation.png/.svg (like the paper's Figs. 4–8) and
-    /// summary.json.
+    /// table), extrema.npy, poincare.npy, bifurcation.png/.svg (like the paper's Figs. 4–8),
+    /// on a drive with several meshes drive_section.png/.svg (every mesh once per drive period,
+    /// the common period of the meshes: docs/sweeps.md, "Drive period") and summary.json.
     Sweep(sweep::SweepArgs),
     /// Regime maps: the attractor over a plane of two parameters.
     ///

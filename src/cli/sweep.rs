@@ -61,7 +61,8 @@ pub struct SweepArgs {
     #[arg(long)]
     pub resume: bool,
     /// Folder for sweep.csv (one row per point and direction), extrema.npy/.csv, poincare.npy/.csv,
-    /// points/ (one file per finished point), timing.csv, bifurcation.png/.svg and summary.json.
+    /// points/ (one file per finished point), timing.csv, bifurcation.png/.svg,
+    /// drive_section.png/.svg (several meshes) and summary.json.
     #[arg(long, default_value = "gearvib-out/sweep")]
     pub out: PathBuf,
 }
