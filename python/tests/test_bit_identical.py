@@ -76,7 +76,9 @@ def test_sweep_of_five_points_equals_cli_bit_for_bit(cli, reference_path, tmp_pa
         column = sweep.points[name]
         for i, cell in enumerate(r[j] for r in body):
             if column.dtype.kind == "f":
-                assert (np.isnan(column[i]) and cell == "") or column[i] == float(cell), (name, i)
+                # The CSV spells a missing value NaN (or leaves it empty in text-like columns).
+                expected = np.nan if cell == "" else float(cell)
+                assert column[i] == expected or (np.isnan(column[i]) and np.isnan(expected)), (name, i)
             else:
                 assert column[i] == cell, (name, i)
     assert sweep.summary["results"]["points"] == 5

@@ -154,7 +154,7 @@ pub struct DriveReading {
     /// Period in drive periods (1, 2, 4, …), `None` if none fits.
     pub period: Option<usize>,
     /// Largest cluster diameter (or the whole set's, without a period), relative to the
-    /// meshes' scales; NaN without samples.
+    /// meshes' scales; NaN with fewer than two samples.
     pub spread: f64,
     /// Drive-period samples in the window (the instants at which every mesh has a sample).
     pub samples: usize,
@@ -202,8 +202,9 @@ pub fn drive_period(meshes: &[MeshSamples], max_period: usize, separation: f64, 
     // Only instants at which every mesh was sampled, in time order (a window's first or last
     // instant can miss a mesh whose samples start just after it).
     let points: Vec<Vec<f64>> = cycles.into_values().filter(|(c, _)| *c == meshes.len()).map(|(_, p)| p).collect();
-    if points.is_empty() {
-        return none;
+    // One sample has no spread to speak of and no period to read (a period needs two cycles).
+    if points.len() < 2 {
+        return DriveReading { samples: points.len(), mesh_periods: meshes[0].per_drive_period, ..none };
     }
     let c = cluster_period_of(&points, max_period, separation, max_spread);
     DriveReading { period: c.period, spread: c.spread, samples: points.len(), mesh_periods: meshes[0].per_drive_period }
@@ -420,7 +421,11 @@ mod tests {
         let d = read_drive(&s);
         assert_eq!(d.samples, 5);
         assert_eq!(d.period, Some(1));
-        // Nothing in common, or a mesh without a drive count: no reading.
+        // One instant in common: no spread and no period; none, or a mesh without a drive
+        // count: no reading.
+        s[1].retain(|x| x.t > 100.0);
+        let one = read_drive(&s);
+        assert!(one.samples == 1 && one.period.is_none() && one.spread.is_nan(), "{one:?}");
         s[1].retain(|x| x.t > 1e9);
         assert_eq!(read_drive(&s).samples, 0);
         let meshes = [MeshSamples { samples: &s[0], period: 1.0, scale: 1.0, per_drive_period: 0 }];
