@@ -694,6 +694,13 @@ pub(super) fn period_category(period: usize) -> usize {
     }
 }
 
+/// `panel` with the lines where a mesh's contact changes: GD = 0 (the front flanks separate)
+/// and GD = −c (the back flanks touch), `backlash` c in m, the panel in µm.
+pub(crate) fn with_contact_lines(panel: Panel, backlash: f64) -> Panel {
+    let c = backlash * 1e6;
+    panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue)).with_ref_line(RefLine::new(-c, "GD = −c", Color::Red))
+}
+
 /// The paper's bifurcation diagram: every GD maximum (grey) and minimum (black) versus the
 /// parameter, one panel per mesh, with GD = 0 and GD = −c; the down sweep in other colours
 /// and markers where both directions ran; beneath, the mesh regime and the period of each
@@ -739,13 +746,7 @@ pub(crate) fn bifurcation_figure(
                 .with_series(Series::markers(format!("maxima{tag}"), x_max, y_max, shape, size, colours.0))
                 .with_series(Series::markers(format!("minima{tag}"), x_min, y_min, shape, size, colours.1));
         }
-        let c = mesh.backlash * 1e6;
-        panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue)).with_ref_line(RefLine::new(
-            -c,
-            "GD = −c",
-            Color::Red,
-        ));
-        panels.push(panel);
+        panels.push(with_contact_lines(panel, mesh.backlash));
     }
     let mut figure = Figure::panels(
         format!("GD bifurcation diagram over {} (cf. the paper's Figs. 4–8)", parameter.label(model)),
@@ -824,13 +825,7 @@ fn drive_section_figure(points: &[StoredPoint], model: &Model, parameter: &Param
                 panel = panel.with_series(Series::markers(format!("samples{tag}"), x, y, shape, 2.0, colour));
             }
         }
-        let c = mesh.backlash * 1e6;
-        panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue)).with_ref_line(RefLine::new(
-            -c,
-            "GD = −c",
-            Color::Red,
-        ));
-        panels.push(panel);
+        panels.push(with_contact_lines(panel, mesh.backlash));
     }
     let n = points.iter().find(usable).map_or(0, |p| p.drive_mesh_periods);
     let mut figure = Figure::panels(

@@ -14,7 +14,7 @@ use super::{CliError, ModelSource};
 use gearvib::model::{Model, StiffnessModel};
 use gearvib::sweep::store::StoredPoint;
 use gearvib::sweep::Parameter;
-use gearvib_output::{Color, Figure, Legend, MarkerShape, Panel, RefLine, Series};
+use gearvib_output::{Color, Figure, Legend, MarkerShape, Panel, Series};
 use plan::{Plan, Point, Stiffness, SweepPlan};
 use report::{Report, Section};
 use std::path::{Path, PathBuf};
@@ -562,13 +562,7 @@ fn poincare_figure(points: &[StoredPoint], model: &Model, parameter: &Parameter)
                 panel = panel.with_series(Series::markers(label, x, y, shape, 2.0, color));
             }
         }
-        let c = mesh.backlash * 1e6;
-        panel = panel.with_ref_line(RefLine::new(0.0, "GD = 0", Color::Blue)).with_ref_line(RefLine::new(
-            -c,
-            "GD = −c",
-            Color::Red,
-        ));
-        panels.push(panel);
+        panels.push(super::sweep::with_contact_lines(panel, mesh.backlash));
     }
     Figure::panels(
         format!("Poincaré map of GD over {} (t = kT of each mesh)", parameter.label(model)),
