@@ -398,7 +398,7 @@ fn figures(
         // The whole drive's period (docs/sweeps.md, "Drive period"): 0 where it has none, as
         // a cluster period without a strict one.
         let drive = |p: &StoredPoint| Some(period_or_cluster_category(0, p.drive_period));
-        let title = format!("Period of the drive in drive periods (≈ from clusters of all meshes) {over}");
+        let title = format!("Period of the drive in drive periods (≈ from clusters) {over}");
         out.push(("motion_drive".to_string(), map_figure(title, &plane, &periods, &drive, true)));
     }
     if lyapunov {
