@@ -610,7 +610,7 @@ fn cascade_figure(
         let (mut x, mut y) = (Vec::new(), Vec::new());
         for e in run.evaluations.iter().filter(|e| e.kind == kind && e.value >= lo && e.value <= hi) {
             let at_section = |m: &gearvib::sweep::MeshPoint, t: f64| {
-                every.is_none_or(|n| (t * m.f_mesh_hz).round() as i64 % n as i64 == 0)
+                every.is_none_or(|n| gearvib::sweep::period::drive_cycle(t, 1.0 / m.f_mesh_hz, n).is_some())
             };
             let samples: Vec<f64> = e
                 .result

@@ -694,6 +694,11 @@ pub(super) fn period_category(period: usize) -> usize {
     }
 }
 
+/// Whether both an up and a down chain ran (the figures then tell them apart).
+fn both_directions(points: &[StoredPoint]) -> bool {
+    points.iter().any(|p| direction_of(p) == Direction::Down) && points.iter().any(|p| direction_of(p) == Direction::Up)
+}
+
 /// `panel` with the lines where a mesh's contact changes: GD = 0 (the front flanks separate)
 /// and GD = −c (the back flanks touch), `backlash` c in m, the panel in µm.
 pub(crate) fn with_contact_lines(panel: Panel, backlash: f64) -> Panel {
@@ -711,8 +716,7 @@ pub(crate) fn bifurcation_figure(
     parameter: &Parameter,
 ) -> Figure {
     let scale = parameter.axis_scale();
-    let both = points.iter().any(|p| direction_of(p) == Direction::Down)
-        && points.iter().any(|p| direction_of(p) == Direction::Up);
+    let both = both_directions(points);
     let mut panels = Vec::new();
     for (k, mesh) in model.meshes.iter().enumerate() {
         let mut panel = Panel::new(format!("GD {} [µm]", mesh.name)).with_legend(Legend::Outside);
@@ -787,8 +791,10 @@ fn on_drive_section<'a>(
     first_hz: f64,
     drive_mesh_periods: usize,
 ) -> impl Iterator<Item = &'a [f64; 3]> + 'a {
-    let per = (drive_mesh_periods as f64 * mesh.f_mesh_hz / first_hz).round().max(1.0) as i64;
-    mesh.poincare.iter().filter(move |s| (s[0] * mesh.f_mesh_hz).round() as i64 % per == 0)
+    use gearvib::sweep::period::{drive_cycle, periods_per_drive_period};
+    let (period, first) = (1.0 / mesh.f_mesh_hz, 1.0 / first_hz);
+    let per = periods_per_drive_period(drive_mesh_periods, first, period);
+    mesh.poincare.iter().filter(move |s| drive_cycle(s[0], period, per).is_some())
 }
 
 /// On a drive with several meshes: every mesh's GD once per drive period (the drive's true
@@ -803,8 +809,7 @@ fn drive_section_figure(points: &[StoredPoint], model: &Model, parameter: &Param
         return None;
     }
     let scale = parameter.axis_scale();
-    let both = points.iter().any(|p| direction_of(p) == Direction::Down)
-        && points.iter().any(|p| direction_of(p) == Direction::Up);
+    let both = both_directions(points);
     let mut panels = Vec::new();
     for (k, mesh) in model.meshes.iter().enumerate() {
         let mut panel = Panel::new(format!("GD {} [µm]", mesh.name)).with_legend(Legend::Outside);

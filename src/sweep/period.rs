@@ -167,6 +167,21 @@ impl DriveReading {
     pub const NONE: DriveReading = DriveReading { period: None, spread: f64::NAN, samples: 0, mesh_periods: 0 };
 }
 
+/// Periods of a mesh of period `period` (s) in one drive period of `drive_mesh_periods`
+/// periods `first` (s) of the first mesh: what [`MeshSamples::per_drive_period`] holds.
+pub fn periods_per_drive_period(drive_mesh_periods: usize, first: f64, period: f64) -> usize {
+    (drive_mesh_periods as f64 * first / period).round() as usize
+}
+
+/// The drive cycle a stroboscopic sample at `t` (s) of a mesh of period `period` (s) belongs
+/// to, if it lies on the drive's section (t a multiple of `per_drive_period` mesh periods);
+/// `None` otherwise, and always with `per_drive_period` 0.
+pub fn drive_cycle(t: f64, period: f64, per_drive_period: usize) -> Option<i64> {
+    let n = per_drive_period as i64;
+    let j = (t / period).round() as i64;
+    (n > 0 && j.rem_euclid(n) == 0).then(|| j.div_euclid(n))
+}
+
 /// The period of the whole drive on its true Poincaré section. With several meshes of
 /// different tooth numbers the stroboscopic samples of one mesh are not a Poincaré map: the
 /// other meshes' excitations are at another phase at every sample, so a periodic motion of the
@@ -187,13 +202,9 @@ pub fn drive_period(meshes: &[MeshSamples], max_period: usize, separation: f64, 
     let mut cycles: std::collections::BTreeMap<i64, (usize, Vec<f64>)> = std::collections::BTreeMap::new();
     for (k, m) in meshes.iter().enumerate() {
         let omega = 2.0 * std::f64::consts::PI / m.period;
-        let n = m.per_drive_period as i64;
         for s in m.samples {
-            let j = (s.t / m.period).round() as i64;
-            if j.rem_euclid(n) != 0 {
-                continue;
-            }
-            let entry = cycles.entry(j.div_euclid(n)).or_insert_with(|| (0, vec![0.0; dim]));
+            let Some(cycle) = drive_cycle(s.t, m.period, m.per_drive_period) else { continue };
+            let entry = cycles.entry(cycle).or_insert_with(|| (0, vec![0.0; dim]));
             entry.0 += 1;
             entry.1[2 * k] = s.gd / m.scale;
             entry.1[2 * k + 1] = s.gd_rate / (m.scale * omega);

@@ -6,8 +6,8 @@ use crate::simulate::{simulate, Extremum, ExtremumKind, Simulation, SimulationOp
 use gearvib_coupling::mesh::MeshRegime;
 
 use super::period::{
-    cluster_period, drive_period, stroboscopic_period, DriveReading, MeshSamples, CLUSTER_MAX_SPREAD,
-    CLUSTER_SEPARATION,
+    cluster_period, drive_period, periods_per_drive_period, stroboscopic_period, DriveReading, MeshSamples,
+    CLUSTER_MAX_SPREAD, CLUSTER_SEPARATION,
 };
 
 /// Where a chain stands between points: `periods` mesh periods of the first mesh have
@@ -602,7 +602,7 @@ fn read_drive(gearbox: &Gearbox, meshes: &[MeshPoint], settings: &PointSettings)
         .zip(meshes)
         .map(|(mc, m)| {
             let period = mc.mesh.period();
-            let per_drive_period = (n as f64 * first / period).round() as usize;
+            let per_drive_period = periods_per_drive_period(n, first, period);
             MeshSamples { samples: &m.poincare, period, scale: m.window[4], per_drive_period }
         })
         .collect();
