@@ -276,3 +276,76 @@ fn the_cluster_period_follows_the_same_cascade_on_a_clean_single_mesh_pair() {
         assert!((a - b).abs() <= 0.1, "p{}: strict {a}, cluster {b}", k + 1);
     }
 }
+
+/// An interrupted cascade loses nothing computed: every evaluation is in --out/evaluations/ as
+/// it finishes, and `--resume` takes those instead of computing them again. Killed part-way
+/// (SIGKILL, no chance to clean up) and resumed, the cascade writes the same cascade.csv, the
+/// same table of evaluations and the same doubling points as an uninterrupted run, byte for
+/// byte: the follow is deterministic and the stored points round-trip exactly.
+#[test]
+fn an_interrupted_cascade_resumes_to_the_same_results() {
+    let dir = scratch("cascade-resume");
+    let m = model();
+    let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> =
+            ["cascade", &m, "--param", "rpm", "--from", "2800", "--to", "2870", "--doublings", "3"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
+        a.extend(["--out".to_string(), out.display().to_string()]);
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let run = |a: Vec<String>| {
+        let a: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
+        let o = gearvib(&a);
+        assert!(o.status.success(), "{}", text(&o));
+        text(&o)
+    };
+    let whole = dir.join("whole");
+    run(args(&whole, &[]));
+    // Finished points only, not the temporary file of one being written.
+    let finished = |d: &Path| {
+        std::fs::read_dir(d.join("evaluations/points"))
+            .map_or(0, |r| r.flatten().filter(|e| e.file_name().to_string_lossy().starts_with("row-")).count())
+    };
+    let evaluated = finished(&whole);
+    let killed = dir.join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gearvib"))
+        .args(args(&killed, &[]))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while finished(&killed) < 10 && start.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let at_kill = finished(&killed);
+    assert!((10..evaluated).contains(&at_kill), "killed after {at_kill} of {evaluated} evaluations");
+    assert!(!killed.join("summary.json").exists(), "a killed cascade claims no result");
+    // Without --resume the folder is refused, before any work.
+    let a = args(&killed, &[]);
+    let o = gearvib(&a.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    assert!(!o.status.success());
+    assert!(text(&o).contains("already holds a cascade") && text(&o).contains("--resume"), "{}", text(&o));
+    // A resume of another request is refused too.
+    let a = args(&killed, &["--resume", "--transient", "301"]);
+    let o = gearvib(&a.iter().map(|s| s.as_str()).collect::<Vec<_>>());
+    assert!(!o.status.success());
+    assert!(text(&o).contains("another model or other settings"), "{}", text(&o));
+    let said = run(args(&killed, &["--resume"]));
+    assert!(said.contains(&format!("resuming: {at_kill} evaluations stored")), "{said}");
+    assert_eq!(said.matches("(stored)").count(), at_kill, "each stored evaluation is taken, not computed: {said}");
+    for f in ["cascade.csv", "evaluations/sweep.csv"] {
+        assert_eq!(std::fs::read(whole.join(f)).unwrap(), std::fs::read(killed.join(f)).unwrap(), "{f} differs");
+    }
+    let results = |d: &Path| {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+        (s["results"]["doubling_points"].clone(), s["results"]["brackets"].clone(), s["results"]["evaluations"].clone())
+    };
+    assert_eq!(results(&whole), results(&killed));
+}

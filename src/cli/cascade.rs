@@ -165,8 +165,17 @@ pub struct CascadeArgs {
     /// the tolerances), cascade.png/.svg (stroboscopic GD samples versus the parameter, the
     /// doubling points marked) and, with two doublings or more, cascade-zoom.png/.svg (the
     /// cascade's interval, the samples of the upper branch of the first doubling).
+    /// Every evaluated point is also kept in --out/evaluations/ as it finishes (a sweep folder:
+    /// points/row-NNNNNN.json in evaluation order and a live sweep.csv), so an interrupted
+    /// cascade loses nothing computed.
     #[arg(long, default_value = "gearvib-out/cascade")]
     pub out: PathBuf,
+    /// Continue the cascade in --out: the stored evaluations are taken instead of computed
+    /// again, and the follow goes on from where it stopped. The request (model, parameter,
+    /// range and every option that decides the points) must be the same; the result is the
+    /// same as an uninterrupted run's. A finished cascade is rewritten from its stored points.
+    #[arg(long)]
+    pub resume: bool,
     #[command(flatten)]
     pub cache: super::housing::CacheArgs,
     #[command(flatten)]
@@ -264,7 +273,10 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         max_evaluations: args.max_evaluations,
         reading: args.period.reading(&model),
     };
-    let dir = super::output_dir(&args.out)?;
+    // Written in place, every evaluation as it finishes (not staged): --resume and `kill -9`
+    // depend on that. Checked and locked before any work.
+    let folder = gearvib_output::InPlaceDir::open(&args.out, &[EVALUATIONS, &format!("{EVALUATIONS}/points")])?;
+    let dir = folder.path().to_path_buf();
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: args.cache.cache() };
     let gearboxes = super::progress::timed(super::progress::CONDENSING, || {
         PointGearbox::new_observed(
@@ -337,12 +349,27 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         exact(step),
         exact(tol)
     );
+    let store = open_evaluations(&dir, args, &model, &label, &settings, damping_reference)?;
+    // The stored evaluations of an interrupted run, in evaluation order up to the first gap.
+    let known: Vec<(f64, sweep::PointResult)> = store
+        .points()
+        .iter()
+        .enumerate()
+        .take_while(|(i, p)| p.row == *i)
+        .map(|(_, p)| (p.value, p.result()))
+        .collect();
+    if args.resume {
+        say!("resuming: {} evaluations stored in {}", known.len(), dir.join(EVALUATIONS).display());
+    }
     let clock = std::time::Instant::now();
     faer::set_global_parallelism(faer::Par::Seq);
-    let mut progress = |e: &Evaluation| {
+    super::stop_on_ctrl_c();
+    let mut write_error = None;
+    let mut index = 0;
+    let mut progress = |e: &Evaluation, replayed: bool| {
         let mesh = e.result.meshes.first();
         eprintln!(
-            "  {:9} {label} = {}: period {}{}",
+            "  {:9} {label} = {}: period {}{}{}",
             e.kind.name(),
             readable(e.value),
             e.period().map_or("aperiodic".to_string(), |p| p.to_string()),
@@ -350,25 +377,45 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
                 (Some(err), _) => format!(" (failed: {})", err.chars().take(120).collect::<String>()),
                 (None, Some(m)) => format!(", GD [{:.4}, {:.4}] µm", m.gd_min * 1e6, m.gd_max * 1e6),
                 _ => String::new(),
-            }
+            },
+            if replayed { " (stored)" } else { "" }
         );
+        let planned = sweep::PlannedPoint { row: index, direction: sweep::Direction::Up, step: index, value: e.value };
+        if !replayed && write_error.is_none() {
+            write_error = store.record(&planned, &e.result).err();
+        }
+        index += 1;
     };
-    let run = follow(&gearboxes, args.from, args.to, &settings, &mut progress).map_err(|e| usage(e.to_string()))?;
+    let run =
+        follow(&gearboxes, args.from, args.to, &settings, &known, &mut progress).map_err(|e| usage(e.to_string()))?;
     let wall = clock.elapsed().as_secs_f64();
-    cascade_table(&run).write_csv(dir.path().join("cascade.csv"))?;
+    if let Some(e) = write_error {
+        return Err(usage(format!("writing the cascade's evaluations failed: {e}")));
+    }
+    if run.replayed < known.len() && run.replayed < run.evaluations.len() {
+        // The stored points stopped matching (another gearvib?): the ones past this run's are
+        // of another follow.
+        say!(
+            "the stored evaluations differ from this run's from evaluation {} on; those were computed again",
+            run.replayed
+        );
+        store.forget_from(run.evaluations.len()).map_err(|e| usage(e.to_string()))?;
+    }
+    super::stopped_by_interrupt("cascade", &dir)?;
+    cascade_table(&run).write_csv(dir.join("cascade.csv"))?;
     // With the drive period the diagram shows the first mesh at the drive instants only, the
     // section the period is read on.
-    cascade_figure(&run, &model, &parameter, None, every).write_all(dir.path(), "cascade")?;
+    cascade_figure(&run, &model, &parameter, None, every).write_all(&dir, "cascade")?;
     if let [.., a, b] = &run.doublings[..] {
         // The cascade itself, from half the first gap before p₁ to one last gap past the end.
         let first = run.doublings[0].point;
         let before = (run.doublings.get(1).map_or(b.point, |d| d.point) - first).abs() / 2.0;
         let window = (first - before * dir_sign(args), b.point + (b.point - a.point));
-        cascade_figure(&run, &model, &parameter, Some(window), every).write_all(dir.path(), "cascade-zoom")?;
+        cascade_figure(&run, &model, &parameter, Some(window), every).write_all(&dir, "cascade-zoom")?;
     }
     let seen: Vec<usize> = run.periods_seen().iter().map(|p| p.unwrap_or(0)).collect();
     if run.doublings.is_empty() {
-        let written = dir.commit_failed()?;
+        let written = &dir;
         let shown: Vec<String> =
             run.periods_seen().iter().map(|p| p.map_or("aperiodic".to_string(), |p| p.to_string())).collect();
         return Err(usage(format!(
@@ -438,7 +485,7 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         "cascade": &settings,
         "damping_reference": damping_reference,
     });
-    Summary::new("cascade", Some(&source), args).settings(&summary_settings).results(&results).write(dir.path())?;
+    Summary::new("cascade", Some(&source), args).settings(&summary_settings).results(&results).write(&dir)?;
     for (k, d) in run.doublings.iter().enumerate() {
         say!(
             "p{} = {} (period {} → {}, bracket [{}, {}])",
@@ -454,8 +501,65 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         say!("δ{} = {d:.5} (Feigenbaum {FEIGENBAUM_DELTA:.9}, the paper {PAPER_DELTA})", k + 2);
     }
     say!("{} ({} points in {wall:.1} s)", run.stop, run.evaluations.len());
-    super::publish(dir)?;
+    say!("wrote {}", dir.display());
+    drop(folder);
     Ok(())
+}
+
+/// The sub-folder of a cascade's folder that keeps every evaluation as it finishes.
+const EVALUATIONS: &str = "evaluations";
+
+/// Opens the store of evaluated points in `dir` for this request: new (the folder must hold
+/// no cascade), or with --resume the stored points of the same request. What decides each
+/// evaluated point is hashed: the model, the parameter, where the follow starts, the bracket
+/// tolerance, the chain's step rule, the period reading and the point settings. The end of
+/// the range, the limits and the refinement only decide where the follow stops and what is
+/// done with its brackets; a resume may change them (a follow stopped by a limit goes on), and
+/// the replay takes stored points only while their values are the ones asked for.
+fn open_evaluations(
+    dir: &std::path::Path,
+    args: &CascadeArgs,
+    model: &Model,
+    label: &str,
+    settings: &CascadeSettings,
+    damping_reference: f64,
+) -> Result<sweep::store::Store, CliError> {
+    let record = dir.join(EVALUATIONS).join("sweep.json");
+    if !record.exists() && ["cascade.csv", "summary.json"].iter().any(|f| dir.join(f).exists()) {
+        return Err(CliError::Usage(format!(
+            "{} holds results without the record of their evaluations (another command's, or a cascade of an \
+             earlier gearvib that cannot be resumed); choose another --out",
+            dir.display()
+        )));
+    }
+    let decides = serde_json::json!({
+        "command": "cascade",
+        "parameter": label,
+        "from": args.from,
+        "tol": settings.tol,
+        "first_step": settings.first_step,
+        "points_per_gap": settings.points_per_gap,
+        "reading": settings.reading,
+        "point": &settings.point,
+        "damping_reference": damping_reference,
+    });
+    let request = super::sweep::request(model, decides, label.to_string());
+    sweep::store::Store::open(&dir.join(EVALUATIONS), request, args.resume).map_err(|e| {
+        CliError::Usage(match e {
+            sweep::store::StoreError::Exists { points, .. } => format!(
+                "{} already holds a cascade ({points} evaluated points); add --resume to continue it (a finished \
+                 one is rewritten from its points), or choose another --out",
+                dir.display()
+            ),
+            sweep::store::StoreError::Mismatch { .. } => format!(
+                "{} holds a cascade of another model or other settings; --resume needs the same model, \
+                 --param, --from, --tol, --step, --points-per-gap, --period and point options (only --to, \
+                 --doublings, --max-evaluations and --refine may change), or choose another --out",
+                dir.display()
+            ),
+            e => e.to_string(),
+        })
+    })
 }
 
 /// δ_k of the reported points (the Floquet ones where every point has one).

@@ -222,25 +222,30 @@ impl PointArgs {
     /// The folder's request for these points: the model as run, the settings that decide
     /// the results, and the table's layout (mesh and rolling-bearing names).
     pub(super) fn request(&self, model: &Model, settings: serde_json::Value, parameter: String) -> Request {
-        Request::new(
-            &model.to_toml_string(),
-            model.name.clone(),
-            settings,
-            model.meshes.iter().map(|m| m.name.clone()).collect(),
-            model
-                .bearings
-                .iter()
-                .filter(|b| matches!(b.model, gearvib::model::BearingModel::Rolling(_)))
-                .map(|b| b.name.clone())
-                .collect(),
-            parameter,
-        )
-        .with_lyapunov(self.lyapunov)
+        request(model, settings, parameter).with_lyapunov(self.lyapunov)
     }
 
     pub(super) fn gearbox_options(&self) -> GearboxOptions {
         GearboxOptions { shaft_modes: None, housing_modes: None, cache: self.cache.cache() }
     }
+}
+
+/// The record of a sweep folder's request: the model as run, `settings` (everything else that
+/// decides the points) and the table's mesh and rolling-bearing names.
+pub(super) fn request(model: &Model, settings: serde_json::Value, parameter: String) -> Request {
+    Request::new(
+        &model.to_toml_string(),
+        model.name.clone(),
+        settings,
+        model.meshes.iter().map(|m| m.name.clone()).collect(),
+        model
+            .bearings
+            .iter()
+            .filter(|b| matches!(b.model, gearvib::model::BearingModel::Rolling(_)))
+            .map(|b| b.name.clone())
+            .collect(),
+        parameter,
+    )
 }
 
 #[derive(Serialize)]

@@ -24,6 +24,12 @@
 //! period is not yet the final one; the bracket is refined to the stated tolerance, which is
 //! an upper bound of the bisection's part of the error, not of that blur.
 //!
+//! The follow is deterministic: the same request evaluates the same values from the same
+//! states in the same order. That is what makes it resumable: [`follow`] is given the results
+//! of an interrupted run's evaluations (`known`, in evaluation order) and takes each one in
+//! place of computing it again as long as its value is the one asked for, so that a resumed
+//! cascade computes exactly what an uninterrupted one does (`gearvib cascade --resume`).
+//!
 //! The chain steps adaptively: after doubling `k` at distance `g` from doubling `k − 1`, the
 //! next gap is about `g/δ` (Feigenbaum's δ ≈ 4.669), so the step becomes
 //! `g/(δ·points_per_gap)`; the follow stops when that predicted gap is within a few tolerances
@@ -159,6 +165,8 @@ pub struct CascadeRun {
     pub delta: Vec<f64>,
     /// Why the follow ended.
     pub stop: String,
+    /// How many leading evaluations were taken from `known` instead of computed.
+    pub replayed: usize,
 }
 
 impl CascadeRun {
@@ -194,13 +202,20 @@ pub fn point_at(
 }
 
 /// Follows the attractor of `gearboxes` from `from` (started from the static state) towards
-/// `to` and refines every period change by bisection; `progress` sees every evaluation.
+/// `to` and refines every period change by bisection; `progress` sees every evaluation, with
+/// `true` for one taken from `known`.
+///
+/// `known` holds the results of an earlier run of the same request, evaluation by evaluation
+/// with their values (empty for a new cascade). Evaluation `i` takes `known[i]` instead of
+/// computing the point when its value is bit for bit the one asked for; from the first that
+/// is not, everything is computed ([`CascadeRun::replayed`] says how many were taken).
 pub fn follow(
     gearboxes: &PointGearbox,
     from: f64,
     to: f64,
     settings: &CascadeSettings,
-    progress: &mut dyn FnMut(&Evaluation),
+    known: &[(f64, PointResult)],
+    progress: &mut dyn FnMut(&Evaluation, bool),
 ) -> Result<CascadeRun, CascadeError> {
     let bad = |m: String| Err(CascadeError::Settings(m));
     if !(from.is_finite() && to.is_finite() && from != to) {
@@ -216,19 +231,33 @@ pub fn follow(
         transitions: Vec::new(),
         delta: Vec::new(),
         stop: String::new(),
+        replayed: 0,
     };
-    let mut evaluate = |run: &mut CascadeRun, value: f64, start: Option<ChainState>, kind| -> Evaluation {
-        let e = Evaluation {
-            value,
-            kind,
-            result: point_at(gearboxes, value, start, &settings.point),
-            reading: settings.reading,
+    let mut evaluate = |run: &mut CascadeRun, value: f64, start: Option<ChainState>, kind| -> Option<Evaluation> {
+        let i = run.evaluations.len();
+        let stored = match known.get(i) {
+            Some((v, r)) if run.replayed == i && v.to_bits() == value.to_bits() => Some(r.clone()),
+            _ => None,
         };
-        progress(&e);
+        let replayed = stored.is_some();
+        if replayed {
+            run.replayed += 1;
+        }
+        let result = stored.unwrap_or_else(|| point_at(gearboxes, value, start, &settings.point));
+        // A point that an interrupt cut short is dropped, not recorded (crate::interrupt).
+        if !replayed && crate::interrupt::requested() {
+            return None;
+        }
+        let e = Evaluation { value, kind, result, reading: settings.reading };
+        progress(&e, replayed);
         run.evaluations.push(e.clone());
-        e
+        Some(e)
     };
-    let mut current = evaluate(&mut run, from, None, EvaluationKind::Chain);
+    const INTERRUPTED: &str = "interrupted (a stop was requested)";
+    let Some(mut current) = evaluate(&mut run, from, None, EvaluationKind::Chain) else {
+        run.stop = INTERRUPTED.into();
+        return Ok(run);
+    };
     let mut step = settings.first_step.min((to - from).abs());
     run.stop = loop {
         if let Some(e) = &current.result.error {
@@ -244,14 +273,21 @@ pub fn follow(
             break format!("evaluated {} points, the limit", settings.max_evaluations);
         }
         let value = if (to - (current.value + dir * step)) * dir <= 0.0 { to } else { current.value + dir * step };
-        let next = evaluate(&mut run, value, current.result.end.clone(), EvaluationKind::Chain);
+        let Some(next) = evaluate(&mut run, value, current.result.end.clone(), EvaluationKind::Chain) else {
+            break INTERRUPTED.into();
+        };
         if let (Some(m), Some(start)) = (current.period(), current.result.end.clone()) {
             if next.period() != Some(m) {
                 // Refine the boundary (or boundaries) between the two chain points.
                 let mut low = (current.value, m, start);
                 let mut ended = None;
                 loop {
-                    let (boundary, far_state) = bisect(&mut run, &mut evaluate, low, (&next, value), settings.tol);
+                    let Some((boundary, far_state)) =
+                        bisect(&mut run, &mut evaluate, low, (&next, value), settings.tol)
+                    else {
+                        ended = Some(INTERRUPTED.to_string());
+                        break;
+                    };
                     if !boundary.is_doubling() {
                         run.transitions.push(boundary);
                         break;
@@ -296,19 +332,21 @@ pub fn follow(
     Ok(run)
 }
 
-/// Evaluates the point at a value from a start state, recording it in the run.
-type Evaluate<'a> = dyn FnMut(&mut CascadeRun, f64, Option<ChainState>, EvaluationKind) -> Evaluation + 'a;
+/// Evaluates the point at a value from a start state, recording it in the run (`None`: an
+/// interrupt cut it short).
+type Evaluate<'a> = dyn FnMut(&mut CascadeRun, f64, Option<ChainState>, EvaluationKind) -> Option<Evaluation> + 'a;
 
 /// Bisects between `low` (value, period `m`, the end state there) and the chain point
 /// `high` (at `high_value`, period ≠ m) until the bracket is below `tol`; every evaluation
-/// starts from the `m` end's state. Returns the boundary and the end state at its far end.
+/// starts from the `m` end's state. Returns the boundary and the end state at its far end
+/// (`None`: interrupted).
 fn bisect(
     run: &mut CascadeRun,
     evaluate: &mut Evaluate<'_>,
     low: (f64, usize, ChainState),
     high: (&Evaluation, f64),
     tol: f64,
-) -> (Boundary, Option<ChainState>) {
+) -> Option<(Boundary, Option<ChainState>)> {
     let (mut lo, m, mut lo_state) = low;
     let (mut hi, mut hi_period, mut hi_state) = (high.1, high.0.period(), high.0.result.end.clone());
     while (hi - lo).abs() > tol {
@@ -316,7 +354,7 @@ fn bisect(
         if c == lo || c == hi {
             break;
         }
-        let e = evaluate(run, c, Some(lo_state.clone()), EvaluationKind::Bisection);
+        let e = evaluate(run, c, Some(lo_state.clone()), EvaluationKind::Bisection)?;
         match (e.period(), e.result.end) {
             (Some(p), Some(end)) if p == m => {
                 lo = c;
@@ -329,5 +367,8 @@ fn bisect(
             }
         }
     }
-    (Boundary { point: 0.5 * (lo + hi), bracket: (lo, hi), before: m, after: hi_period, near: lo_state }, hi_state)
+    Some((
+        Boundary { point: 0.5 * (lo + hi), bracket: (lo, hi), before: m, after: hi_period, near: lo_state },
+        hi_state,
+    ))
 }

@@ -115,6 +115,16 @@ impl SettledBy {
             SettledBy::None => "none",
         }
     }
+
+    /// The criterion [`SettledBy::name`] names (`none` for an unknown name).
+    pub fn from_name(name: &str) -> Self {
+        match name {
+            "period" => SettledBy::Period,
+            "cluster" => SettledBy::Cluster,
+            "statistics" => SettledBy::Statistics,
+            _ => SettledBy::None,
+        }
+    }
 }
 
 /// How long and how accurately each point is integrated, and how its period is judged.
@@ -257,18 +267,20 @@ pub struct PointResult {
     pub lyapunov: Option<PointLyapunov>,
 }
 
-/// The chaos indicators of one point.
-#[derive(Debug, Clone, PartialEq)]
+/// The chaos indicators of one point (stored as they are in a sweep's point files).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PointLyapunov {
     /// Largest Lyapunov exponent, 1/s (`None` if its run failed; see `error`).
     pub lyapunov_1: Option<f64>,
     /// Its standard error, 1/s (from the spread of the tangent vector's growth over
     /// sub-windows, [`crate::analysis::LyapunovResult::stderr`]); the motion type counts λ₁ only where
-    /// `λ₁ ± 2σ` lies on one side of a threshold.
+    /// `λ₁ ± 2σ` lies on one side of a threshold. `None` in files written before it was stored.
+    #[serde(default)]
     pub lyapunov_1_stderr: Option<f64>,
     /// λ₁ over the second half of the window minus λ₁ over the first, 1/s: a drift beyond 4σ
     /// is an estimate still converging, and the motion type widens its interval to it
-    /// ([`uncertainty`]).
+    /// ([`uncertainty`]). `None` in files written before it was stored.
+    #[serde(default)]
     pub lyapunov_1_drift: Option<f64>,
     /// K of the 0–1 test on the first mesh's stroboscopic GD samples of the record window
     /// (`None` with fewer than [`ZERO_ONE_MIN_SAMPLES`]).

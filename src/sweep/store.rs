@@ -13,8 +13,10 @@
 //! * `extrema.npy`, `poincare.npy` — every extremum / stroboscopic sample of every point,
 //!   assembled when the sweep ends.
 
+use super::period::DriveReading;
+use super::point::{MeshPoint, PointLyapunov, SettledBy};
 use super::{ChainState, Direction, PlannedPoint, PointResult};
-use crate::simulate::ExtremumKind;
+use crate::simulate::{Extremum, ExtremumKind, StroboscopicSample};
 use gearvib_coupling::mesh::MeshRegime;
 use gearvib_output::{write_atomic, write_json, OutputError, Table};
 use serde::{Deserialize, Serialize};
@@ -41,6 +43,9 @@ pub struct StoredPoint {
     /// drive's section (0: none, or an older file).
     #[serde(default)]
     pub drive_mesh_periods: usize,
+    /// Samples the drive reading had (0 in older files).
+    #[serde(default)]
+    pub drive_samples: usize,
     pub bearing_min_loaded: Vec<usize>,
     pub transient_periods: u64,
     pub settled: bool,
@@ -65,22 +70,9 @@ pub struct StoredPoint {
     pub lyapunov: Option<StoredLyapunov>,
 }
 
-/// [`crate::sweep::PointLyapunov`] as stored.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct StoredLyapunov {
-    /// 1/s; `None` if its run failed.
-    pub lyapunov_1: Option<f64>,
-    /// 1/s; `None` in files written before it was stored.
-    #[serde(default)]
-    pub lyapunov_1_stderr: Option<f64>,
-    /// 1/s; `None` in files written before it was stored.
-    #[serde(default)]
-    pub lyapunov_1_drift: Option<f64>,
-    /// `None` with too few stroboscopic samples.
-    pub chaos_01: Option<f64>,
-    pub motion: String,
-    pub error: Option<String>,
-}
+/// [`crate::sweep::PointLyapunov`] as stored (the same fields; the errors and drift are
+/// absent from files written before they were stored).
+pub type StoredLyapunov = PointLyapunov;
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct StoredMesh {
@@ -95,6 +87,10 @@ pub struct StoredMesh {
     /// Largest cluster diameter over the motion's scale (`None`: no samples, or an older file).
     #[serde(default)]
     pub cluster_spread: Option<f64>,
+    /// [`crate::sweep::MeshPoint::window`] (`None`: not finite, or an older file), so that
+    /// [`StoredPoint::result`] gives back the point as computed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<[f64; 5]>,
     pub f_mesh_hz: f64,
     /// `[t, value, +1 max / −1 min]` of every located extremum.
     pub extrema: Vec<[f64; 3]>,
@@ -130,6 +126,7 @@ impl StoredPoint {
                     period: m.period.unwrap_or(0),
                     cluster_period: m.cluster_period.unwrap_or(0),
                     cluster_spread: Some(m.cluster_spread).filter(|s| s.is_finite()),
+                    window: Some(m.window).filter(|w| w.iter().all(|v| v.is_finite())),
                     f_mesh_hz: m.f_mesh_hz,
                     extrema: m
                         .extrema
@@ -142,6 +139,7 @@ impl StoredPoint {
             drive_period: r.drive.period.unwrap_or(0),
             drive_spread: Some(r.drive.spread).filter(|s| s.is_finite()),
             drive_mesh_periods: r.drive.mesh_periods,
+            drive_samples: r.drive.samples,
             bearing_min_loaded: r.bearing_min_loaded.clone(),
             transient_periods: r.transient_periods,
             settled: r.settled,
@@ -153,14 +151,61 @@ impl StoredPoint {
             end_periods: r.end.as_ref().map(|e| e.periods),
             end_state: r.end.as_ref().map(|e| e.state.clone()),
             end_tangent: r.end.as_ref().and_then(|e| e.tangent.clone()),
-            lyapunov: r.lyapunov.as_ref().map(|l| StoredLyapunov {
-                lyapunov_1: l.lyapunov_1,
-                lyapunov_1_stderr: l.lyapunov_1_stderr,
-                lyapunov_1_drift: l.lyapunov_1_drift,
-                chaos_01: l.chaos_01,
-                motion: l.motion.clone(),
-                error: l.error.clone(),
-            }),
+            lyapunov: r.lyapunov.clone(),
+        }
+    }
+
+    /// The point as it was computed: the inverse of [`StoredPoint::new`] (what a resumed
+    /// cascade replays). Values stored as "none" (a NaN spread, a window that was not finite)
+    /// come back as NaN.
+    pub fn result(&self) -> PointResult {
+        let nonzero = |n: usize| Some(n).filter(|&n| n > 0);
+        PointResult {
+            error: self.error.clone(),
+            meshes: self
+                .meshes
+                .iter()
+                .map(|m| MeshPoint {
+                    gd_max: m.gd_max,
+                    gd_min: m.gd_min,
+                    regime: regime_of(&m.regime),
+                    period: nonzero(m.period),
+                    cluster_period: nonzero(m.cluster_period),
+                    cluster_spread: m.cluster_spread.unwrap_or(f64::NAN),
+                    window: m.window.unwrap_or([f64::NAN; 5]),
+                    f_mesh_hz: m.f_mesh_hz,
+                    extrema: m
+                        .extrema
+                        .iter()
+                        .map(|&[t, value, kind]| Extremum {
+                            t,
+                            value,
+                            kind: if kind > 0.0 { ExtremumKind::Maximum } else { ExtremumKind::Minimum },
+                        })
+                        .collect(),
+                    poincare: m
+                        .poincare
+                        .iter()
+                        .map(|&[t, gd, gd_rate]| StroboscopicSample { t, gd, gd_rate })
+                        .collect(),
+                })
+                .collect(),
+            drive: DriveReading {
+                period: nonzero(self.drive_period),
+                spread: self.drive_spread.unwrap_or(f64::NAN),
+                samples: self.drive_samples,
+                mesh_periods: self.drive_mesh_periods,
+            },
+            bearing_min_loaded: self.bearing_min_loaded.clone(),
+            transient_periods: self.transient_periods,
+            settled: self.settled,
+            settled_by: SettledBy::from_name(&settled_by(self)),
+            steps: self.steps,
+            rhs_evaluations: self.rhs_evaluations,
+            rejected_steps: self.rejected_steps,
+            wall_seconds: self.wall_seconds,
+            end: self.end(),
+            lyapunov: self.lyapunov.clone(),
         }
     }
 
@@ -170,6 +215,15 @@ impl StoredPoint {
             state: self.end_state.clone()?,
             tangent: self.end_tangent.clone(),
         })
+    }
+}
+
+/// The regime named by [`regime_name`] (an unknown name reads as constant mesh).
+fn regime_of(name: &str) -> MeshRegime {
+    match name {
+        "interruption" => MeshRegime::Interruption,
+        "inverse" => MeshRegime::Inverse,
+        _ => MeshRegime::Normal,
     }
 }
 
@@ -311,7 +365,7 @@ impl Store {
     /// Records a finished point: its file, then the table with it.
     pub fn record(&self, p: &PlannedPoint, r: &PointResult) -> Result<usize, StoreError> {
         let stored = StoredPoint::new(p, r);
-        let path = self.dir.join("points").join(format!("row-{:06}.json", p.row));
+        let path = self.point_path(p.row);
         write_json(&path, &stored)?;
         let mut points = self.points.lock().unwrap_or_else(|e| e.into_inner());
         points.retain(|s| s.row != p.row);
@@ -319,6 +373,22 @@ impl Store {
         points.sort_by_key(|s| s.row);
         self.write_table(&points)?;
         Ok(points.len())
+    }
+
+    /// Removes the finished points of rows `row` and above (their files and table rows): what a
+    /// resumed cascade does where its stored evaluations stop matching the ones it asks for.
+    pub fn forget_from(&self, row: usize) -> Result<(), StoreError> {
+        let mut points = self.points.lock().unwrap_or_else(|e| e.into_inner());
+        for p in points.iter().filter(|p| p.row >= row) {
+            let path = self.point_path(p.row);
+            std::fs::remove_file(&path).map_err(|e| StoreError::File { path, message: e.to_string() })?;
+        }
+        points.retain(|p| p.row < row);
+        self.write_table(&points)
+    }
+
+    fn point_path(&self, row: usize) -> PathBuf {
+        self.dir.join("points").join(format!("row-{row:06}.json"))
     }
 
     /// Every finished point, in row order.
@@ -484,5 +554,73 @@ pub fn direction_of(p: &StoredPoint) -> Direction {
         Direction::Down
     } else {
         Direction::Up
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::point::{MeshPoint, PointLyapunov, SettledBy};
+
+    /// A point with every field set, NaN where a result can be NaN.
+    fn point() -> PointResult {
+        let mesh = |regime, period| MeshPoint {
+            gd_max: 4e-6,
+            gd_min: -2.5e-6,
+            regime,
+            period,
+            cluster_period: Some(2),
+            cluster_spread: f64::NAN,
+            window: [-2.5e-6, 4e-6, 1e-6, 3e-7, 6.6e-6],
+            f_mesh_hz: 1234.5,
+            extrema: vec![
+                Extremum { t: 0.1, value: 4e-6, kind: ExtremumKind::Maximum },
+                Extremum { t: 0.2, value: -2.5e-6, kind: ExtremumKind::Minimum },
+            ],
+            poincare: vec![StroboscopicSample { t: 0.3, gd: 1.0 / 3.0 * 1e-6, gd_rate: -0.1 }],
+        };
+        PointResult {
+            error: None,
+            meshes: vec![mesh(MeshRegime::Inverse, None), mesh(MeshRegime::Interruption, Some(4))],
+            drive: DriveReading { period: Some(2), spread: 0.01, samples: 16, mesh_periods: 23 },
+            bearing_min_loaded: vec![3, 5],
+            transient_periods: 300,
+            settled: true,
+            settled_by: SettledBy::Statistics,
+            steps: 10,
+            rhs_evaluations: 120,
+            rejected_steps: 2,
+            wall_seconds: 0.5,
+            end: Some(ChainState { periods: 428, state: vec![0.1, -1e-300, 7.0], tangent: Some(vec![1.0, 0.0, 0.0]) }),
+            lyapunov: Some(PointLyapunov {
+                lyapunov_1: Some(-2.0),
+                lyapunov_1_stderr: Some(0.1),
+                lyapunov_1_drift: None,
+                chaos_01: Some(0.05),
+                motion: "periodic-2".into(),
+                error: None,
+            }),
+        }
+    }
+
+    #[test]
+    fn a_stored_point_gives_back_the_point_as_computed() {
+        let planned = PlannedPoint { row: 7, direction: Direction::Up, step: 7, value: 2300.5 };
+        let r = point();
+        let stored = StoredPoint::new(&planned, &r);
+        // Through the file format, as a resumed cascade reads it.
+        let read: StoredPoint = serde_json::from_str(&serde_json::to_string(&stored).unwrap()).unwrap();
+        let back = read.result();
+        assert!(back.meshes.iter().all(|m| m.cluster_spread.is_nan()));
+        let mut expected = r.clone();
+        for m in &mut expected.meshes {
+            m.cluster_spread = 0.0;
+        }
+        let mut got = back.clone();
+        for m in &mut got.meshes {
+            m.cluster_spread = 0.0;
+        }
+        assert_eq!(got, expected);
+        assert_eq!(StoredPoint::new(&planned, &back), stored);
     }
 }
