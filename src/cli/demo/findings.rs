@@ -66,6 +66,53 @@ fn chain<'a>(points: &'a [StoredPoint], direction: &str) -> Vec<&'a StoredPoint>
     c
 }
 
+/// Fewest drive-period samples per point for the drive section to be read in the report: a
+/// cycle of P drive periods needs 2·P of them, so 8 shows cycles of up to 4 revolutions.
+pub const DRIVE_SECTION_SAMPLES: usize = 8;
+
+/// The drive period along each direction (docs/sweeps.md, "Drive period"), where every point
+/// recorded at least [`DRIVE_SECTION_SAMPLES`] drive periods; `None` otherwise (a one-mesh
+/// drive, or records too short for it).
+pub fn drive_findings(points: &[StoredPoint], unit: &str) -> Option<String> {
+    let ok: Vec<&StoredPoint> = points.iter().filter(|p| p.ok).collect();
+    let per = ok.first()?.drive_mesh_periods;
+    if ok.len() < 2 || ok.iter().any(|p| p.drive_mesh_periods == 0 || p.drive_samples < DRIVE_SECTION_SAMPLES) {
+        return None;
+    }
+    let samples = ok.iter().map(|p| p.drive_samples).min().unwrap_or(0);
+    let mut parts = Vec::new();
+    for direction in ["up", "down"] {
+        let c: Vec<(f64, usize)> =
+            chain(points, direction).iter().filter(|p| p.ok).map(|p| (p.value, p.drive_period)).collect();
+        if c.is_empty() {
+            continue;
+        }
+        let found: Vec<String> = runs(&c)
+            .iter()
+            .filter(|r| r.0 > 0)
+            .map(|r| {
+                let what = if r.0 == 1 {
+                    "period 1 (once per revolution)".to_string()
+                } else {
+                    format!("a {}-revolution cycle", r.0)
+                };
+                format!("{what} {}", span(r.1, r.2, unit))
+            })
+            .collect();
+        parts.push(if found.is_empty() {
+            format!("no drive period at any point ({direction})")
+        } else {
+            format!("{} ({direction}; no period at the other points)", found.join(", "))
+        });
+    }
+    Some(format!(
+        "The whole drive once per revolution of the driving shaft (the drive period, {per} mesh periods of G1, \
+         {samples} or more revolutions recorded per point): {}. A drive period is the period of the whole drive \
+         with every mesh; the rollers' passing, not commensurate with it, blurs the points.",
+        parts.join("; ")
+    ))
+}
+
 /// The findings of one sweep: per mesh its GD range, where it loses contact and its regimes
 /// and periods along the up sweep, and where up and down differ.
 pub fn sweep_findings(points: &[StoredPoint], meshes: &[String], unit: &str, grid_step: f64) -> Vec<String> {
@@ -243,6 +290,30 @@ mod tests {
         // Nothing to add where no cluster period is found.
         let f = sweep_findings(&[blurred(2400.0, 0)], &["G1".into()], "rpm", 50.0);
         assert!(!f.iter().any(|l| l.contains("cluster periods")), "{f:?}");
+    }
+
+    #[test]
+    fn the_drive_section_is_read_only_from_records_of_enough_revolutions() {
+        let at = |direction: &str, value: f64, drive: usize, samples: usize| {
+            let mut p = point(direction, value, "interruption", 0);
+            p.drive_period = drive;
+            p.drive_mesh_periods = 23;
+            p.drive_samples = samples;
+            p
+        };
+        let up = [(2250.0, 0), (2275.0, 4), (2300.0, 4), (2350.0, 0), (2500.0, 2), (2525.0, 2)];
+        let mut points: Vec<StoredPoint> = up.iter().map(|&(v, d)| at("up", v, d, 16)).collect();
+        points.extend(up.iter().map(|&(v, _)| at("down", v, 0, 16)));
+        let line = drive_findings(&points, "rpm").expect("a drive-section finding");
+        assert!(line.contains("23 mesh periods of G1") && line.contains("16 or more revolutions"), "{line}");
+        assert!(line.contains("a 4-revolution cycle 2275–2300 rpm, a 2-revolution cycle 2500–2525 rpm (up;"), "{line}");
+        assert!(line.contains("no drive period at any point (down)"), "{line}");
+        // Records of under 8 revolutions, or a drive without a drive period: no reading.
+        points[3].drive_samples = DRIVE_SECTION_SAMPLES - 1;
+        assert_eq!(drive_findings(&points, "rpm"), None);
+        points[3].drive_samples = 16;
+        points[0].drive_mesh_periods = 0;
+        assert_eq!(drive_findings(&points, "rpm"), None);
     }
 
     #[test]

@@ -439,7 +439,7 @@ impl SweepStage<'_> {
             // An up-only sweep runs as two contiguous chains (the second from its own static state at
             // mid-range) so that it uses both cores of a small machine.
             chains: if s.both { 1 } else { 2 },
-            point: point_args(cx),
+            point: point_args(cx, cx.plan.grid(s)),
             resume: false,
             out: cx.out.join(s.folder),
         }
@@ -468,7 +468,7 @@ impl Stage for SweepStage<'_> {
         figure.write_all(&folder, "poincare")?;
         let steps = args.steps;
         let grid_step = (s.to - s.from) / (steps.max(2) - 1) as f64;
-        let g = cx.plan.grid;
+        let g = cx.plan.grid(s);
         let fixed = match parameter {
             Parameter::Rpm => format!("at Δφ = {} rad", s.load),
             Parameter::Load => format!("at {} rpm", s.rpm),
@@ -492,8 +492,8 @@ impl Stage for SweepStage<'_> {
         let mut section = Section::new(self.title(cx.plan))
             .text(format!(
                 "Swept: the {what}{ratio} from {} to {} in {steps} points per direction (grid step {}), {}, {fixed}, {stiffness}. \
-                 Per point {} excitation periods (mesh periods of G1) of transient, lengthened up to {} while no \
-                 period shows, then {} recorded; periods up to {} are detected from the Poincaré samples. Each \
+                 Per point {} excitation periods (mesh periods of G1) of transient{}, then {} recorded; periods up \
+                 to {} are detected from the Poincaré samples. Each \
                  direction is one warm-started chain: every point starts from the previous one's end state. \
                  Files in `{}/` (`sweep.csv`, `extrema.npy`, `poincare.npy`, `summary.json`).",
                 findings::with_unit(s.from, s.unit),
@@ -501,7 +501,11 @@ impl Stage for SweepStage<'_> {
                 findings::with_unit(grid_step, s.unit),
                 if s.both { "swept up and then down (two chains side by side: hysteresis shows as a difference)" } else { "swept up" },
                 g.transient,
-                g.max_transient,
+                if g.max_transient > g.transient {
+                    format!(", lengthened up to {} while no period shows", g.max_transient)
+                } else {
+                    String::new()
+                },
                 g.record,
                 g.max_period,
                 s.folder
@@ -522,6 +526,19 @@ impl Stage for SweepStage<'_> {
                      orbit, n for period n, a cloud for aperiodic motion"
                 ),
             );
+        if let Some(reading) = findings::drive_findings(&points, s.unit) {
+            // The whole drive's Poincaré section (sweep's drive_section.png): only where the
+            // record holds enough drive periods for a cycle of several to show.
+            section = section.figure(
+                rel(s.folder, "drive_section.png"),
+                format!(
+                    "The whole drive's Poincaré section over {what}: every mesh's GD once per drive period (one \
+                     revolution of the driving shaft), up and down; beneath, the drive period in revolutions \
+                     (docs/sweeps.md, \"Drive period\")"
+                ),
+            );
+            section.finding(reading);
+        }
         let meshes: Vec<String> = model.meshes.iter().map(|m| m.name.clone()).collect();
         for f in findings::sweep_findings(&points, &meshes, s.unit, grid_step) {
             section.finding(f);
@@ -571,10 +588,9 @@ fn poincare_figure(points: &[StoredPoint], model: &Model, parameter: &Parameter)
     )
 }
 
-/// The point options of the demo's sweeps and map: the plan's grid, sweep defaults otherwise.
-fn point_args(cx: &Context) -> super::sweep::PointArgs {
+/// The point options of the demo's sweeps and map: the grid `g`, sweep defaults otherwise.
+fn point_args(cx: &Context, g: plan::Grid) -> super::sweep::PointArgs {
     use gearvib::sweep::point;
-    let g = cx.plan.grid;
     super::sweep::PointArgs {
         no_plausibility: false,
         transient: g.transient,
@@ -612,7 +628,7 @@ impl Stage for RegimeMap {
             model: PathBuf::from("<built-in demo: examples/reference-gearbox.toml>"),
             x: axis("rpm", m.rpm.0, m.rpm.1, m.rpm.2),
             y: axis("load_twist", m.load.0, m.load.1, m.load.2),
-            point: point_args(cx),
+            point: point_args(cx, cx.plan.grid),
             resume: false,
             out: cx.out.join("map"),
         };

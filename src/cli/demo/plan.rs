@@ -54,6 +54,9 @@ pub struct SweepPlan {
     pub rpm: f64,
     pub load: f64,
     pub stiffness: Stiffness,
+    /// The full demo's periods per point for this sweep, where they differ from the plan's
+    /// (`--quick` always uses its own grid).
+    pub grid: Option<Grid>,
 }
 
 /// Periods per sweep point (`--transient`, `--record`, `--max-transient`, `--max-period`).
@@ -146,6 +149,7 @@ const DAMPING_CONSTANT: SweepPlan = SweepPlan {
     rpm: 2300.0,
     load: 0.03,
     stiffness: Stiffness::Model,
+    grid: None,
 };
 
 /// The bifurcation diagrams (the paper's Figs. 4–8), in the report's order.
@@ -164,6 +168,7 @@ const SWEEPS: &[SweepPlan] = &[
         rpm: 2300.0,
         load: 0.03,
         stiffness: Stiffness::Model,
+        grid: None,
     },
     SweepPlan {
         folder: "speed-zoom",
@@ -173,12 +178,18 @@ const SWEEPS: &[SweepPlan] = &[
         unit: "rpm",
         from: 2200.0,
         to: 2600.0,
-        steps: 21,
+        // 25 rpm: three points in each of the windows with a 4- and a 2-revolution cycle
+        // (2260–2330 and 2490–2570 rpm, docs/reference-gearbox.md, "The drive period").
+        steps: 17,
         quick_steps: 5,
         both: true,
         rpm: 2300.0,
         load: 0.03,
         stiffness: Stiffness::Model,
+        // 16 revolutions of the driving shaft recorded (23 G1 periods each): the drive
+        // section shows cycles of up to 8 revolutions, where the sweeps' 64 periods hold under
+        // 3 revolutions. About 10 s per point on a core.
+        grid: Some(Grid { transient: 100, record: 368, max_transient: 100, max_period: 32 }),
     },
     SweepPlan {
         folder: "load",
@@ -194,6 +205,7 @@ const SWEEPS: &[SweepPlan] = &[
         rpm: 2300.0,
         load: 0.03,
         stiffness: Stiffness::Model,
+        grid: None,
     },
     DAMPING_CONSTANT,
     SweepPlan {
@@ -243,6 +255,14 @@ impl Plan {
             rotor_rpm: (0.0, 10_000.0, 21),
             lyapunov_periods: None,
             ..full
+        }
+    }
+
+    /// Periods per point of a sweep under this plan.
+    pub fn grid(&self, sweep: &SweepPlan) -> Grid {
+        match sweep.grid {
+            Some(g) if !self.quick => g,
+            _ => self.grid,
         }
     }
 
