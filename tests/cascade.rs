@@ -174,6 +174,31 @@ fn the_floquet_refinement_finds_the_multiplier_crossing_next_to_the_observed_bou
     let (ma, mb) = (crossing["multipliers"][0][0].as_f64().unwrap(), crossing["multipliers"][1][0].as_f64().unwrap());
     assert!((ma + 1.0) * (mb + 1.0) <= 0.0 && (ma + 1.0).abs() < 0.01 && (mb + 1.0).abs() < 0.01, "{crossing}");
     assert!(p < bisected && bisected - p < 0.1, "Floquet {p}, bisection {bisected}");
+
+    // The subharmonic amplitude of the doubled orbit grows as √(p − p*) past the doubling
+    // (docs/sweeps.md, "Subharmonics"): A₄² of the period-4 points evaluated between 0.05 and 1
+    // rpm past the bisected boundary (clear of its blur, well inside the interval of period 4,
+    // which ends at 2857.58), fitted by a straight line, is zero at the Floquet crossing to
+    // within 0.003 rpm (measured 7e-4 rpm from four points; the curvature of A₄²(p) over the
+    // fitted rpm is what is left), a tenth of the bisection's lag behind it here, 0.03 rpm.
+    let table = std::fs::read_to_string(out.join("evaluations/sweep.csv")).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("{name}"));
+    let (param, period, a4) = (col("param"), col("period_G"), col("subharmonic_4_G_m"));
+    let fit: Vec<(f64, f64)> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|c| c[period] == "4")
+        .map(|c| (c[param].parse::<f64>().unwrap(), c[a4].parse::<f64>().unwrap().powi(2)))
+        .filter(|(x, _)| (0.05..=1.0).contains(&(x - bisected)))
+        .collect();
+    assert!(fit.len() >= 3, "points to fit: {fit:?}");
+    let n = fit.len() as f64;
+    let (mx, my) = (fit.iter().map(|f| f.0).sum::<f64>() / n, fit.iter().map(|f| f.1).sum::<f64>() / n);
+    let slope =
+        fit.iter().map(|f| (f.0 - mx) * (f.1 - my)).sum::<f64>() / fit.iter().map(|f| (f.0 - mx).powi(2)).sum::<f64>();
+    let onset = mx - my / slope;
+    assert!((onset - p).abs() < 0.003, "A₄² extrapolates to zero at {onset}, the Floquet crossing is {p} ({fit:?})");
 }
 
 /// The reference gearbox's two meshes (23 and 30 teeth on one shaft) and rolling bearings make

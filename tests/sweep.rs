@@ -124,6 +124,29 @@ fn threads_do_not_change_the_table_and_a_resumed_sweep_equals_an_uninterrupted_o
         assert_eq!(cells[drive], cells[cluster], "{line}");
     }
     assert!(table.lines().skip(1).any(|l| l.split(',').nth(drive) != Some("0")), "some point has a period");
+    // The subharmonics follow the strict period: a period-P point has a component at 1/m of
+    // the drive frequency exactly where m divides P; elsewhere only the integration's noise
+    // (below 1e-4 of GD's range: the period test's tolerance) — docs/sweeps.md, "Subharmonics".
+    let (strict, lo, hi) = (index("period_G"), index("gd_min_G_m"), index("gd_max_G_m"));
+    let mut periodic = 0;
+    for line in table.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let Ok(p) = cells[strict].parse::<usize>() else { continue };
+        if p == 0 {
+            continue;
+        }
+        periodic += 1;
+        let range = cells[hi].parse::<f64>().unwrap() - cells[lo].parse::<f64>().unwrap();
+        for m in [2, 4, 8] {
+            let a: f64 = cells[index(&format!("subharmonic_{m}_G_m"))].parse().unwrap();
+            if p % m == 0 {
+                assert!(a > 1e-3 * range, "period {p}, subharmonic {m}: {a} m of {range} m: {line}");
+            } else {
+                assert!(a < 1e-4 * range, "period {p}, subharmonic {m}: {a} m of {range} m: {line}");
+            }
+        }
+    }
+    assert!(periodic > 0, "some point has a strict period");
     // The sweep crosses regimes: some points keep contact, some lose it.
     assert!(table.contains(",interruption,") || table.contains(",inverse,"), "{table}");
     for f in ["bifurcation.png", "bifurcation.svg", "summary.json", "poincare.npy", "extrema.csv"] {

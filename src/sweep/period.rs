@@ -221,6 +221,56 @@ pub fn drive_period(meshes: &[MeshSamples], max_period: usize, separation: f64, 
     DriveReading { period: c.period, spread: c.spread, samples: points.len(), mesh_periods: meshes[0].per_drive_period }
 }
 
+/// Orders m of the drive section's subharmonics ([`section_subharmonics`]): the components at
+/// 1/2, 1/4 and 1/8 of the drive frequency, which the first three period doublings of a
+/// drive-periodic motion switch on one after the other.
+pub const SUBHARMONIC_ORDERS: [usize; 3] = [2, 4, 8];
+
+/// GD's subharmonic amplitudes on the drive section, m: of one mesh's samples once per drive
+/// period `s_k` (k the drive cycle), `|mean_k (s_k − s̄) e^{−2πik/m}|` for m = 2 (half the
+/// peak-to-peak of the alternation of a period-2 motion) and twice that for m = 4, 8 (the
+/// amplitude of the component at 1/m of the drive frequency), over the last multiple of 8
+/// samples; NaN with fewer than 8.
+///
+/// Why: a period doubling switches on the component at half the previous period's frequency,
+/// whose amplitude grows as √(p − p*) past the doubling, while what is not periodic with the
+/// drive (the roller passing of rolling bearings) averages out of it over the window instead
+/// of blurring it — the cluster readings need the splitting to exceed that blur, this needs
+/// only that the blur is not itself at 1/m of the drive frequency. A period-P motion has no
+/// component at orders that do not divide P; a motion whose period is a multiple of 8 (or
+/// aperiodic) has all three.
+pub fn section_subharmonics(mesh: &MeshSamples) -> [f64; 3] {
+    let nan = [f64::NAN; 3];
+    if mesh.period.is_nan() || mesh.period <= 0.0 || mesh.per_drive_period == 0 {
+        return nan;
+    }
+    let on: Vec<(i64, f64)> = mesh
+        .samples
+        .iter()
+        .filter_map(|s| drive_cycle(s.t, mesh.period, mesh.per_drive_period).map(|c| (c, s.gd)))
+        .collect();
+    let n = on.len() / 8 * 8;
+    if n == 0 {
+        return nan;
+    }
+    let used = &on[on.len() - n..];
+    let mean = used.iter().map(|s| s.1).sum::<f64>() / n as f64;
+    SUBHARMONIC_ORDERS.map(|m| {
+        let (mut re, mut im) = (0.0, 0.0);
+        for &(k, gd) in used {
+            let phase = -2.0 * std::f64::consts::PI * (k.rem_euclid(m as i64)) as f64 / m as f64;
+            re += (gd - mean) * phase.cos();
+            im += (gd - mean) * phase.sin();
+        }
+        let c = re.hypot(im) / n as f64;
+        if m == 2 {
+            c
+        } else {
+            2.0 * c
+        }
+    })
+}
+
 /// Labels `0..c` of the components of the forest `edges` over `n` vertices, numbered in
 /// order of first appearance, or `None` if it does not have exactly `c` components.
 fn components(n: usize, edges: &[(f64, usize, usize)], c: usize) -> Option<Vec<usize>> {
@@ -253,6 +303,48 @@ fn components(n: usize, edges: &[(f64, usize, usize)], c: usize) -> Option<Vec<u
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A mesh of period 1 s sampled every period, 3 periods per drive period, GD `gd(k)` at
+    /// the drive cycles k and junk between them.
+    fn section_of(gd: impl Fn(i64) -> f64, cycles: i64) -> Vec<StroboscopicSample> {
+        (0..3 * cycles)
+            .map(|j| StroboscopicSample { t: j as f64, gd: if j % 3 == 0 { gd(j / 3) } else { 9.0 }, gd_rate: 0.0 })
+            .collect()
+    }
+
+    fn subharmonics_of(samples: &[StroboscopicSample]) -> [f64; 3] {
+        section_subharmonics(&MeshSamples { samples, period: 1.0, scale: 1.0, per_drive_period: 3 })
+    }
+
+    #[test]
+    fn subharmonics_read_the_alternations_of_each_period_and_average_out_what_is_not_periodic() {
+        use std::f64::consts::PI;
+        let close = |a: f64, b: f64, tol: f64| assert!((a - b).abs() <= tol, "{a} against {b}");
+        // Period 1 plus an incommensurate "roller" line of amplitude 0.3 at f = √2 − 1 cycles per
+        // drive period, 0.086 from the nearest order (1/2): no subharmonic beyond the line's leak
+        // over 64 cycles, at most 0.3/(64·|sin(π(f ∓ 1/m))|) ≤ 0.01 here. A line at 1/m itself
+        // would read as that subharmonic: the reading cannot tell them apart.
+        let roller = |k: i64| 0.3 * (2.0 * PI * (2f64.sqrt() - 1.0) * k as f64).sin();
+        let a = subharmonics_of(&section_of(|k| 5.0 + roller(k), 64));
+        assert!(a.iter().all(|&v| v < 0.02), "{a:?}");
+        // Period 2 with a splitting of ±0.2 (below the roller's blur): A2 = 0.2, the others 0.
+        let a = subharmonics_of(&section_of(|k| 5.0 + 0.2 * (-1f64).powi(k as i32) + roller(k), 64));
+        close(a[0], 0.2, 0.02);
+        assert!(a[1] < 0.02 && a[2] < 0.02, "{a:?}");
+        // Period 4: a component at 1/4 of amplitude 0.5 on top, phase arbitrary.
+        let four = |k: i64| 0.2 * (-1f64).powi(k as i32) + 0.5 * (PI * k as f64 / 2.0 + 0.7).cos();
+        let a = subharmonics_of(&section_of(|k| four(k) + roller(k), 64));
+        close(a[0], 0.2, 0.02);
+        close(a[1], 0.5, 0.02);
+        assert!(a[2] < 0.02, "{a:?}");
+        // Period 8: the 1/8 component too.
+        let a = subharmonics_of(&section_of(|k| four(k) + 0.1 * (PI * k as f64 / 4.0).sin(), 16));
+        close(a[2], 0.1, 1e-12);
+        // The last multiple of 8 cycles is used; under 8 there is no reading.
+        assert!(subharmonics_of(&section_of(|k| k as f64, 7)).iter().all(|v| v.is_nan()));
+        let a = subharmonics_of(&section_of(|k| 0.2 * (-1f64).powi(k as i32), 13));
+        close(a[0], 0.2, 1e-12);
+    }
 
     fn samples(values: impl Iterator<Item = f64>) -> Vec<StroboscopicSample> {
         values.enumerate().map(|(k, v)| StroboscopicSample { t: k as f64, gd: v, gd_rate: -v }).collect()

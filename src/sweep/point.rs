@@ -6,8 +6,8 @@ use crate::simulate::{simulate, Extremum, ExtremumKind, Simulation, SimulationOp
 use gearvib_coupling::mesh::MeshRegime;
 
 use super::period::{
-    cluster_period, drive_period, periods_per_drive_period, stroboscopic_period, DriveReading, MeshSamples,
-    CLUSTER_MAX_SPREAD, CLUSTER_SEPARATION,
+    cluster_period, drive_period, periods_per_drive_period, section_subharmonics, stroboscopic_period, DriveReading,
+    MeshSamples, CLUSTER_MAX_SPREAD, CLUSTER_SEPARATION,
 };
 
 /// Where a chain stands between points: `periods` mesh periods of the first mesh have
@@ -233,6 +233,10 @@ pub struct MeshPoint {
     /// stroboscopic GD samples, and the motion's scale, all m: what [`Settle::Stationary`]
     /// compares between windows.
     pub window: [f64; 5],
+    /// GD's amplitudes at 1/2, 1/4 and 1/8 of the drive frequency on the drive section, m
+    /// ([`super::period::section_subharmonics`]; NaN without a drive period or with fewer than
+    /// 8 drive periods recorded).
+    pub subharmonics: [f64; 3],
     /// Mesh frequency at this point, Hz.
     pub f_mesh_hz: f64,
     pub extrema: Vec<Extremum>,
@@ -386,9 +390,11 @@ pub fn run_point(gearbox: &Gearbox, start: &ChainState, settings: &PointSettings
                 end.tangent = tangent;
                 l
             });
+            let mut meshes = meshes;
+            let drive = read_drive(gearbox, &mut meshes, settings);
             return PointResult {
                 error: None,
-                drive: read_drive(gearbox, &meshes, settings),
+                drive,
                 meshes,
                 bearing_min_loaded: record.bearing_min_loaded,
                 transient_periods,
@@ -604,21 +610,27 @@ fn settled_by(now: &[MeshPoint], before: Option<&[MeshPoint]>) -> SettledBy {
     by
 }
 
-/// The drive period's reading of a record window ([`drive_period`]).
-fn read_drive(gearbox: &Gearbox, meshes: &[MeshPoint], settings: &PointSettings) -> DriveReading {
+/// The drive period's reading of a record window ([`drive_period`]), and each mesh's
+/// subharmonics on the drive section ([`section_subharmonics`]) filled in.
+fn read_drive(gearbox: &Gearbox, meshes: &mut [MeshPoint], settings: &PointSettings) -> DriveReading {
     let Some(n) = gearbox.drive_period() else { return DriveReading::NONE };
     let first = gearbox.meshes[0].mesh.period();
     let per_mesh: Vec<MeshSamples> = gearbox
         .meshes
         .iter()
-        .zip(meshes)
+        .zip(meshes.iter())
         .map(|(mc, m)| {
             let period = mc.mesh.period();
             let per_drive_period = periods_per_drive_period(n, first, period);
             MeshSamples { samples: &m.poincare, period, scale: m.window[4], per_drive_period }
         })
         .collect();
-    drive_period(&per_mesh, settings.max_period, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD)
+    let subharmonics: Vec<[f64; 3]> = per_mesh.iter().map(section_subharmonics).collect();
+    let reading = drive_period(&per_mesh, settings.max_period, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD);
+    for (m, a) in meshes.iter_mut().zip(subharmonics) {
+        m.subharmonics = a;
+    }
+    reading
 }
 
 /// The diagram's quantities per mesh from a record window.
@@ -658,6 +670,7 @@ fn summarise_from(gearbox: &Gearbox, sim: &Simulation, settings: &PointSettings,
                 cluster_period: clusters.period,
                 cluster_spread: clusters.spread,
                 window: [gd_min, gd_max, mean, std, scale],
+                subharmonics: [f64::NAN; 3],
                 f_mesh_hz: 1.0 / mc.mesh.period(),
                 extrema,
                 poincare,

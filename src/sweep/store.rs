@@ -91,6 +91,9 @@ pub struct StoredMesh {
     /// [`StoredPoint::result`] gives back the point as computed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window: Option<[f64; 5]>,
+    /// [`crate::sweep::MeshPoint::subharmonics`], m (`None`: no reading, or an older file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub subharmonics: Option<[f64; 3]>,
     pub f_mesh_hz: f64,
     /// `[t, value, +1 max / −1 min]` of every located extremum.
     pub extrema: Vec<[f64; 3]>,
@@ -127,6 +130,7 @@ impl StoredPoint {
                     cluster_period: m.cluster_period.unwrap_or(0),
                     cluster_spread: Some(m.cluster_spread).filter(|s| s.is_finite()),
                     window: Some(m.window).filter(|w| w.iter().all(|v| v.is_finite())),
+                    subharmonics: Some(m.subharmonics).filter(|a| a.iter().all(|v| v.is_finite())),
                     f_mesh_hz: m.f_mesh_hz,
                     extrema: m
                         .extrema
@@ -173,6 +177,7 @@ impl StoredPoint {
                     cluster_period: nonzero(m.cluster_period),
                     cluster_spread: m.cluster_spread.unwrap_or(f64::NAN),
                     window: m.window.unwrap_or([f64::NAN; 5]),
+                    subharmonics: m.subharmonics.unwrap_or([f64::NAN; 3]),
                     f_mesh_hz: m.f_mesh_hz,
                     extrema: m
                         .extrema
@@ -495,6 +500,14 @@ pub fn with_point_columns(mut t: Table, request: &Request, points: &[StoredPoint
     }
     t.push_column("drive_period", col(&|p| p.drive_period as f64));
     t.push_column("drive_spread", col(&|p| p.drive_spread.unwrap_or(f64::NAN)));
+    for (k, name) in request.meshes.iter().enumerate() {
+        for (i, order) in crate::sweep::period::SUBHARMONIC_ORDERS.iter().enumerate() {
+            t.push_column(
+                format!("subharmonic_{order}_{name}_m"),
+                col(&|p| p.meshes.get(k).and_then(|m| m.subharmonics).map_or(f64::NAN, |a| a[i])),
+            );
+        }
+    }
     for (b, name) in request.bearings.iter().enumerate() {
         t.push_column(
             format!("loaded_min_{name}"),
@@ -572,6 +585,7 @@ mod tests {
             cluster_period: Some(2),
             cluster_spread: f64::NAN,
             window: [-2.5e-6, 4e-6, 1e-6, 3e-7, 6.6e-6],
+            subharmonics: [1e-6, 2e-7, 3e-9],
             f_mesh_hz: 1234.5,
             extrema: vec![
                 Extremum { t: 0.1, value: 4e-6, kind: ExtremumKind::Maximum },

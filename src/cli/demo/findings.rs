@@ -252,6 +252,7 @@ mod tests {
                 cluster_period: period,
                 cluster_spread: Some(0.0),
                 window: None,
+                subharmonics: None,
                 f_mesh_hz: 1.0,
                 extrema: vec![],
                 poincare: vec![],
