@@ -199,6 +199,36 @@ fn the_floquet_refinement_finds_the_multiplier_crossing_next_to_the_observed_bou
         fit.iter().map(|f| (f.0 - mx) * (f.1 - my)).sum::<f64>() / fit.iter().map(|f| (f.0 - mx).powi(2)).sum::<f64>();
     let onset = mx - my / slope;
     assert!((onset - p).abs() < 0.003, "A₄² extrapolates to zero at {onset}, the Floquet crossing is {p} ({fit:?})");
+
+    // `--refine subharmonic` does this fit itself, from the points the follow evaluated, over
+    // the window its gap to the next doubling gives (hence two doublings: for the last one
+    // the window is a guess from the chain step — here it would take a point 0.044 rpm past
+    // the boundary, not yet converged to the 4-cycle, and land 0.008 rpm late).
+    let sub = out.join("subharmonic");
+    let o = gearvib(&[
+        "cascade",
+        &m,
+        "--param",
+        "rpm",
+        "--from",
+        "2800",
+        "--to",
+        "2870",
+        "--doublings",
+        "2",
+        "--refine",
+        "subharmonic",
+        "--out",
+        sub.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sub.join("summary.json")).unwrap()).unwrap();
+    let fitted = &s["results"]["subharmonic"][0];
+    let q = s["results"]["doubling_points"][0].as_f64().unwrap();
+    assert_eq!(fitted["point"].as_f64(), Some(q), "{fitted}");
+    assert_eq!(fitted["order"].as_u64(), Some(4), "{fitted}");
+    assert!((q - p).abs() < 0.003, "the onset {q}, the Floquet crossing {p}");
 }
 
 /// The reference gearbox's two meshes (23 and 30 teeth on one shaft) and rolling bearings make
@@ -226,6 +256,27 @@ fn floquet_refinement_is_refused_where_the_drive_is_not_periodic_with_the_first_
     let t = text(&o);
     assert!(t.contains("exactly periodic") && t.contains("mesh G2") && t.contains("rolling bearings"), "{t}");
     assert!(!out.join("run").join("cascade.csv").exists(), "refused before any work");
+    // The subharmonics are of the drive period (23 G1 periods here): following G1's cluster
+    // period, their orders would not be the periods' — refused, naming --period drive.
+    let sub = out.join("sub");
+    let o = gearvib(&[
+        "cascade",
+        &m,
+        "--param",
+        "rpm",
+        "--from",
+        "2200",
+        "--to",
+        "2400",
+        "--refine",
+        "subharmonic",
+        "--out",
+        sub.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let t = text(&o);
+    assert!(t.contains("23 periods of the first mesh") && t.contains("--period drive"), "{t}");
+    assert!(!sub.join("cascade.csv").exists(), "refused before any work");
 }
 
 /// `--period drive` on the reference gearbox: one drive period (a revolution of the driving

@@ -137,7 +137,7 @@ fn threads_do_not_change_the_table_and_a_resumed_sweep_equals_an_uninterrupted_o
         }
         periodic += 1;
         let range = cells[hi].parse::<f64>().unwrap() - cells[lo].parse::<f64>().unwrap();
-        for m in [2, 4, 8] {
+        for m in [2, 4, 8, 16] {
             let a: f64 = cells[index(&format!("subharmonic_{m}_G_m"))].parse().unwrap();
             if p % m == 0 {
                 assert!(a > 1e-3 * range, "period {p}, subharmonic {m}: {a} m of {range} m: {line}");

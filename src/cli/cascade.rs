@@ -32,6 +32,10 @@ pub enum Refine {
     /// multiplier of the period-m orbit crosses −1 (only where every excitation is periodic
     /// with the first mesh's period).
     Floquet,
+    /// Then where the new subharmonic switches on: A² of the doubled orbit, fitted over the
+    /// points evaluated past the boundary, extrapolated to zero (works where the drive is not
+    /// exactly periodic; the periods followed must be drive periods).
+    Subharmonic,
 }
 
 /// Which period `cascade` follows (`--period`): the first mesh's or the drive's.
@@ -156,6 +160,12 @@ pub struct CascadeArgs {
     /// lies outside it). Refused unless the drive is exactly periodic with the first mesh's
     /// period (one mesh or meshes at integer frequency ratios, excitations at harmonics of it,
     /// no unbalance, no rolling bearing) and the parameter is not a model key path.
+    /// `subharmonic`: each doubling m → 2m is then placed where the subharmonic of order 2m
+    /// switches on — A² of the period-2m points evaluated past the boundary (not within 1/40 of
+    /// the gap to the next doubling, not beyond half of it), fitted by a straight line and
+    /// extrapolated to zero (docs/sweeps.md, "Subharmonics"); no extra evaluations, any drive
+    /// with a drive period, but the periods followed must be drive periods (--period drive, or a
+    /// drive whose drive period is one mesh period) and the doublings at most 8 → 16.
     #[arg(long, value_enum, default_value = "bisection")]
     pub refine: Refine,
     /// Set a numeric model key, `PATH=VALUE` (repeatable).
@@ -192,6 +202,8 @@ struct Results<'a> {
     refine: Refine,
     /// Per doubling with `--refine floquet`: the crossing, or why it was not found.
     floquet: Vec<serde_json::Value>,
+    /// Per doubling with `--refine subharmonic`: the onset fit, or why there is none.
+    subharmonic: Vec<serde_json::Value>,
     /// Final bracket of each p_k (last value of the lower period, first of the doubled one).
     brackets: Vec<(f64, f64)>,
     /// Period on the near side of each p_k (in periods of the first mesh, or with --period
@@ -321,6 +333,19 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
             )));
         }
     }
+    if args.refine == Refine::Subharmonic {
+        let n = gearboxes.at(args.from).map_err(usage)?.drive_period();
+        if n.is_none() || (settings.reading != PeriodReading::Drive && n != Some(1)) {
+            return Err(usage(format!(
+                "--refine subharmonic reads the subharmonics of the drive period, and {}: use --period drive{}",
+                match n {
+                    None => "this drive has none (an excitation at a fixed frequency?)".to_string(),
+                    Some(n) => format!("it is {n} periods of the first mesh, whose period this cascade follows"),
+                },
+                if n.is_none() { " on a drive with a drive period, or --refine bisection" } else { "" }
+            )));
+        }
+    }
     if args.refine == Refine::Floquet {
         if parameter.recondenses() {
             return Err(usage(format!(
@@ -435,18 +460,40 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         )));
     }
     let floquet = match args.refine {
-        Refine::Bisection => Vec::new(),
         Refine::Floquet => floquet_refine(&run, &gearboxes, &parameter, damping_reference, &settings),
+        _ => Vec::new(),
+    };
+    let onsets = match args.refine {
+        Refine::Subharmonic => gearvib::sweep::cascade::subharmonic_onsets(&run, &settings),
+        _ => Vec::new(),
+    };
+    for (k, o) in onsets.iter().enumerate() {
+        match o {
+            Ok(o) => say!(
+                "p{} by the subharmonic's onset: {} (A{}² over {} points {:.3e}–{:.3e} past the boundary, residual {:.2})",
+                k + 1,
+                o.point,
+                o.order,
+                o.points.len(),
+                o.window.0,
+                o.window.1,
+                o.residual
+            ),
+            Err(e) => say!("p{} by the subharmonic's onset: none: {e}", k + 1),
+        }
+    }
+    // The refined points where the refinement found one (none with bisection).
+    let refined: Vec<Option<f64>> = match args.refine {
+        Refine::Bisection => Vec::new(),
+        Refine::Floquet => floquet.iter().map(|f| f.as_ref().ok().map(|c| c.point)).collect(),
+        Refine::Subharmonic => onsets.iter().map(|o| o.as_ref().ok().map(|o| o.point)).collect(),
     };
     let results = Results {
         doubling_points: run
             .doublings
             .iter()
-            .zip(floquet.iter().map(Some).chain(std::iter::repeat(None)))
-            .map(|(d, f)| match f {
-                Some(Ok(c)) => c.point,
-                _ => d.point,
-            })
+            .enumerate()
+            .map(|(k, d)| refined.get(k).copied().flatten().unwrap_or(d.point))
             .collect(),
         bisection_points: run.doublings.iter().map(|d| d.point).collect(),
         refine: args.refine,
@@ -457,9 +504,16 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
                 Err(e) => serde_json::json!({ "error": e }),
             })
             .collect(),
+        subharmonic: onsets
+            .iter()
+            .map(|o| match o {
+                Ok(o) => serde_json::to_value(o).unwrap_or_default(),
+                Err(e) => serde_json::json!({ "error": e }),
+            })
+            .collect(),
         brackets: run.doublings.iter().map(|d| d.bracket).collect(),
         periods_before: run.doublings.iter().map(|d| d.before).collect(),
-        delta: delta_of(&run, &floquet),
+        delta: delta_of(&run, &refined),
         feigenbaum_delta: FEIGENBAUM_DELTA,
         paper_delta: PAPER_DELTA,
         transitions: &run.transitions,
@@ -474,14 +528,19 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         "to": args.to,
         "tol": tol,
         "tol_default": args.tol.is_none(),
-        "method": match (args.refine, settings.reading) {
-            (Refine::Bisection, PeriodReading::Strict) => "bisection on the first mesh's stroboscopic period",
-            (Refine::Bisection, PeriodReading::Cluster) => "bisection on the first mesh's cluster period",
-            (Refine::Floquet, PeriodReading::Strict) => "bisection on the first mesh's stroboscopic period, then the Floquet multiplier crossing −1",
-            (Refine::Floquet, PeriodReading::Cluster) => "bisection on the first mesh's cluster period, then the Floquet multiplier crossing −1",
-            (Refine::Bisection, PeriodReading::Drive) => "bisection on the drive period's cluster period (all meshes sampled once per drive period)",
-            (Refine::Floquet, PeriodReading::Drive) => "bisection on the drive period's cluster period, then the Floquet multiplier crossing −1",
-        },
+        "method": format!(
+            "bisection on {}{}",
+            match settings.reading {
+                PeriodReading::Strict => "the first mesh's stroboscopic period",
+                PeriodReading::Cluster => "the first mesh's cluster period",
+                PeriodReading::Drive => "the drive period's cluster period (all meshes sampled once per drive period)",
+            },
+            match args.refine {
+                Refine::Bisection => "",
+                Refine::Floquet => ", then the Floquet multiplier crossing −1",
+                Refine::Subharmonic => ", then the onset of the new subharmonic (A² extrapolated to zero)",
+            }
+        ),
         "cascade": &settings,
         "damping_reference": damping_reference,
     });
@@ -497,7 +556,7 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
             d.bracket.1
         );
     }
-    for (k, d) in run.delta.iter().enumerate() {
+    for (k, d) in results.delta.iter().enumerate() {
         say!("δ{} = {d:.5} (Feigenbaum {FEIGENBAUM_DELTA:.9}, the paper {PAPER_DELTA})", k + 2);
     }
     say!("{} ({} points in {wall:.1} s)", run.stop, run.evaluations.len());
@@ -562,13 +621,11 @@ fn open_evaluations(
     })
 }
 
-/// δ_k of the reported points (the Floquet ones where every point has one).
-fn delta_of(run: &CascadeRun, floquet: &[Result<Crossing, String>]) -> Vec<f64> {
-    if !floquet.is_empty() && floquet.iter().all(|f| f.is_ok()) {
-        let points: Vec<f64> = floquet.iter().filter_map(|f| f.as_ref().ok()).map(|c| c.point).collect();
-        gearvib::analysis::cascade::delta_ratios(&points)
-    } else {
-        run.delta.clone()
+/// δ_k of the reported points (the refined ones where every point has one).
+fn delta_of(run: &CascadeRun, refined: &[Option<f64>]) -> Vec<f64> {
+    match refined.iter().copied().collect::<Option<Vec<f64>>>() {
+        Some(points) if !points.is_empty() => gearvib::analysis::cascade::delta_ratios(&points),
+        _ => run.delta.clone(),
     }
 }
 

@@ -372,3 +372,96 @@ fn bisect(
         hi_state,
     ))
 }
+
+/// A doubling point located by the onset of its subharmonic ([`subharmonic_onsets`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Onset {
+    /// Where the fitted A² reaches zero (parameter's unit).
+    pub point: f64,
+    /// The subharmonic's order m (the new period, in drive periods).
+    pub order: usize,
+    /// The distances past the bisected boundary, in the direction followed, that the fit used.
+    pub window: (f64, f64),
+    /// The points fitted: value and A² summed over the meshes, m².
+    pub points: Vec<(f64, f64)>,
+    /// dA²/dp of the fit, m² per unit of the parameter.
+    pub slope: f64,
+    /// Largest residual of the fit over the largest A² fitted.
+    pub residual: f64,
+}
+
+/// Each doubling m → 2m of `run` located where the subharmonic of order 2m switches on: past a
+/// doubling its amplitude A grows as √(p − p*), so A² (summed over the meshes) of the period-2m
+/// points evaluated past the bisected boundary, fitted by a straight line, is zero at p*
+/// (docs/sweeps.md, "Subharmonics"). The points are the ones the follow evaluated anyway (the
+/// bisection's far side and the chain beyond): those within `w/20` of the boundary are left out
+/// (there the orbit converges too slowly for either period test, the blur of the bisection
+/// itself), and those beyond `w` too (the √ law is the leading term only), with `w` half the gap
+/// to the next doubling (or, for the last, the last gap over δ, or the first chain step). On
+/// examples/ks-cascade.toml p₁ so found is within 7e-4 rpm of the Floquet crossing, where the
+/// bisection is 0.03 rpm late (tests/cascade.rs).
+///
+/// The subharmonic orders are in drive periods (one mesh period on a one-mesh drive): the
+/// periods followed must be too (the caller checks).
+pub fn subharmonic_onsets(run: &CascadeRun, settings: &CascadeSettings) -> Vec<Result<Onset, String>> {
+    use super::period::SUBHARMONIC_ORDERS;
+    let dir =
+        run.evaluations
+            .last()
+            .zip(run.evaluations.first())
+            .map_or(1.0, |(l, f)| if l.value >= f.value { 1.0 } else { -1.0 });
+    let points: Vec<f64> = run.doublings.iter().map(|d| d.point).collect();
+    run.doublings
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let order = 2 * d.before;
+            let Some(index) = SUBHARMONIC_ORDERS.iter().position(|&m| m == order) else {
+                return Err(format!(
+                    "no subharmonic of order {order} is read (orders {SUBHARMONIC_ORDERS:?} of the drive period)"
+                ));
+            };
+            let gap = match (points.get(k + 1), k.checked_sub(1).and_then(|j| points.get(j))) {
+                (Some(next), _) => (next - d.point).abs(),
+                (None, Some(previous)) => (d.point - previous).abs() / FEIGENBAUM_DELTA,
+                (None, None) => settings.first_step,
+            };
+            let window = (gap / 40.0, gap / 2.0);
+            let fit: Vec<(f64, f64)> = run
+                .evaluations
+                .iter()
+                .filter(|e| e.period() == Some(order))
+                .filter(|e| {
+                    let past = (e.value - d.point) * dir;
+                    past >= window.0 && past <= window.1
+                })
+                .filter_map(|e| {
+                    let a2: f64 = e.result.meshes.iter().map(|m| m.subharmonics[index].powi(2)).sum();
+                    a2.is_finite().then_some((e.value, a2))
+                })
+                .collect();
+            if fit.len() < 3 {
+                return Err(format!(
+                    "{} period-{order} points with a reading between {:.3e} and {:.3e} past the boundary; 3 are needed \
+                     (a finer --step or --points-per-gap gives more)",
+                    fit.len(),
+                    window.0,
+                    window.1
+                ));
+            }
+            let n = fit.len() as f64;
+            let (mx, my) = (fit.iter().map(|f| f.0).sum::<f64>() / n, fit.iter().map(|f| f.1).sum::<f64>() / n);
+            let sxx: f64 = fit.iter().map(|f| (f.0 - mx).powi(2)).sum();
+            let slope = fit.iter().map(|f| (f.0 - mx) * (f.1 - my)).sum::<f64>() / sxx;
+            if slope.is_nan() || slope * dir <= 0.0 {
+                return Err(format!(
+                    "the subharmonic of order {order} does not grow past the boundary (dA²/dp = {slope:.3e})"
+                ));
+            }
+            let point = mx - my / slope;
+            let top = fit.iter().map(|f| f.1).fold(0.0, f64::max);
+            let residual = fit.iter().map(|f| (f.1 - (my + slope * (f.0 - mx))).abs()).fold(0.0, f64::max) / top;
+            Ok(Onset { point, order, window, points: fit, slope, residual })
+        })
+        .collect()
+}

@@ -222,25 +222,28 @@ pub fn drive_period(meshes: &[MeshSamples], max_period: usize, separation: f64, 
 }
 
 /// Orders m of the drive section's subharmonics ([`section_subharmonics`]): the components at
-/// 1/2, 1/4 and 1/8 of the drive frequency, which the first three period doublings of a
+/// 1/2, 1/4, 1/8 and 1/16 of the drive frequency, which the first four period doublings of a
 /// drive-periodic motion switch on one after the other.
-pub const SUBHARMONIC_ORDERS: [usize; 3] = [2, 4, 8];
+pub const SUBHARMONIC_ORDERS: [usize; 4] = [2, 4, 8, 16];
+
+/// GD's amplitudes at the [`SUBHARMONIC_ORDERS`], m.
+pub type Subharmonics = [f64; 4];
 
 /// GD's subharmonic amplitudes on the drive section, m: of one mesh's samples once per drive
 /// period `s_k` (k the drive cycle), `|mean_k (s_k − s̄) e^{−2πik/m}|` for m = 2 (half the
 /// peak-to-peak of the alternation of a period-2 motion) and twice that for m = 4, 8 (the
-/// amplitude of the component at 1/m of the drive frequency), over the last multiple of 8
-/// samples; NaN with fewer than 8.
+/// amplitude of the component at 1/m of the drive frequency for m ≥ 4), over the last multiple
+/// of 16 samples (so that the orders are orthogonal); NaN with fewer than 16.
 ///
 /// Why: a period doubling switches on the component at half the previous period's frequency,
 /// whose amplitude grows as √(p − p*) past the doubling, while what is not periodic with the
 /// drive (the roller passing of rolling bearings) averages out of it over the window instead
 /// of blurring it — the cluster readings need the splitting to exceed that blur, this needs
 /// only that the blur is not itself at 1/m of the drive frequency. A period-P motion has no
-/// component at orders that do not divide P; a motion whose period is a multiple of 8 (or
+/// component at orders that do not divide P; a motion whose period is a multiple of 16 (or
 /// aperiodic) has all three.
-pub fn section_subharmonics(mesh: &MeshSamples) -> [f64; 3] {
-    let nan = [f64::NAN; 3];
+pub fn section_subharmonics(mesh: &MeshSamples) -> Subharmonics {
+    let nan = [f64::NAN; 4];
     if mesh.period.is_nan() || mesh.period <= 0.0 || mesh.per_drive_period == 0 {
         return nan;
     }
@@ -249,7 +252,7 @@ pub fn section_subharmonics(mesh: &MeshSamples) -> [f64; 3] {
         .iter()
         .filter_map(|s| drive_cycle(s.t, mesh.period, mesh.per_drive_period).map(|c| (c, s.gd)))
         .collect();
-    let n = on.len() / 8 * 8;
+    let n = on.len() / 16 * 16;
     if n == 0 {
         return nan;
     }
@@ -312,7 +315,7 @@ mod tests {
             .collect()
     }
 
-    fn subharmonics_of(samples: &[StroboscopicSample]) -> [f64; 3] {
+    fn subharmonics_of(samples: &[StroboscopicSample]) -> Subharmonics {
         section_subharmonics(&MeshSamples { samples, period: 1.0, scale: 1.0, per_drive_period: 3 })
     }
 
@@ -330,19 +333,22 @@ mod tests {
         // Period 2 with a splitting of ±0.2 (below the roller's blur): A2 = 0.2, the others 0.
         let a = subharmonics_of(&section_of(|k| 5.0 + 0.2 * (-1f64).powi(k as i32) + roller(k), 64));
         close(a[0], 0.2, 0.02);
-        assert!(a[1] < 0.02 && a[2] < 0.02, "{a:?}");
+        assert!(a[1..].iter().all(|&v| v < 0.02), "{a:?}");
         // Period 4: a component at 1/4 of amplitude 0.5 on top, phase arbitrary.
         let four = |k: i64| 0.2 * (-1f64).powi(k as i32) + 0.5 * (PI * k as f64 / 2.0 + 0.7).cos();
         let a = subharmonics_of(&section_of(|k| four(k) + roller(k), 64));
         close(a[0], 0.2, 0.02);
         close(a[1], 0.5, 0.02);
-        assert!(a[2] < 0.02, "{a:?}");
-        // Period 8: the 1/8 component too.
-        let a = subharmonics_of(&section_of(|k| four(k) + 0.1 * (PI * k as f64 / 4.0).sin(), 16));
+        assert!(a[2] < 0.02 && a[3] < 0.02, "{a:?}");
+        // Period 8 and 16: the 1/8 and 1/16 components too, exact over 16 cycles.
+        let sixteen = |k: i64| four(k) + 0.1 * (PI * k as f64 / 4.0).sin() + 0.03 * (PI * k as f64 / 8.0).cos();
+        let a = subharmonics_of(&section_of(sixteen, 16));
         close(a[2], 0.1, 1e-12);
-        // The last multiple of 8 cycles is used; under 8 there is no reading.
-        assert!(subharmonics_of(&section_of(|k| k as f64, 7)).iter().all(|v| v.is_nan()));
-        let a = subharmonics_of(&section_of(|k| 0.2 * (-1f64).powi(k as i32), 13));
+        close(a[3], 0.03, 1e-12);
+        // The last multiple of 16 cycles is used (the first 5 of 37 are left out); under 16
+        // there is no reading.
+        assert!(subharmonics_of(&section_of(|k| k as f64, 15)).iter().all(|v| v.is_nan()));
+        let a = subharmonics_of(&section_of(|k| if k < 5 { 9.0 } else { 0.2 * (-1f64).powi(k as i32) }, 37));
         close(a[0], 0.2, 1e-12);
     }
 

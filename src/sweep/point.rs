@@ -233,10 +233,10 @@ pub struct MeshPoint {
     /// stroboscopic GD samples, and the motion's scale, all m: what [`Settle::Stationary`]
     /// compares between windows.
     pub window: [f64; 5],
-    /// GD's amplitudes at 1/2, 1/4 and 1/8 of the drive frequency on the drive section, m
-    /// ([`super::period::section_subharmonics`]; NaN without a drive period or with fewer than
-    /// 8 drive periods recorded).
-    pub subharmonics: [f64; 3],
+    /// GD's amplitudes at 1/2, 1/4, 1/8 and 1/16 of the drive frequency on the drive section,
+    /// m ([`super::period::section_subharmonics`]; NaN without a drive period or with fewer
+    /// than 16 drive periods recorded).
+    pub subharmonics: super::period::Subharmonics,
     /// Mesh frequency at this point, Hz.
     pub f_mesh_hz: f64,
     pub extrema: Vec<Extremum>,
@@ -625,7 +625,7 @@ fn read_drive(gearbox: &Gearbox, meshes: &mut [MeshPoint], settings: &PointSetti
             MeshSamples { samples: &m.poincare, period, scale: m.window[4], per_drive_period }
         })
         .collect();
-    let subharmonics: Vec<[f64; 3]> = per_mesh.iter().map(section_subharmonics).collect();
+    let subharmonics: Vec<super::period::Subharmonics> = per_mesh.iter().map(section_subharmonics).collect();
     let reading = drive_period(&per_mesh, settings.max_period, CLUSTER_SEPARATION, CLUSTER_MAX_SPREAD);
     for (m, a) in meshes.iter_mut().zip(subharmonics) {
         m.subharmonics = a;
@@ -670,7 +670,7 @@ fn summarise_from(gearbox: &Gearbox, sim: &Simulation, settings: &PointSettings,
                 cluster_period: clusters.period,
                 cluster_spread: clusters.spread,
                 window: [gd_min, gd_max, mean, std, scale],
-                subharmonics: [f64::NAN; 3],
+                subharmonics: [f64::NAN; 4],
                 f_mesh_hz: 1.0 / mc.mesh.period(),
                 extrema,
                 poincare,

@@ -93,7 +93,7 @@ pub struct StoredMesh {
     pub window: Option<[f64; 5]>,
     /// [`crate::sweep::MeshPoint::subharmonics`], m (`None`: no reading, or an older file).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub subharmonics: Option<[f64; 3]>,
+    pub subharmonics: Option<super::period::Subharmonics>,
     pub f_mesh_hz: f64,
     /// `[t, value, +1 max / −1 min]` of every located extremum.
     pub extrema: Vec<[f64; 3]>,
@@ -177,7 +177,7 @@ impl StoredPoint {
                     cluster_period: nonzero(m.cluster_period),
                     cluster_spread: m.cluster_spread.unwrap_or(f64::NAN),
                     window: m.window.unwrap_or([f64::NAN; 5]),
-                    subharmonics: m.subharmonics.unwrap_or([f64::NAN; 3]),
+                    subharmonics: m.subharmonics.unwrap_or([f64::NAN; 4]),
                     f_mesh_hz: m.f_mesh_hz,
                     extrema: m
                         .extrema
@@ -585,7 +585,7 @@ mod tests {
             cluster_period: Some(2),
             cluster_spread: f64::NAN,
             window: [-2.5e-6, 4e-6, 1e-6, 3e-7, 6.6e-6],
-            subharmonics: [1e-6, 2e-7, 3e-9],
+            subharmonics: [1e-6, 2e-7, 3e-9, 4e-12],
             f_mesh_hz: 1234.5,
             extrema: vec![
                 Extremum { t: 0.1, value: 4e-6, kind: ExtremumKind::Maximum },
