@@ -28,6 +28,7 @@ from . import _gearvib, _progress
 from ._gearvib import GearvibError, __version__
 from ._results import (
     CampbellResult,
+    CascadeResult,
     MapResult,
     ModesResult,
     ResponseResult,
@@ -46,6 +47,7 @@ __all__ = [
     "SimulationResult",
     "SweepResult",
     "MapResult",
+    "CascadeResult",
     "ModesResult",
     "CampbellResult",
     "ResponseResult",
@@ -368,6 +370,58 @@ class Model:
         opts = [f"--x={_axis('x', x)}", f"--y={_axis('y', y)}"]
         opts += _point_options(locals())
         return self._run("map", MapResult, opts, out, with_set=True, progress=progress)
+
+    def cascade(
+        self,
+        param: str,
+        start: float,
+        stop: float,
+        *,
+        tol: Optional[float] = None,
+        step: Optional[float] = None,
+        doublings: Optional[int] = None,
+        max_evaluations: Optional[int] = None,
+        period: Optional[str] = None,
+        refine: Optional[str] = None,
+        transient: Optional[int] = None,
+        record: Optional[int] = None,
+        max_transient: Optional[int] = None,
+        max_period: Optional[int] = None,
+        period_tolerance: Optional[float] = None,
+        damping_reference: Optional[float] = None,
+        rtol: Optional[float] = None,
+        atol: Optional[float] = None,
+        max_steps: Optional[int] = None,
+        cache: Optional[PathLike] = None,
+        out: Optional[PathLike] = None,
+        progress: Optional[bool] = None,
+    ) -> CascadeResult:
+        """A period-doubling cascade (``gearvib cascade``): the attractor followed from
+        ``start`` towards ``stop`` in ``param`` (a parameter of :meth:`sweep`), every period
+        doubling bisected to ``tol`` [1e-5·|stop − start|], with the chain step ``step``
+        [|stop − start|/50], up to ``doublings`` [6] points; ``period`` the period followed
+        (``auto``, ``strict``, ``cluster``, ``drive``), ``refine`` ``bisection``, ``floquet``
+        or ``subharmonic``; the point options are those of :meth:`sweep`. A range without a
+        doubling raises :class:`GearvibError` naming the periods seen. With ``out``, every
+        evaluation is kept there as it finishes, and ``gearvib cascade … --resume --out`` (the
+        same options) continues a stopped one. ``progress`` as in :meth:`sweep`.
+        """
+        opts = [
+            f"--param={param}",
+            f"--from={_number('start', float(start))}",
+            f"--to={_number('stop', float(stop))}",
+        ]
+        for name, value in [("tol", tol), ("step", step)]:
+            if value is not None:
+                opts.append(f"--{name}={_number(name, value)}")
+        for name, value in [("doublings", doublings), ("max-evaluations", max_evaluations)]:
+            if value is not None:
+                opts.append(f"--{name}={int(value)}")
+        for name, value in [("period", period), ("refine", refine)]:
+            if value is not None:
+                opts.append(f"--{name}={value}")
+        opts += _point_options(locals())
+        return self._run("cascade", CascadeResult, opts, out, with_set=True, progress=progress)
 
     def modes(
         self,

@@ -271,6 +271,41 @@ class SweepResult(Result):
         return ax
 
 
+class CascadeResult(Result):
+    """A period-doubling cascade (``Model.cascade``): ``doubling_points`` (the p_k in the
+    direction followed) and ``delta`` (δ_k = (p_k − p_{k−1})/(p_{k+1} − p_k), first entry δ₂)
+    from ``summary["results"]``; ``evaluations`` is ``cascade.csv`` (every evaluated point in
+    evaluation order, its ``kind`` ``chain`` or ``bisection``, then one ``doubling`` row per
+    p_k); ``points`` the sweep table of every evaluated point (``evaluations/sweep.csv``: each
+    mesh's GD range, regime, periods, drive-section subharmonics, …), row ``k`` = evaluation
+    ``k``."""
+
+    command = "cascade"
+    _main_table = "cascade"
+
+    def __init__(self, directory: Path, keep: bool):
+        super().__init__(directory, keep)
+        table = directory / "evaluations" / "sweep.csv"
+        if table.exists():
+            self.tables["points"] = Table("points", _read_csv(table))
+
+    @property
+    def doubling_points(self) -> np.ndarray:
+        return np.array(self.summary["results"]["doubling_points"], dtype=np.float64)
+
+    @property
+    def delta(self) -> np.ndarray:
+        return np.array(self.summary["results"]["delta"], dtype=np.float64)
+
+    @property
+    def evaluations(self) -> Table:
+        return self.table("cascade")
+
+    @property
+    def points(self) -> Table:
+        return self.table("points")
+
+
 class MapResult(Result):
     """A regime map (``Model.map``): ``points`` is ``map.csv`` (one row per point: ``row`` and
     ``col``, the values ``x`` and ``y``, then the columns of a sweep's table: each mesh's GD

@@ -119,3 +119,34 @@ def test_plots_and_frames(model):
         main = result.table(result._main_table)
         assert list(frame.columns) == main.keys() and len(frame) == len(main)
         plt.close("all")
+
+
+def test_cascade_equals_the_cli_and_reads_its_points(cli, tmp_path):
+    """``Model.cascade`` on the Kahraman–Singh pair of examples/ks-cascade.toml: the same files as
+    the CLI's, the doubling points and δ from the summary, and the table of every evaluated
+    point with the periods the cascade followed."""
+    ks = gearvib.load(str(gearvib_root() / "examples" / "ks-cascade.toml"))
+    args = dict(doublings=3, refine="subharmonic")
+    result = ks.cascade("rpm", 2800, 2870, **args)
+    out = tmp_path / "cli"
+    m = gearvib_root() / "examples" / "ks-cascade.toml"
+    cli("cascade", m, "--param", "rpm", "--from", "2800", "--to", "2870", "--doublings", "3",
+        "--refine", "subharmonic", "--out", out)
+    assert_equals_cli_files(result, out)
+    summary = json.loads((out / "summary.json").read_text())
+    assert result.doubling_points.tolist() == summary["results"]["doubling_points"]
+    assert len(result.doubling_points) == 3 and len(result.delta) == 1
+    # Row k of the points is evaluation k: the same values and periods as cascade.csv.
+    ev = result.evaluations
+    chained = ev["kind"] != "doubling"
+    assert np.array_equal(result.points["param"], ev["param"][chained])
+    assert np.array_equal(result.points["period_G"], ev["period"][chained])
+    assert "subharmonic_4_G_m" in result.points
+    # The refined p₁ is the subharmonic's onset, before the bisected boundary.
+    assert result.doubling_points[0] < summary["results"]["bisection_points"][0]
+
+
+def gearvib_root():
+    from pathlib import Path
+
+    return Path(__file__).resolve().parents[2]
