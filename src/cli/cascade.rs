@@ -427,6 +427,16 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
         store.forget_from(run.evaluations.len()).map_err(|e| usage(e.to_string()))?;
     }
     super::stopped_by_interrupt("cascade", &dir)?;
+    // A resumed cascade rewrites its results: none of an earlier run's may stay beside them (a
+    // zoom where there is now one doubling, a summary where there is now none).
+    for stale in ["summary.json", "cascade-zoom.png", "cascade-zoom.svg"] {
+        match std::fs::remove_file(dir.join(stale)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(usage(format!("{}: cannot replace it: {e}", dir.join(stale).display())))
+            }
+            _ => {}
+        }
+    }
     cascade_table(&run).write_csv(dir.join("cascade.csv"))?;
     // With the drive period the diagram shows the first mesh at the drive instants only, the
     // section the period is read on.
@@ -613,7 +623,8 @@ fn open_evaluations(
             sweep::store::StoreError::Mismatch { .. } => format!(
                 "{} holds a cascade of another model or other settings; --resume needs the same model, \
                  --param, --from, --tol, --step, --points-per-gap, --period and point options (only --to, \
-                 --doublings, --max-evaluations and --refine may change), or choose another --out",
+                 --doublings, --max-evaluations and --refine may change; --to only where --tol and --step \
+                 were given, as their defaults follow the range), or choose another --out",
                 dir.display()
             ),
             e => e.to_string(),
