@@ -507,20 +507,8 @@ pub fn run_model(args: &CascadeArgs, model: &Model, source: &ModelSource) -> Res
             .collect(),
         bisection_points: run.doublings.iter().map(|d| d.point).collect(),
         refine: args.refine,
-        floquet: floquet
-            .iter()
-            .map(|f| match f {
-                Ok(c) => serde_json::to_value(c).unwrap_or_default(),
-                Err(e) => serde_json::json!({ "error": e }),
-            })
-            .collect(),
-        subharmonic: onsets
-            .iter()
-            .map(|o| match o {
-                Ok(o) => serde_json::to_value(o).unwrap_or_default(),
-                Err(e) => serde_json::json!({ "error": e }),
-            })
-            .collect(),
+        floquet: outcomes(&floquet),
+        subharmonic: outcomes(&onsets),
         brackets: run.doublings.iter().map(|d| d.bracket).collect(),
         periods_before: run.doublings.iter().map(|d| d.before).collect(),
         delta: delta_of(&run, &refined),
@@ -630,6 +618,16 @@ fn open_evaluations(
             e => e.to_string(),
         })
     })
+}
+
+/// Each refinement's result as `summary.json` holds it: the value, or `{"error": why}`.
+fn outcomes<T: Serialize>(list: &[Result<T, String>]) -> Vec<serde_json::Value> {
+    list.iter()
+        .map(|o| match o {
+            Ok(v) => serde_json::to_value(v).unwrap_or_default(),
+            Err(e) => serde_json::json!({ "error": e }),
+        })
+        .collect()
 }
 
 /// δ_k of the reported points (the refined ones where every point has one).

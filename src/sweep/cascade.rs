@@ -405,16 +405,13 @@ pub struct Onset {
 /// periods followed must be too (the caller checks).
 pub fn subharmonic_onsets(run: &CascadeRun, settings: &CascadeSettings) -> Vec<Result<Onset, String>> {
     use super::period::SUBHARMONIC_ORDERS;
-    let dir =
-        run.evaluations
-            .last()
-            .zip(run.evaluations.first())
-            .map_or(1.0, |(l, f)| if l.value >= f.value { 1.0 } else { -1.0 });
     let points: Vec<f64> = run.doublings.iter().map(|d| d.point).collect();
     run.doublings
         .iter()
         .enumerate()
         .map(|(k, d)| {
+            // The bracket runs in the direction followed.
+            let dir = (d.bracket.1 - d.bracket.0).signum();
             let order = 2 * d.before;
             let Some(index) = SUBHARMONIC_ORDERS.iter().position(|&m| m == order) else {
                 return Err(format!(
