@@ -30,6 +30,15 @@ fn text(o: &Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
+/// `gearvib cascade MODEL --param rpm --from A --to B EXTRA… --out OUT`.
+fn cascade_rpm(model: &str, (from, to): (&str, &str), out: &Path, extra: &[&str]) -> Output {
+    let out = out.to_str().unwrap();
+    let mut args = vec!["cascade", model, "--param", "rpm", "--from", from, "--to", to];
+    args.extend(extra);
+    args.extend(["--out", out]);
+    gearvib(&args)
+}
+
 /// The cascade's point lengths, given to the independent sweeps too.
 const LENGTHS: [&str; 8] = ["--transient", "300", "--record", "128", "--max-transient", "2000", "--max-period", "64"];
 
@@ -55,9 +64,7 @@ fn period_at(to: f64, name: &str) -> usize {
 fn the_kahraman_singh_pair_doubles_its_period_four_times_where_independent_sweeps_say() {
     let out = scratch("cascade-ks");
     let m = model();
-    let mut args = vec!["cascade", &m, "--param", "rpm", "--from", "2800", "--to", "2870", "--doublings", "4"];
-    args.extend(["--out", out.to_str().unwrap()]);
-    let o = gearvib(&args);
+    let o = cascade_rpm(&m, ("2800", "2870"), &out, &["--doublings", "4"]);
     assert!(o.status.success(), "{}", text(&o));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -144,22 +151,7 @@ fn bad_requests_are_refused_with_the_reason() {
 fn the_floquet_refinement_finds_the_multiplier_crossing_next_to_the_observed_boundary() {
     let out = scratch("cascade-floquet");
     let m = model();
-    let o = gearvib(&[
-        "cascade",
-        &m,
-        "--param",
-        "rpm",
-        "--from",
-        "2800",
-        "--to",
-        "2870",
-        "--doublings",
-        "1",
-        "--refine",
-        "floquet",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = cascade_rpm(&m, ("2800", "2870"), &out, &["--doublings", "1", "--refine", "floquet"]);
     assert!(o.status.success(), "{}", text(&o));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -205,22 +197,7 @@ fn the_floquet_refinement_finds_the_multiplier_crossing_next_to_the_observed_bou
     // the window is a guess from the chain step — here it would take a point 0.044 rpm past
     // the boundary, not yet converged to the 4-cycle, and land 0.008 rpm late).
     let sub = out.join("subharmonic");
-    let o = gearvib(&[
-        "cascade",
-        &m,
-        "--param",
-        "rpm",
-        "--from",
-        "2800",
-        "--to",
-        "2870",
-        "--doublings",
-        "2",
-        "--refine",
-        "subharmonic",
-        "--out",
-        sub.to_str().unwrap(),
-    ]);
+    let o = cascade_rpm(&m, ("2800", "2870"), &sub, &["--doublings", "2", "--refine", "subharmonic"]);
     assert!(o.status.success(), "{}", text(&o));
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(sub.join("summary.json")).unwrap()).unwrap();
@@ -238,20 +215,7 @@ fn the_floquet_refinement_finds_the_multiplier_crossing_next_to_the_observed_bou
 fn floquet_refinement_is_refused_where_the_drive_is_not_periodic_with_the_first_mesh() {
     let out = scratch("cascade-floquet-refused");
     let m = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml").display().to_string();
-    let o = gearvib(&[
-        "cascade",
-        &m,
-        "--param",
-        "rpm",
-        "--from",
-        "2200",
-        "--to",
-        "2400",
-        "--refine",
-        "floquet",
-        "--out",
-        out.join("run").to_str().unwrap(),
-    ]);
+    let o = cascade_rpm(&m, ("2200", "2400"), &out.join("run"), &["--refine", "floquet"]);
     assert!(!o.status.success());
     let t = text(&o);
     assert!(t.contains("exactly periodic") && t.contains("mesh G2") && t.contains("rolling bearings"), "{t}");
@@ -259,20 +223,7 @@ fn floquet_refinement_is_refused_where_the_drive_is_not_periodic_with_the_first_
     // The subharmonics are of the drive period (23 G1 periods here): following G1's cluster
     // period, their orders would not be the periods' — refused, naming --period drive.
     let sub = out.join("sub");
-    let o = gearvib(&[
-        "cascade",
-        &m,
-        "--param",
-        "rpm",
-        "--from",
-        "2200",
-        "--to",
-        "2400",
-        "--refine",
-        "subharmonic",
-        "--out",
-        sub.to_str().unwrap(),
-    ]);
+    let o = cascade_rpm(&m, ("2200", "2400"), &sub, &["--refine", "subharmonic"]);
     assert!(!o.status.success());
     let t = text(&o);
     assert!(t.contains("23 periods of the first mesh") && t.contains("--period drive"), "{t}");
@@ -287,24 +238,7 @@ fn a_drive_period_cascade_needs_a_record_of_several_drive_periods() {
     let out = scratch("cascade-drive-record");
     let m = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml").display().to_string();
     let run = out.join("run");
-    let o = gearvib(&[
-        "cascade",
-        &m,
-        "--param",
-        "rpm",
-        "--from",
-        "2200",
-        "--to",
-        "2400",
-        "--period",
-        "drive",
-        "--record",
-        "64",
-        "--max-period",
-        "16",
-        "--out",
-        run.to_str().unwrap(),
-    ]);
+    let o = cascade_rpm(&m, ("2200", "2400"), &run, &["--period", "drive", "--record", "64", "--max-period", "16"]);
     assert!(!o.status.success());
     let t = text(&o);
     assert!(t.contains("23 periods of the first mesh") && t.contains("--record 92 or more"), "{t}");
@@ -315,10 +249,7 @@ fn a_drive_period_cascade_needs_a_record_of_several_drive_periods() {
 fn cascade_points(name: &str, extra: &[&str]) -> (Vec<f64>, Vec<usize>, serde_json::Value) {
     let out = scratch(name);
     let m = model();
-    let mut args = vec!["cascade", &m, "--param", "rpm", "--from", "2800", "--to", "2870", "--doublings", "3"];
-    args.extend(extra);
-    args.extend(["--out", out.to_str().unwrap()]);
-    let o = gearvib(&args);
+    let o = cascade_rpm(&m, ("2800", "2870"), &out, &[&["--doublings", "3"], extra].concat());
     assert!(o.status.success(), "{}", text(&o));
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
