@@ -219,13 +219,16 @@ pub enum Command {
     /// Run the paper's case study on the built-in models (no files needed), with a report.
     ///
     /// The paper's two-stage test gearbox (examples/reference-gearbox.toml): time courses,
-    /// spectra and phase portraits at three operating points (one per mesh regime of G1);
-    /// bifurcation diagrams of GD versus speed (wide and zoomed on 2200–2400 rpm, up and down),
-    /// versus load and versus G1's damping ratio with constant and with Cai's time-varying
-    /// stiffness (the paper's Figs. 4–8); the damping study of Figs. 9–10. Then a textbook
-    /// two-disc rotor (Friswell et al. 2010, Example 5.9.1): modes and a Campbell diagram.
-    /// Everything goes into one folder with report.html (figures embedded, reads offline) and
-    /// report.md. The full study takes about 6 minutes on two free cores, --quick under one.
+    /// spectra, phase portraits and Lyapunov exponents at four operating points (one per regime
+    /// of G1 versus load in the paper's Fig. 6); bifurcation diagrams of GD versus speed (wide,
+    /// and zoomed on 2200–2600 rpm with the whole drive's once-per-revolution section), versus
+    /// load, each up and down, and versus G1's damping ratio with constant and with Cai's
+    /// time-varying stiffness (the paper's Figs. 4–8); a regime map of G1 over speed and load;
+    /// the damping study of Figs. 9–10. Then the period-doubling cascade of a single-mesh spur
+    /// pair (examples/ks-cascade.toml) with its Feigenbaum ratios, and a textbook two-disc rotor
+    /// (Friswell et al. 2010, Example 5.9.1): modes and a Campbell diagram. Everything goes into
+    /// one folder with report.html (figures embedded, reads offline) and report.md. The full
+    /// study takes 8–10 minutes on two free cores, --quick under one.
     Demo(demo::DemoArgs),
 }
 

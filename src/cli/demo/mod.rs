@@ -32,7 +32,7 @@ pub struct DemoArgs {
     #[arg(long, default_value = "gearvib-out/demo")]
     pub out: PathBuf,
     /// Coarse grids and short runs (under a minute on two cores) instead of the full study
-    /// (about 11 minutes on two free cores): the same figures, the report says it is a quick run.
+    /// (8–10 minutes on two free cores): the same figures, the report says it is a quick run.
     #[arg(long)]
     pub quick: bool,
     /// Simulated time of each operating point of the time courses, s [default: 0.03; 0.01 with
@@ -142,7 +142,7 @@ pub fn run(args: &DemoArgs) -> Result<(), CliError> {
         if plan.quick {
             ""
         } else {
-            " (about 11 minutes on two free cores, longer on a busy machine; --quick for a one-minute overview)"
+            " (8–10 minutes on two free cores, longer on a busy machine; --quick for a one-minute overview)"
         }
     );
     let clock = std::time::Instant::now();
