@@ -182,8 +182,10 @@ pub struct CascadeArgs {
     pub out: PathBuf,
     /// Continue the cascade in --out: the stored evaluations are taken instead of computed
     /// again, and the follow goes on from where it stopped. The request (model, parameter,
-    /// range and every option that decides the points) must be the same; the result is the
-    /// same as an uninterrupted run's. A finished cascade is rewritten from its stored points.
+    /// --from and every option that decides the points) must be the same; --doublings,
+    /// --max-evaluations and --refine may change, and so may --to where --tol and --step are
+    /// given (their defaults follow the range). The result is the same as an uninterrupted
+    /// run's. A finished cascade is rewritten from its stored points.
     #[arg(long)]
     pub resume: bool,
     #[command(flatten)]

@@ -194,14 +194,17 @@ pub enum Command {
     ///
     /// Follows the attractor from --from towards --to (downwards if --to is below) as a
     /// warm-started chain of sweep points, reads its period from the first mesh's stroboscopic
-    /// samples, and bisects each doubling m → 2m (every evaluation warm-started from the
-    /// bracket's period-m end, so it stays on the followed attractor) until the bracket is
-    /// below --tol; the chain steps towards the next doubling by the predicted gap g/4.67.
-    /// Prints and writes the doubling points p_k and the ratios
-    /// δ_k = (p_k − p_{k−1})/(p_{k+1} − p_k) next to Feigenbaum's 4.669201609 and the paper's
-    /// 4.66292: cascade.csv (every evaluated point), summary.json, cascade.png/.svg. With
-    /// --refine floquet each bracket is then refined where a Floquet multiplier of the shooting
-    /// orbit crosses −1 (drives exactly periodic with the first mesh only). A range without a
+    /// samples (or, with --period drive, the whole drive's once per drive period), and bisects
+    /// each doubling m → 2m (every evaluation warm-started from the bracket's period-m end, so
+    /// it stays on the followed attractor) until the bracket is below --tol; the chain steps
+    /// towards the next doubling by the predicted gap g/4.67. Prints and writes the doubling
+    /// points p_k and the ratios δ_k = (p_k − p_{k−1})/(p_{k+1} − p_k) next to Feigenbaum's
+    /// 4.669201609 and the paper's 4.66292: cascade.csv, summary.json, cascade.png/.svg, and
+    /// every evaluation as it finishes in evaluations/ (--resume continues an interrupted
+    /// cascade with the same results). With --refine floquet each bracket is then refined where
+    /// a Floquet multiplier of the shooting orbit crosses −1 (drives exactly periodic with the
+    /// first mesh only); with --refine subharmonic each doubling is placed where the new
+    /// subharmonic's squared amplitude extrapolates to zero (drive periods). A range without a
     /// doubling is an error naming the periods seen. See docs/sweeps.md.
     Cascade(cascade::CascadeArgs),
     /// Draw the mesh stiffness of each mesh (the seed paper's Fig. 2).

@@ -61,14 +61,14 @@ pub enum Settle {
     /// aperiodic or noisy motion runs to the longest transient.
     Strict,
     /// Also when every mesh without a strict period has the same cluster period in this
-    /// record window and the one before, or the same window statistics
-    /// ([`STATIONARY_TOLERANCE`]); the window before the first is the transient's last
+    /// record window and the one before, or the same window statistics (to 5 %,
+    /// `STATIONARY_TOLERANCE`); the window before the first is the transient's last
     /// record-length stretch (recorded, not integrated again).
     #[default]
     Stationary,
     /// `strict` where a strict period is attainable — one mesh, no rolling bearing (its cage and
     /// ball-pass frequencies are no harmonics of the mesh frequency) and no unbalance (it turns
-    /// at a shaft speed) —, `stationary` otherwise ([`Settle::resolve`]). On a drive that can be
+    /// at a shaft speed) —, `stationary` otherwise (`Settle::resolve`). On a drive that can be
     /// exactly periodic, a slowly decaying transient near a bifurcation must not be cut short
     /// by window statistics that already agree to 5 %; on the reference gearbox no point has a
     /// strict period (rollers, two meshes), so waiting for one only doubles the cost.
