@@ -183,9 +183,9 @@ fn changing_the_speed_equals_condensing_at_that_speed() {
 /// both take the same Newton path). The other load is 0.06 rad, twice the model's (120 N m on
 /// the calibrated gearbox's motor coupling, the order of the 84 N m that 0.012 rad gave with the
 /// stiffer couplings before): on the soft couplings 0.012 rad is a light load (24 N m), where
-/// the static Newton's margin to its acceptance is small (with 1.54·10³ N m/rad it stalled at
-/// 1.2e-6 of the load; docs/reference-gearbox.md, "What still differs"), which is not what this
-/// test is about.
+/// the static Newton once stalled (with 1.54·10³ N m/rad, at 1.2e-6 of the load, until the free
+/// gear was held mid-backlash: `light_loads_on_soft_couplings_have_a_static_state`), which is not
+/// what this test is about.
 #[test]
 fn changing_the_load_equals_condensing_at_that_load() {
     let load = 0.06;
@@ -255,6 +255,42 @@ fn changing_a_mesh_damping_equals_condensing_with_it() {
     let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
     let diff = a.iter().zip(&b).fold(0.0f64, |s, (p, q)| s.max((p - q).abs()));
     assert!(diff <= 1e-12 * scale, "right-hand sides differ by {diff:e} of {scale:e}");
+}
+
+/// A free gear (G2's idler, held by nothing but its mesh) is kept in the middle of its
+/// backlash throughout the static Newton, so its mesh never sits on the law's kink at GD = 0.
+/// Left free, Newton pushed it onto that kink and stalled above its acceptance (5e-7 … 1e-6 of
+/// the load) at 16 of 128 combinations of coupling stiffness (0.5, 0.77, 1 and 1.5 times the
+/// model's), light load and speed; these four loads failed with the couplings at 0.77 times
+/// (1.54·10³ N m/rad on the motor side, the calibration's first choice) at both 2300 and
+/// 3500 rpm. Held, every one converges to Newton's target, 1e-13 of the load (measured 3e-14
+/// … 7e-14); the bound here is 1e-10, a thousand times that and far below the 5e-7 of a stall.
+#[test]
+fn light_loads_on_soft_couplings_have_a_static_state() {
+    let mut model = common::reference_model();
+    for c in &mut model.couplings {
+        c.torsional_stiffness *= 0.77;
+    }
+    let cache =
+        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
+    let options =
+        gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
+    let (mut gearbox, _) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    for load in [0.003, 0.005, 0.006, 0.012] {
+        let state = gearbox.set_load(load).unwrap_or_else(|e| panic!("Δφ = {load} rad: {e}"));
+        let scale = gearbox.static_load.iter().fold(0.0f64, |a, f| a.max(f.abs()));
+        eprintln!(
+            "Δφ = {load} rad: residual {:e} N ({:e} of the load), {} iterations",
+            state.residual,
+            state.residual / scale,
+            state.iterations
+        );
+        assert!(state.residual <= 1e-10 * scale, "Δφ = {load} rad: residual {:e} of a load {scale:e}", state.residual);
+        let g2 = &gearbox.meshes[1];
+        let (gd, _) = g2.mesh.gearing_deformation(0.0, g2.row.value(&state.x), 0.0);
+        let half = 0.5 * g2.mesh.law().backlash();
+        assert!((gd + half).abs() < 1e-3 * half, "Δφ = {load} rad: G2's GD {gd:e} m, not mid-backlash");
+    }
 }
 
 /// An unloaded drive (Δφ = 0) has a static state too: no load, so the residual is judged

@@ -1187,9 +1187,30 @@ impl Gearbox {
         clauses.iter().map(|c| format!("; {c}")).collect()
     }
 
+    /// Puts every free-rotating gear in the middle of its backlash (GD = −c/2). Such a gear is
+    /// held by nothing but its mesh, so its static position is undetermined, and its mesh can
+    /// carry no static force. Held there, the mesh stays open: Newton never meets the mesh
+    /// law's kink at GD = 0. Left free, Newton pushed the gear onto that kink and, with the
+    /// couplings 0.77 times as stiff as the reference gearbox's, stalled at 5e-7 of the load
+    /// at several light loads. Moving the gear along its own rotation changes no other force.
+    fn centre_free_gears(&self, x: &mut [f64]) {
+        for (k, dir) in &self.free_gear_directions {
+            let mc = &self.meshes[*k];
+            let slope = mc.row.value(dir);
+            if slope.abs() > 0.0 {
+                let (gd, _) = mc.mesh.gearing_deformation(0.0, mc.row.value(x), 0.0);
+                let alpha = (-0.5 * mc.mesh.law().backlash() - gd) / slope;
+                for (xi, di) in x.iter_mut().zip(dir) {
+                    *xi += alpha * di;
+                }
+            }
+        }
+    }
+
     /// Newton (Levenberg–Marquardt damped, finite-difference Jacobian) on the full coupling laws
-    /// from the linear solution of (16). Rigid directions held only by contacts that are open
-    /// (a free gear inside its backlash) stay where the linear solution put them.
+    /// from the linear solution of (16), every free gear held in the middle of its backlash
+    /// ([`Self::centre_free_gears`]). Other rigid directions held only by contacts that are
+    /// open stay where the linear solution put them.
     pub fn static_state(&self) -> Result<StaticState, GearboxError> {
         let m = self.size();
         // Residual targets relative to the load, with an absolute floor for an unloaded drive
@@ -1209,6 +1230,7 @@ impl Gearbox {
             let sol = faer::linalg::solvers::Solve::solve(&lu, &rhs);
             (0..m).map(|i| sol[(i, 0)]).collect()
         };
+        self.centre_free_gears(&mut x);
         let mut r = vec![0.0; m];
         self.static_residual(&x, &mut r);
         let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
@@ -1243,7 +1265,8 @@ impl Gearbox {
                 let a = Mat::from_fn(m, m, |i, j| -jac[(i, j)] + if i == j { lambda } else { 0.0 });
                 let lu = a.partial_piv_lu();
                 let step = faer::linalg::solvers::Solve::solve(&lu, &Mat::from_fn(m, 1, |i, _| r[i]));
-                let trial: Vec<f64> = (0..m).map(|i| x[i] + step[(i, 0)]).collect();
+                let mut trial: Vec<f64> = (0..m).map(|i| x[i] + step[(i, 0)]).collect();
+                self.centre_free_gears(&mut trial);
                 let mut rt = vec![0.0; m];
                 self.static_residual(&trial, &mut rt);
                 let rn = norm(&rt);
@@ -1262,22 +1285,6 @@ impl Gearbox {
             }
             if !accepted {
                 break;
-            }
-        }
-        // A free-rotating gear is held by nothing but its mesh, so Newton leaves it wherever
-        // the iteration pushed it (at the contact kink, GD = 0). Its static position is
-        // undetermined; put it in the middle of its backlash (GD = −c/2), where the mesh carries
-        // no force: moving it along its own rotation changes no other force, so the residual
-        // stays what it was.
-        for (k, dir) in &self.free_gear_directions {
-            let mc = &self.meshes[*k];
-            let slope = mc.row.value(dir);
-            if slope.abs() > 0.0 {
-                let (gd, _) = mc.mesh.gearing_deformation(0.0, mc.row.value(&x), 0.0);
-                let alpha = (-0.5 * mc.mesh.law().backlash() - gd) / slope;
-                for (xi, di) in x.iter_mut().zip(dir) {
-                    *xi += alpha * di;
-                }
             }
         }
         self.static_residual(&x, &mut r);
