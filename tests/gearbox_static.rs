@@ -271,11 +271,7 @@ fn light_loads_on_soft_couplings_have_a_static_state() {
     for c in &mut model.couplings {
         c.torsional_stiffness *= 0.77;
     }
-    let cache =
-        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let options =
-        gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    let (mut gearbox, _) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    let (mut gearbox, _) = common::condense(&model);
     for load in [0.003, 0.005, 0.006, 0.012] {
         let state = gearbox.set_load(load).unwrap_or_else(|e| panic!("Δφ = {load} rad: {e}"));
         let scale = gearbox.static_load.iter().fold(0.0f64, |a, f| a.max(f.abs()));
@@ -290,6 +286,36 @@ fn light_loads_on_soft_couplings_have_a_static_state() {
         let (gd, _) = g2.mesh.gearing_deformation(0.0, g2.row.value(&state.x), 0.0);
         let half = 0.5 * g2.mesh.law().backlash();
         assert!((gd + half).abs() < 1e-3 * half, "Δφ = {load} rad: G2's GD {gd:e} m, not mid-backlash");
+    }
+}
+
+/// A large radial clearance at light load: with 50 µm in every bearing (a C4 class for a 35 mm
+/// cylindrical roller bearing) Newton overshot back from deep contact into the clearance, where
+/// the residual is flat along the shafts' radial motion, and stalled. The static state then
+/// follows a radial penalty spring on every bearing down to zero from the first guess
+/// (`STATIC_PENALTIES`). These two loads failed without that fallback and converge with it, to
+/// about 1e-13 of the load (measured 1.5e-13 and 8e-14); the bound is the same as above. (At 0.0005
+/// rad with 30–100 µm, and 0.001 rad with 100 µm, the fallback still stalls: docs/reference-
+/// gearbox.md, "What still differs".)
+#[test]
+fn a_large_bearing_clearance_at_light_load_has_a_static_state() {
+    let mut model = common::reference_model();
+    for b in &mut model.bearings {
+        if let gearvib::model::BearingModel::Rolling(r) = &mut b.model {
+            r.clearance = 5e-5;
+        }
+    }
+    let (mut gearbox, _) = common::condense(&model);
+    for load in [0.001, 0.003] {
+        let state = gearbox.set_load(load).unwrap_or_else(|e| panic!("Δφ = {load} rad: {e}"));
+        let scale = gearbox.static_load.iter().fold(0.0f64, |a, f| a.max(f.abs()));
+        eprintln!(
+            "Δφ = {load} rad: residual {:e} N ({:e} of the load), {} iterations",
+            state.residual,
+            state.residual / scale,
+            state.iterations
+        );
+        assert!(state.residual <= 1e-10 * scale, "Δφ = {load} rad: residual {:e} of a load {scale:e}", state.residual);
     }
 }
 

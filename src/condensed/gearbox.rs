@@ -428,6 +428,16 @@ impl BearingCoupling {
     }
 }
 
+/// The radial springs (N/m on each bearing's relative displacement) that the static state's
+/// fallback follows down to zero: from about a hundredth of a rolling bearing's tangent
+/// stiffness by factors of 10 to the real problem (factors of 100 lost the path at 50 µm
+/// clearance and 0.001 rad; 10 holds it).
+const STATIC_PENALTIES: [f64; 10] = [1e7, 1e6, 1e5, 1e4, 1e3, 1e2, 1e1, 1e0, 1e-1, 0.0];
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|a| a * a).sum::<f64>().sqrt()
+}
+
 /// The condensed gear drive at one operating point.
 #[derive(Debug, Clone)]
 pub struct Gearbox {
@@ -1043,7 +1053,11 @@ impl Gearbox {
     /// Static residual R(x) = f_E − K x + f_couplings(x) of eq. (16): the static load only, no
     /// kinematic excitation — meshes at their mean stiffness without transmission error (its
     /// rate at t = 0 would otherwise act through the mesh damping, eq. 7), bearings at t = 0.
-    fn static_residual(&self, x: &[f64], out: &mut [f64]) {
+    ///
+    /// `penalty` (N/m) adds a radial spring −penalty·(Δx, Δy) on every bearing's relative
+    /// displacement: the continuation of [`Self::static_state`] for a shaft that floats in its
+    /// clearance; 0 for the real residual.
+    fn static_residual(&self, x: &[f64], penalty: f64, out: &mut [f64]) {
         let m = self.size();
         for i in 0..m {
             let kx: f64 = (0..m).map(|j| self.stiffness[(i, j)] * x[j]).sum();
@@ -1057,6 +1071,12 @@ impl Gearbox {
             add_row(&mc.back_row, -f.back, out);
         }
         self.add_bearing_forces(0.0, x, out);
+        if penalty > 0.0 {
+            for b in &self.bearings {
+                let delta = b.relative_displacement(x);
+                b.add_force([-penalty * delta[0], -penalty * delta[1], 0.0], out);
+            }
+        }
     }
 
     /// Why no static state was found, as `; ...` clauses in the model's terms: where the
@@ -1230,10 +1250,39 @@ impl Gearbox {
             let sol = faer::linalg::solvers::Solve::solve(&lu, &rhs);
             (0..m).map(|i| sol[(i, 0)]).collect()
         };
-        self.centre_free_gears(&mut x);
+        let guess = x.clone();
+        let (res, mut iterations) = self.static_newton(&mut x, 0.0, target, accept, k_max);
+        if res.is_nan() || res > accept {
+            // A shaft whose mesh pushes it across a large bearing clearance at light load: Newton
+            // overshoots back from deep contact into the clearance, where no roller touches,
+            // the residual does not change along the shaft's radial motion, and the damped
+            // step finds no descent. A radial spring on every bearing (`penalty`, N/m) gives
+            // that motion a stiffness; followed down to zero from the first guess, the shaft
+            // reaches its contact with the spring still there to guide Newton.
+            x = guess;
+            for penalty in STATIC_PENALTIES {
+                iterations += self.static_newton(&mut x, penalty, target, accept, k_max).1;
+            }
+        }
         let mut r = vec![0.0; m];
-        self.static_residual(&x, &mut r);
-        let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        self.static_residual(&x, 0.0, &mut r);
+        let res_final = norm(&r);
+        if res_final.is_nan() || res_final > accept {
+            let load = norm(&self.static_load);
+            let diagnosis = self.static_failure_diagnosis(&x, &r);
+            return Err(GearboxError::StaticState { residual: res_final, iterations, load, diagnosis });
+        }
+        Ok(StaticState { x, residual: res_final, iterations })
+    }
+
+    /// Levenberg–Marquardt Newton on the static residual with a radial `penalty` spring on
+    /// every bearing (0: the real problem), from `x` (overwritten with the result), free gears
+    /// held mid-backlash. Returns the residual norm reached and the iterations taken.
+    fn static_newton(&self, x: &mut Vec<f64>, penalty: f64, target: f64, accept: f64, k_max: f64) -> (f64, usize) {
+        let m = self.size();
+        self.centre_free_gears(x);
+        let mut r = vec![0.0; m];
+        self.static_residual(x, penalty, &mut r);
         let mut res = norm(&r);
         let mut lambda = 1e-6 * k_max;
         let mut iterations = 0;
@@ -1246,14 +1295,14 @@ impl Gearbox {
             }
             history.push(res);
             iterations += 1;
-            // Jacobian J = ∂R/∂x by central-free forward differences.
+            // Jacobian J = ∂R/∂x by forward differences.
             let mut jac = Mat::<f64>::zeros(m, m);
             let mut xp = x.clone();
             let mut rp = vec![0.0; m];
             for j in 0..m {
                 let h = 1e-7 * (x[j].abs() + 1e-9);
                 xp[j] = x[j] + h;
-                self.static_residual(&xp, &mut rp);
+                self.static_residual(&xp, penalty, &mut rp);
                 for i in 0..m {
                     jac[(i, j)] = (rp[i] - r[i]) / h;
                 }
@@ -1268,10 +1317,10 @@ impl Gearbox {
                 let mut trial: Vec<f64> = (0..m).map(|i| x[i] + step[(i, 0)]).collect();
                 self.centre_free_gears(&mut trial);
                 let mut rt = vec![0.0; m];
-                self.static_residual(&trial, &mut rt);
+                self.static_residual(&trial, penalty, &mut rt);
                 let rn = norm(&rt);
                 if rn.is_finite() && rn < res {
-                    x = trial;
+                    *x = trial;
                     r = rt;
                     res = rn;
                     lambda = (lambda * 0.3).max(1e-12 * k_max);
@@ -1281,20 +1330,13 @@ impl Gearbox {
                 lambda *= 10.0;
             }
             if std::env::var_os("GEARVIB_STATIC_TRACE").is_some() {
-                eprintln!("static: iteration {iterations} residual {res:e} lambda {lambda:e}");
+                eprintln!("static: penalty {penalty:e} N/m, iteration {iterations} residual {res:e} lambda {lambda:e}");
             }
             if !accepted {
                 break;
             }
         }
-        self.static_residual(&x, &mut r);
-        let res = norm(&r);
-        if res.is_nan() || res > accept {
-            let load = norm(&self.static_load);
-            let diagnosis = self.static_failure_diagnosis(&x, &r);
-            return Err(GearboxError::StaticState { residual: res, iterations, load, diagnosis });
-        }
-        Ok(StaticState { x, residual: res, iterations })
+        (res, iterations)
     }
 }
 

@@ -17,9 +17,14 @@ pub fn reference_model() -> Model {
 /// The reference gearbox condensed at its operating point, with the housing modes cached in
 /// the test target folder (the first test to need them pays the ~6 s reduction).
 pub fn reference_gearbox() -> (Gearbox, StaticState) {
+    condense(&reference_model())
+}
+
+/// `model` condensed at its operating point, with the housing modes cached as above.
+pub fn condense(model: &Model) -> (Gearbox, StaticState) {
     let cache = ModeCache::new(Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
     let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    Gearbox::from_model(&reference_model(), &options).unwrap()
+    Gearbox::from_model(model, &options).unwrap()
 }
 
 /// Runs the gearvib binary with `args`.
