@@ -257,6 +257,25 @@ fn changing_a_mesh_damping_equals_condensing_with_it() {
     assert!(diff <= 1e-12 * scale, "right-hand sides differ by {diff:e} of {scale:e}");
 }
 
+/// The static state at `load`, which must have converged to Newton's target rather than merely
+/// stalled below its acceptance: residual at most 1e-10 of the load (the target is 1e-13, a stall
+/// 5e-7 and more).
+fn converged_static_state(
+    gearbox: &mut gearvib::condensed::gearbox::Gearbox,
+    load: f64,
+) -> gearvib::condensed::gearbox::StaticState {
+    let state = gearbox.set_load(load).unwrap_or_else(|e| panic!("Δφ = {load} rad: {e}"));
+    let scale = gearbox.static_load.iter().fold(0.0f64, |a, f| a.max(f.abs()));
+    eprintln!(
+        "Δφ = {load} rad: residual {:e} N ({:e} of the load), {} iterations",
+        state.residual,
+        state.residual / scale,
+        state.iterations
+    );
+    assert!(state.residual <= 1e-10 * scale, "Δφ = {load} rad: residual {:e} of a load {scale:e}", state.residual);
+    state
+}
+
 /// A free gear (G2's idler, held by nothing but its mesh) is kept in the middle of its
 /// backlash throughout the static Newton, so its mesh never sits on the law's kink at GD = 0.
 /// Left free, Newton pushed it onto that kink and stalled above its acceptance (5e-7 … 1e-6 of
@@ -273,15 +292,7 @@ fn light_loads_on_soft_couplings_have_a_static_state() {
     }
     let (mut gearbox, _) = common::condense(&model);
     for load in [0.003, 0.005, 0.006, 0.012] {
-        let state = gearbox.set_load(load).unwrap_or_else(|e| panic!("Δφ = {load} rad: {e}"));
-        let scale = gearbox.static_load.iter().fold(0.0f64, |a, f| a.max(f.abs()));
-        eprintln!(
-            "Δφ = {load} rad: residual {:e} N ({:e} of the load), {} iterations",
-            state.residual,
-            state.residual / scale,
-            state.iterations
-        );
-        assert!(state.residual <= 1e-10 * scale, "Δφ = {load} rad: residual {:e} of a load {scale:e}", state.residual);
+        let state = converged_static_state(&mut gearbox, load);
         let g2 = &gearbox.meshes[1];
         let (gd, _) = g2.mesh.gearing_deformation(0.0, g2.row.value(&state.x), 0.0);
         let half = 0.5 * g2.mesh.law().backlash();
@@ -307,15 +318,7 @@ fn a_large_bearing_clearance_at_light_load_has_a_static_state() {
     }
     let (mut gearbox, _) = common::condense(&model);
     for load in [0.001, 0.003] {
-        let state = gearbox.set_load(load).unwrap_or_else(|e| panic!("Δφ = {load} rad: {e}"));
-        let scale = gearbox.static_load.iter().fold(0.0f64, |a, f| a.max(f.abs()));
-        eprintln!(
-            "Δφ = {load} rad: residual {:e} N ({:e} of the load), {} iterations",
-            state.residual,
-            state.residual / scale,
-            state.iterations
-        );
-        assert!(state.residual <= 1e-10 * scale, "Δφ = {load} rad: residual {:e} of a load {scale:e}", state.residual);
+        converged_static_state(&mut gearbox, load);
     }
 }
 
