@@ -146,11 +146,7 @@ fn changing_the_speed_equals_condensing_at_that_speed() {
     let (mut moved, state) = common::reference_gearbox();
     let mut model = common::reference_model();
     model.operating.speed_rpm = 1700.0;
-    let cache =
-        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let options =
-        gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    let (direct, _) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    let (direct, _) = common::condense(&model);
     moved.set_driving_speed(model.operating.driving_speed()).unwrap();
     assert!(moved.set_driving_speed(-model.operating.driving_speed()).is_err(), "the sense must stay");
     assert_eq!(moved.meshes[0].mesh.period(), direct.meshes[0].mesh.period());
@@ -192,11 +188,7 @@ fn changing_the_load_equals_condensing_at_that_load() {
     let (mut moved, _) = common::reference_gearbox();
     let mut model = common::reference_model();
     model.operating.load_twist = load;
-    let cache =
-        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let options =
-        gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    let (direct, direct_state) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    let (direct, direct_state) = common::condense(&model);
     let state = moved.set_load(load).unwrap();
     let size = direct_state.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let dx = state.x.iter().zip(&direct_state.x).fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
@@ -233,11 +225,7 @@ fn changing_a_mesh_damping_equals_condensing_with_it() {
     let (mut moved, state) = common::reference_gearbox();
     let mut model = common::reference_model();
     model.meshes[0].damping *= 1.7;
-    let cache =
-        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let options =
-        gearvib::condensed::gearbox::GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    let (direct, _) = gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap();
+    let (direct, _) = common::condense(&model);
     moved.set_mesh_damping(0, model.meshes[0].damping).unwrap();
     assert!(moved.set_mesh_damping(0, -1.0).is_err());
     let m = moved.size();
@@ -392,19 +380,12 @@ fn the_drive_period_is_one_revolution_of_the_driving_shaft() {
     assert_eq!(gearbox.drive_period(), Some(23));
     let revolution = gearbox.meshes[0].mesh.period() * 23.0;
     assert!((revolution * gearbox.omega0.abs() / (2.0 * std::f64::consts::PI) - 1.0).abs() < 1e-12);
-    let cache =
-        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
     let with_unbalance = |node: &str| {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/reference-gearbox.toml");
         let text = std::fs::read_to_string(path).unwrap()
             + &format!("\n[[unbalance]]\nname = \"u\"\nnode = \"{node}\"\nmagnitude = 1e-4\n");
         let model = gearvib::model::Model::from_toml_str(&text, "reference-unbalance.toml").unwrap();
-        let options = gearvib::condensed::gearbox::GearboxOptions {
-            shaft_modes: None,
-            housing_modes: None,
-            cache: Some(cache.clone()),
-        };
-        gearvib::condensed::gearbox::Gearbox::from_model(&model, &options).unwrap().0.drive_period()
+        common::condense(&model).0.drive_period()
     };
     assert_eq!(with_unbalance("driving:7"), Some(23));
     assert_eq!(with_unbalance("driven:7"), None);

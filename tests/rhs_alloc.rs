@@ -109,7 +109,6 @@ fn simulation_adapter_does_not_allocate_while_stepping() {
 #[test]
 fn right_hand_side_with_a_damped_housing_support_does_not_allocate() {
     let _turn = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    use gearvib::condensed::gearbox::{Gearbox, GearboxOptions};
     use gearvib::model::{Support, SupportLocation};
     let mut model = common::reference_model();
     let housing = model.housing.as_mut().unwrap();
@@ -118,10 +117,7 @@ fn right_hand_side_with_a_damped_housing_support_does_not_allocate() {
         stiffness: [0.0; 6],
         damping: [250.0, 250.0, 250.0, 0.0, 0.0, 0.0],
     });
-    let cache =
-        gearvib::modal::cache::ModeCache::new(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("gearbox-cache"));
-    let options = GearboxOptions { shaft_modes: None, housing_modes: None, cache: Some(cache) };
-    let (gearbox, state) = Gearbox::from_model(&model, &options).unwrap();
+    let (gearbox, state) = common::condense(&model);
     let block = gearbox.linear.blocks.iter().find(|b| b.name == "housing").unwrap();
     let (o, n) = (block.offset, block.count());
     let coupled = (0..n).any(|i| (0..n).any(|j| i != j && gearbox.linear.damping[(o + i, o + j)] != 0.0));
